@@ -1,0 +1,70 @@
+cmake_minimum_required(VERSION 3.25)
+project(flexdem VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FLEXDEM_WERROR "Treat warnings as errors" OFF)
+option(FLEXDEM_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
+option(FLEXDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FLEXDEM_TESTS "Build the tests" ON)
+option(FLEXDEM_BENCH "Build the benchmarks" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+add_library(flexdem_options INTERFACE)
+# -fno-math-errno lets sqrt compile to one instruction so the law loops vectorise; it does not
+# change any result (errno is never read).
+target_compile_options(flexdem_options INTERFACE -fno-math-errno)
+target_compile_options(flexdem_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion)
+if(FLEXDEM_WERROR)
+  target_compile_options(flexdem_options INTERFACE -Werror)
+endif()
+if(FLEXDEM_NATIVE)
+  target_compile_options(flexdem_options INTERFACE -march=native)
+endif()
+# No -ffast-math: results must be reproducible and IEEE. FMA contraction is allowed; determinism
+# across thread counts comes from fixed work blocks (see ARCHITECTURE.md, "Determinism").
+if(FLEXDEM_SANITIZE)
+  target_compile_options(flexdem_options INTERFACE -fsanitize=address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_link_options(flexdem_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+# Version and git commit, regenerated at every build so a run always records the commit it ran.
+add_custom_target(flexdem_version_gen
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/version.cpp
+          -DVERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${CMAKE_BINARY_DIR}/generated/version.cpp)
+
+file(GLOB_RECURSE FLEXDEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+set(FLEXDEM_SOURCE_EXCLUDE "" CACHE STRING "Regex of sources and tests to leave out (development only)")
+if(FLEXDEM_SOURCE_EXCLUDE)
+  list(FILTER FLEXDEM_SOURCES EXCLUDE REGEX "${FLEXDEM_SOURCE_EXCLUDE}")
+endif()
+add_library(flexdem_lib STATIC ${FLEXDEM_SOURCES} ${CMAKE_BINARY_DIR}/generated/version.cpp)
+add_dependencies(flexdem_lib flexdem_version_gen)
+target_include_directories(flexdem_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(flexdem_lib PUBLIC flexdem_options Eigen3::Eigen tomlplusplus::tomlplusplus
+  CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX)
+target_compile_definitions(flexdem_lib PUBLIC FLEXDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+file(GLOB FLEXDEM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+add_executable(flexdem apps/flexdem/main.cpp ${FLEXDEM_BENCH_SOURCES})
+target_include_directories(flexdem PRIVATE ${CMAKE_SOURCE_DIR}/bench)
+target_link_libraries(flexdem PRIVATE flexdem_lib)
+
+if(FLEXDEM_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

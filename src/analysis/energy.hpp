@@ -1,0 +1,22 @@
+#pragma once
+// Energy bookkeeping (deterministic sums). Kinetic: 1/2 m v^2 and 1/2 I w^2. Bond elastic: the
+// spring energy of each parallel bond (laws/parallel_bond.hpp) plus 2/5 F d of the bonded-pair
+// Hertz force. Contact elastic: 8/15 E* sqrt(R*) d^(5/2) + 1/2 S_t |d_t|^2 per contact.
+#include <cstdint>
+#include <string>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+
+namespace flexdem {
+
+/// Fills the on-demand terms of s.energy (kinetic, bond and contact elastic); the integrated terms
+/// (dissipated, body work) are kept by the step.
+void update_energy(const Model& m, State& s);
+
+/// FNV-1a hash over the bits of positions, velocities, angular velocities, orientations, bond
+/// history and contact history, in id order: equal hashes mean bit-identical states.
+std::uint64_t state_hash(const State& s);
+std::string hash_hex(std::uint64_t h);
+
+}  // namespace flexdem

@@ -1,0 +1,113 @@
+#include "bodies/body_contacts.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "core/reduce.hpp"
+#include "laws/hertz_mindlin.hpp"
+
+namespace flexdem {
+
+namespace {
+
+/// Overlap, unit normal (from the body towards the particle) and equivalent radius of a particle
+/// against a body; false when they do not touch.
+bool body_geometry(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
+                   double r, double& dn, Vec3& n, double& Re) {
+  if (sh.kind == BodyKind::cylinder) {
+    const double dy = y - bs.position.y;
+    if (std::fabs(dy) > 0.5 * sh.length_m) return false;
+    const double dx = x - bs.position.x, dz = z - bs.position.z;
+    const double d2 = dx * dx + dz * dz, reach = r + sh.radius_m;
+    if (d2 >= reach * reach) return false;
+    const double d = std::sqrt(d2);
+    dn = reach - d;
+    n = Vec3{dx / d, 0.0, dz / d};
+    const double Rp = 1.0 / (1.0 / r + 1.0 / sh.radius_m);
+    Re = std::sqrt(Rp * r);
+    return true;
+  }
+  const double dist = (x - bs.position.x) * sh.normal.x + (y - bs.position.y) * sh.normal.y +
+                      (z - bs.position.z) * sh.normal.z;
+  if (dist >= r) return false;
+  dn = r - dist;
+  n = sh.normal;
+  Re = r;
+  return true;
+}
+
+}  // namespace
+
+BodyStepEnergy body_contacts(const Model& m, State& s) {
+  Particles& p = s.particles;
+  const std::size_t n = p.size(), nbody = m.bodies.size();
+  BodyStepEnergy e;
+  for (auto& b : s.bodies) b.force = Vec3{}, b.torque = Vec3{};
+  if (nbody == 0) return e;
+  // Per block: per body force(3), torque(3), then dissipated and work; summed in block order.
+  const std::size_t stride = 6 * nbody + 2;
+  const std::size_t nblk = (n + kReduceBlock - 1) / kReduceBlock;
+  std::vector<double> part(nblk * stride, 0.0);
+  const double dt = m.dt_s;
+#pragma omp parallel for schedule(static)
+  for (std::size_t blk = 0; blk < nblk; ++blk) {
+    double* acc = &part[blk * stride];
+    const std::size_t a1 = std::min(n, (blk + 1) * kReduceBlock);
+    for (std::size_t a = blk * kReduceBlock; a < a1; ++a) {
+      for (std::size_t k = 0; k < nbody; ++k) {
+        const BodyShape& sh = m.bodies[k];
+        const BodyState& bs = s.bodies[k];
+        double dn, Re;
+        Vec3 nrm;
+        if (!body_geometry(sh, bs, p.x[a], p.y[a], p.z[a], p.radius[a], dn, nrm, Re)) continue;
+        const PairParams& pp = m.bp(k, p.material[a]);
+        const Vec3 vrel = p.vel(a) - bs.velocity;
+        const double vn = dot(vrel, nrm);
+        double Sn;
+        const double fn = laws::HertzBody::normal_force(pp.E_star_Pa, pp.beta, Re, dn,
+                                                        p.mass(a), vn, Sn);
+        const Vec3 f = nrm * fn;  // on the particle
+        p.fx[a] += f.x, p.fy[a] += f.y, p.fz[a] += f.z;
+        // Contact point on the particle surface towards the body.
+        const Vec3 cp = p.pos(a) - nrm * (p.radius[a] - 0.5 * dn);
+        const Vec3 tq = cross(cp - bs.position, -f);
+        double* ab = acc + 6 * k;
+        ab[0] -= f.x, ab[1] -= f.y, ab[2] -= f.z;
+        ab[3] += tq.x, ab[4] += tq.y, ab[5] += tq.z;
+        const double fd = fn - (2.0 / 3.0) * Sn * dn;  // damping part
+        acc[6 * nbody] += -fd * vn * dt;
+        acc[6 * nbody + 1] += dot(f, bs.velocity) * dt;
+      }
+    }
+  }
+  std::vector<double> tot(stride, 0.0);
+  for (std::size_t blk = 0; blk < nblk; ++blk)
+    for (std::size_t q = 0; q < stride; ++q) tot[q] += part[blk * stride + q];
+  for (std::size_t k = 0; k < nbody; ++k) {
+    s.bodies[k].force = Vec3{tot[6 * k], tot[6 * k + 1], tot[6 * k + 2]};
+    s.bodies[k].torque = Vec3{tot[6 * k + 3], tot[6 * k + 4], tot[6 * k + 5]};
+    s.bodies[k].work_J += dot(s.bodies[k].force, s.bodies[k].velocity) * -dt;
+  }
+  e.dissipated = tot[6 * nbody];
+  e.work = tot[6 * nbody + 1];
+  return e;
+}
+
+double body_elastic_energy(const Model& m, const State& s) {
+  const Particles& p = s.particles;
+  const auto r = deterministic_sum<1>(p.size(), [&](std::size_t a, std::array<double, 1>& acc) {
+    for (std::size_t k = 0; k < m.bodies.size(); ++k) {
+      double dn, Re;
+      Vec3 nrm;
+      if (!body_geometry(m.bodies[k], s.bodies[k], p.x[a], p.y[a], p.z[a], p.radius[a], dn, nrm,
+                         Re))
+        continue;
+      acc[0] += (8.0 / 15.0) * m.bp(k, p.material[a]).E_star_Pa * std::sqrt(Re) * dn * dn *
+                std::sqrt(dn);
+    }
+  });
+  return r[0];
+}
+
+}  // namespace flexdem

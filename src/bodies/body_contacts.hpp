@@ -1,0 +1,22 @@
+#pragma once
+// Particle–body contacts (spec §2 "Particle–support contact"): Hertz normal force with the
+// equivalent radius R_e = sqrt(R' R''), R' = (1/r + 1/R)^-1 across the axis, R'' = r along it;
+// a plane uses R_e = r. Bodies act on physical radii. Frictionless (supports are ideal rollers).
+#include "core/model.hpp"
+#include "core/state.hpp"
+
+namespace flexdem {
+
+/// Adds body contact forces to the particle forces and records each body's total force and torque
+/// (about its position) in s.bodies. Returns {energy dissipated, work done by bodies} in this step
+/// [J], both deterministic.
+struct BodyStepEnergy {
+  double dissipated = 0;
+  double work = 0;
+};
+BodyStepEnergy body_contacts(const Model& m, State& s);
+
+/// Elastic energy stored in particle–body contacts [J] (deterministic).
+double body_elastic_energy(const Model& m, const State& s);
+
+}  // namespace flexdem

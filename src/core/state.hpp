@@ -1,0 +1,41 @@
+#pragma once
+// The mutable state (MuJoCo's mjData idea): everything a step changes. Together with the Model it
+// determines the next step exactly; a checkpoint is a copy of it.
+#include <cstdint>
+#include <vector>
+
+#include "bodies/bodies.hpp"
+#include "core/bonds.hpp"
+#include "core/particles.hpp"
+#include "neighbor/contacts.hpp"
+
+namespace flexdem {
+
+/// Energy bookkeeping [J]. Kinetic and elastic terms are evaluated on demand (observers);
+/// dissipated and body work are integrated every step.
+struct Energy {
+  double kinetic_translational = 0;
+  double kinetic_rotational = 0;
+  double bond_elastic = 0;
+  double contact_elastic = 0;
+  double dissipated = 0;   // damping, friction slip and viscous damping, integrated
+  double body_work = 0;    // work done on the particles by prescribed bodies and particles
+  double total() const {
+    return kinetic_translational + kinetic_rotational + bond_elastic + contact_elastic;
+  }
+};
+
+struct State {
+  Particles particles;
+  Bonds bonds;
+  Contacts contacts;              // Verlet candidate pairs with tangential history
+  std::vector<BodyState> bodies;  // [n_bodies], matches Model::bodies
+  std::int64_t step = 0;
+  double time_s = 0;
+  /// Contacts between particles use contact radii (generation with shells) when true, physical
+  /// radii when false (spec §1, §4.5). Walls and bodies always use physical radii.
+  bool use_contact_radius = false;
+  Energy energy;
+};
+
+}  // namespace flexdem

@@ -1,0 +1,91 @@
+#include "integrate/time_step.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+namespace flexdem {
+
+TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safety,
+                                    double overlap_ref_frac) {
+  const Particles& p = s.particles;
+  const Bonds& b = s.bonds;
+  const std::size_t n = p.size();
+  std::vector<double> row_t(n, 0.0), row_r(n, 0.0), row_c(n, 0.0), row_b(n, 0.0);
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    if (!b.intact[k]) continue;
+    const std::uint32_t i = b.i[k], j = b.j[k];
+    const double A = std::numbers::pi * b.rb[k] * b.rb[k], Ib = 0.25 * A * b.rb[k] * b.rb[k];
+    const double knA = b.kn[k] * A, ktA = b.kt[k] * A;
+    const double kmax = std::max(knA, ktA);
+    const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
+                                  std::pow(p.z[j] - p.z[i], 2));
+    const double gap = dist - p.radius[i] - p.radius[j];
+    const double li = p.radius[i] + 0.5 * gap, lj = p.radius[j] + 0.5 * gap;
+    const double rot_self_i = ktA * li * li + b.kn[k] * Ib + b.kt[k] * 2 * Ib;
+    const double rot_self_j = ktA * lj * lj + b.kn[k] * Ib + b.kt[k] * 2 * Ib;
+    const double rot_cross = ktA * li * lj + b.kn[k] * Ib + b.kt[k] * 2 * Ib;
+    const double mi = p.mass(i), mj = p.mass(j), Ii = p.inertia(i), Ij = p.inertia(j);
+    row_t[i] += kmax * (1 / mi + 1 / std::sqrt(mi * mj)) + ktA * (li / std::sqrt(mi * Ii) +
+                                                                   lj / std::sqrt(mi * Ij));
+    row_t[j] += kmax * (1 / mj + 1 / std::sqrt(mi * mj)) + ktA * (lj / std::sqrt(mj * Ij) +
+                                                                   li / std::sqrt(mj * Ii));
+    row_r[i] += rot_self_i / Ii + rot_cross / std::sqrt(Ii * Ij) +
+                ktA * li * (1 / std::sqrt(Ii * mi) + 1 / std::sqrt(Ii * mj));
+    row_r[j] += rot_self_j / Ij + rot_cross / std::sqrt(Ii * Ij) +
+                ktA * lj * (1 / std::sqrt(Ij * mj) + 1 / std::sqrt(Ij * mi));
+  }
+  // Hertz contacts between particles: normal and tangential stiffness at the reference overlap.
+  const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
+  const Contacts& c = s.contacts;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const std::uint32_t i = c.i[k], j = c.j[k];
+    const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
+                                  std::pow(p.z[j] - p.z[i], 2));
+    const double ov = std::max(r[i] + r[j] - dist, overlap_ref_frac * std::min(r[i], r[j]));
+    const PairParams& pp = m.pp(p.material[i], p.material[j]);
+    const double Rs = r[i] * r[j] / (r[i] + r[j]);
+    const double a = std::sqrt(Rs * ov);
+    const double S = std::max(2 * pp.E_star_Pa * a, pp.friction > 0 ? 8 * pp.G_star_Pa * a : 0.0);
+    const double mi = p.mass(i), mj = p.mass(j);
+    row_c[i] += S * (1 / mi + 1 / std::sqrt(mi * mj));
+    row_c[j] += S * (1 / mj + 1 / std::sqrt(mi * mj));
+  }
+  // Bodies: one contact at the reference overlap against an immovable body.
+  for (std::size_t q = 0; q < m.bodies.size(); ++q) {
+    const BodyShape& sh = m.bodies[q];
+    for (std::size_t a = 0; a < n; ++a) {
+      const double ov = overlap_ref_frac * p.radius[a];
+      const double Re = sh.kind == BodyKind::cylinder
+                            ? std::sqrt(p.radius[a] / (1 / p.radius[a] + 1 / sh.radius_m))
+                            : p.radius[a];
+      const double S = 2 * m.bp(q, p.material[a]).E_star_Pa * std::sqrt(Re * ov);
+      row_b[a] = std::max(row_b[a], S / p.mass(a));
+    }
+  }
+  auto step_of = [](const std::vector<double>& row) {
+    const double w2 = row.empty() ? 0.0 : *std::max_element(row.begin(), row.end());
+    return w2 > 0 ? 2.0 / std::sqrt(w2) : std::numeric_limits<double>::infinity();
+  };
+  TimeStepEstimate e;
+  e.bond_translational_s = step_of(row_t);
+  e.bond_rotational_s = step_of(row_r);
+  e.contact_s = step_of(row_c);
+  e.body_s = step_of(row_b);
+  // The modes act together: the translational rows add (Gershgorin on the summed stiffness).
+  std::vector<double> row_all(n);
+  for (std::size_t a = 0; a < n; ++a) row_all[a] = row_t[a] + row_c[a] + row_b[a];
+  const double trans = step_of(row_all);
+  e.critical_s = std::min(trans, e.bond_rotational_s);
+  const double modes[4] = {e.bond_translational_s, e.bond_rotational_s, e.contact_s, e.body_s};
+  const char* names[4] = {"bond translation", "bond rotation", "particle contacts",
+                          "support contacts"};
+  e.limiting = names[std::min_element(modes, modes + 4) - modes];
+  e.safety = safety;
+  e.dt_s = safety * e.critical_s;
+  return e;
+}
+
+}  // namespace flexdem

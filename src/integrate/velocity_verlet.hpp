@@ -1,0 +1,21 @@
+#pragma once
+// Velocity Verlet for translation and rotation (spheres: isotropic inertia, so the rotational
+// update needs no body-frame transform).
+//   first half:  v += F/m dt/2,  w += T/I dt/2,  x += v dt,  q <- normalise(q + dt/2 (0,w) q)
+//   second half: v += F/m dt/2,  w += T/I dt/2
+// Particles with Motion::prescribed keep their velocities; their positions still advance.
+#include "core/model.hpp"
+#include "core/state.hpp"
+
+namespace flexdem {
+
+/// Returns the largest |v| dt / r of the step (a blow-up indicator) and its particle index.
+struct DriftReport {
+  double max_frac = 0;
+  std::size_t particle = 0;
+};
+DriftReport integrate_first_half(const Model& m, State& s);
+void integrate_second_half(const Model& m, State& s);
+void move_bodies(const Model& m, State& s);
+
+}  // namespace flexdem

@@ -1,0 +1,292 @@
+#include "io/vtk.hpp"
+
+#include <array>
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <set>
+#include <span>
+#include <stdexcept>
+#include <string_view>
+#include <type_traits>
+
+#include <fmt/format.h>
+
+#include "io/state_file.hpp"  // AtomicFile
+
+namespace flexdem::io {
+namespace {
+
+// ---- encoding ----
+
+constexpr std::string_view kByteOrder =
+    std::endian::native == std::endian::little ? "LittleEndian" : "BigEndian";
+
+// Base64 over a byte stream fed in pieces. VTK's reader expects the UInt64 byte-count header
+// and the data as one continuous base64 stream for uncompressed inline arrays (that is how VTK's
+// own writer does it), so the header's bytes must not be padded on their own.
+class Base64 {
+ public:
+  explicit Base64(std::string& out) : out_(out) {}
+  void feed(const void* data, std::size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    std::size_t k = 0;
+    while (pending_ > 0 && pending_ < 3 && k < n) carry_[pending_++] = p[k++];
+    if (pending_ == 3) {
+      emit(carry_[0], carry_[1], carry_[2], 4);
+      pending_ = 0;
+    }
+    for (; k + 3 <= n; k += 3) emit(p[k], p[k + 1], p[k + 2], 4);
+    while (k < n) carry_[pending_++] = p[k++];
+  }
+  void finish() {
+    if (pending_ == 0) return;
+    if (pending_ == 1) carry_[1] = 0;
+    carry_[2] = 0;
+    emit(carry_[0], carry_[1], carry_[2], pending_ + 1);
+    for (std::size_t k = pending_ + 1; k < 4; ++k) out_.push_back('=');
+    pending_ = 0;
+  }
+
+ private:
+  void emit(unsigned a, unsigned b, unsigned c, std::size_t chars) {
+    static constexpr char kAlphabet[] =
+        "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    const unsigned v = (a << 16) | (b << 8) | c;
+    const char quad[4] = {kAlphabet[(v >> 18) & 63], kAlphabet[(v >> 12) & 63],
+                          kAlphabet[(v >> 6) & 63], kAlphabet[v & 63]};
+    out_.append(quad, chars);
+  }
+  std::string& out_;
+  unsigned char carry_[3] = {0, 0, 0};
+  std::size_t pending_ = 0;
+};
+
+template <class T>
+constexpr std::string_view vtk_type() {
+  if constexpr (std::is_same_v<T, double>) return "Float64";
+  if constexpr (std::is_same_v<T, std::int64_t>) return "Int64";
+  if constexpr (std::is_same_v<T, std::uint8_t>) return "UInt8";
+}
+
+std::string xml_escape(std::string_view s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out.push_back(c);
+    }
+  }
+  return out;
+}
+
+// Appends one <DataArray> with `components` values per tuple, base64 inline binary.
+template <class T>
+void data_array(std::string& xml, std::string_view name, int components, std::span<const T> v) {
+  xml += fmt::format(
+      "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"binary\">\n"
+      "          ",
+      vtk_type<T>(), xml_escape(name), components);
+  const std::uint64_t bytes = v.size() * sizeof(T);
+  xml.reserve(xml.size() + (bytes + 8) / 3 * 4 + 64);
+  Base64 b64(xml);
+  b64.feed(&bytes, sizeof bytes);
+  b64.feed(v.data(), bytes);
+  b64.finish();
+  xml += "\n        </DataArray>\n";
+}
+
+template <class A>
+void data_array(std::string& xml, std::string_view name, const A& v) {
+  data_array(xml, name, 1, std::span<const typename A::value_type>(v.data(), v.size()));
+}
+
+// Interleaves struct-of-arrays components into the tuple-major layout VTK stores.
+template <class A>
+std::vector<double> interleave(const A& a, const A& b, const A& c) {
+  std::vector<double> out(3 * a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    out[3 * k] = a[k];
+    out[3 * k + 1] = b[k];
+    out[3 * k + 2] = c[k];
+  }
+  return out;
+}
+
+void vector_array(std::string& xml, std::string_view name, const std::vector<double>& v) {
+  data_array(xml, name, 3, std::span<const double>(v));
+}
+
+// Checks extra fields up front, so a bad field never leaves a half-built file and the message
+// names the field rather than some later symptom.
+void check_extra(const std::string& path, const std::vector<Field>& extra, std::size_t n,
+                 std::string_view per, std::set<std::string> names) {
+  for (const Field& f : extra) {
+    if (f.name.empty())
+      throw std::invalid_argument(fmt::format("{}: extra field without a name", path));
+    if (!names.insert(f.name).second)
+      throw std::invalid_argument(
+          fmt::format("{}: extra field '{}' duplicates another array name", path, f.name));
+    if (f.components < 1)
+      throw std::invalid_argument(
+          fmt::format("{}: extra field '{}' has {} components", path, f.name, f.components));
+    if (f.values.size() != n * static_cast<std::size_t>(f.components))
+      throw std::invalid_argument(
+          fmt::format("{}: extra field '{}' has {} values, expected {} {}s x {} components", path,
+                      f.name, f.values.size(), n, per, f.components));
+  }
+}
+
+void extra_arrays(std::string& xml, const std::vector<Field>& extra) {
+  for (const Field& f : extra)
+    data_array(xml, f.name, f.components, std::span<const double>(f.values));
+}
+
+void file_head(std::string& xml, std::string_view type) {
+  xml += fmt::format(
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"{}\" version=\"1.0\" byte_order=\"{}\" header_type=\"UInt64\">\n",
+      type, kByteOrder);
+}
+
+void points(std::string& xml, const Particles& p) {
+  xml += "      <Points>\n";
+  vector_array(xml, "Points", interleave(p.x, p.y, p.z));
+  xml += "      </Points>\n";
+}
+
+// A cell block (Verts or Lines) with `per_cell` consecutive point indices per cell.
+void cells(std::string& xml, std::string_view tag, const std::vector<std::int64_t>& connectivity,
+           std::size_t per_cell) {
+  std::vector<std::int64_t> offsets(per_cell == 0 ? 0 : connectivity.size() / per_cell);
+  for (std::size_t k = 0; k < offsets.size(); ++k)
+    offsets[k] = static_cast<std::int64_t>((k + 1) * per_cell);
+  xml += fmt::format("      <{}>\n", tag);
+  data_array(xml, "connectivity", connectivity);
+  data_array(xml, "offsets", offsets);
+  xml += fmt::format("      </{}>\n", tag);
+}
+
+void write_file(const std::string& path, std::string_view content) {
+  AtomicFile file(path);
+  file.write(content);
+  // Snapshots are rewritten often and are not needed for a restart: skip the fsync.
+  file.commit(/*durable=*/false);
+}
+
+}  // namespace
+
+void write_particles_vtp(const std::string& path, const Particles& p,
+                         const std::vector<Field>& extra) {
+  const std::size_t n = p.size();
+  check_extra(path, extra, n, "particle",
+              {"id", "radius", "velocity", "angular_velocity", "force"});
+
+  std::string xml;
+  file_head(xml, "PolyData");
+  xml += fmt::format(
+      "  <PolyData>\n"
+      "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
+      "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+      "      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n",
+      n);
+  data_array(xml, "id", p.id);
+  data_array(xml, "radius", p.radius);
+  vector_array(xml, "velocity", interleave(p.vx, p.vy, p.vz));
+  vector_array(xml, "angular_velocity", interleave(p.wx, p.wy, p.wz));
+  vector_array(xml, "force", interleave(p.fx, p.fy, p.fz));
+  extra_arrays(xml, extra);
+  xml += "      </PointData>\n";
+  points(xml, p);
+  std::vector<std::int64_t> verts(n);
+  for (std::size_t k = 0; k < n; ++k) verts[k] = static_cast<std::int64_t>(k);
+  cells(xml, "Verts", verts, 1);
+  xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  write_file(path, xml);
+}
+
+void write_bonds_vtp(const std::string& path, const Particles& p, const Bonds& b,
+                     const std::vector<Field>& extra) {
+  const std::size_t n = p.size(), m = b.size();
+  check_extra(path, extra, m, "bond",
+              {"id_i", "id_j", "tension", "normal_force_N", "shear_force", "twisting_moment",
+               "bending_moment", "bond_radius", "intact"});
+  for (std::size_t k = 0; k < m; ++k)
+    if (b.i[k] >= n || b.j[k] >= n)
+      throw std::invalid_argument(
+          fmt::format("{}: bond ({}, {}) has storage index beyond the {} particles", path,
+                      b.id_i[k], b.id_j[k], n));
+
+  std::string xml;
+  file_head(xml, "PolyData");
+  xml += fmt::format(
+      "  <PolyData>\n"
+      "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" "
+      "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n"
+      "      <PointData>\n",
+      n, m);
+  data_array(xml, "id", p.id);
+  xml += "      </PointData>\n      <CellData Scalars=\"normal_force_N\">\n";
+  data_array(xml, "id_i", b.id_i);
+  data_array(xml, "id_j", b.id_j);
+  data_array(xml, "tension", b.tension);
+  std::vector<double> normal_force(m);
+  for (std::size_t k = 0; k < m; ++k) normal_force[k] = -b.tension[k];
+  data_array(xml, "normal_force_N", normal_force);
+  vector_array(xml, "shear_force", interleave(b.fsx, b.fsy, b.fsz));
+  data_array(xml, "twisting_moment", b.mn);
+  vector_array(xml, "bending_moment", interleave(b.msx, b.msy, b.msz));
+  data_array(xml, "bond_radius", b.rb);
+  data_array(xml, "intact", b.intact);
+  extra_arrays(xml, extra);
+  xml += "      </CellData>\n";
+  points(xml, p);
+  std::vector<std::int64_t> lines(2 * m);
+  for (std::size_t k = 0; k < m; ++k) {
+    lines[2 * k] = b.i[k];
+    lines[2 * k + 1] = b.j[k];
+  }
+  cells(xml, "Lines", lines, 2);
+  xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
+  write_file(path, xml);
+}
+
+void write_pvd(const std::string& path, const std::vector<PvdEntry>& entries) {
+  std::string xml =
+      "<?xml version=\"1.0\"?>\n"
+      "<VTKFile type=\"Collection\" version=\"0.1\">\n"
+      "  <Collection>\n";
+  for (const PvdEntry& e : entries) {
+    if (!std::isfinite(e.time_s))
+      throw std::invalid_argument(
+          fmt::format("{}: non-finite time {} for '{}'", path, e.time_s, e.file));
+    // Shortest round-trip decimal: ParaView's time slider shows the exact simulated time.
+    char t[32];
+    const auto r = std::to_chars(t, t + sizeof t, e.time_s);
+    xml +=
+        fmt::format("    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
+                    std::string_view(t, static_cast<std::size_t>(r.ptr - t)), xml_escape(e.file));
+  }
+  xml += "  </Collection>\n</VTKFile>\n";
+  write_file(path, xml);
+}
+
+}  // namespace flexdem::io

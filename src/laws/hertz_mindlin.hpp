@@ -1,0 +1,142 @@
+#pragma once
+// Hertz–Mindlin (no slip) contact with Tsuji-type damping and a Coulomb limit.
+//   H. Hertz (1882); R.D. Mindlin (1949); Y. Tsuji, T. Tanaka, T. Ishida, Powder Technol. 71
+//   (1992) 239–250 for the damping from the restitution. Restated in spec §2 (model.md).
+// The total normal force is deliberately NOT clamped at zero (spec §2): with this law a head-on
+// collision rebounds with a velocity ratio close to e.
+//
+// Pure: geometry, parameters and history in, loads out. No I/O, no allocation, no virtual call.
+#include <cmath>
+
+namespace flexdem::laws {
+
+struct HertzMindlin {
+  /// sqrt(5/6) * 2, the Tsuji damping prefactor of spec §2.
+  static constexpr double kDamp = 1.8257418583505538;  // 2 sqrt(5/6)
+
+  struct Params {
+    double E_star;   // effective Young's modulus [Pa]
+    double G_star;   // effective shear modulus [Pa]
+    double beta;     // ln e / sqrt(ln^2 e + pi^2), <= 0
+    double mu;       // Coulomb friction coefficient
+  };
+  struct Geometry {
+    double dx, dy, dz;     // x_j - x_i [m]
+    double ri, rj;         // radii used for contact (contact or physical) [m]
+    double dvx, dvy, dvz;  // v_j - v_i [m/s]
+    double wix, wiy, wiz;  // omega_i
+    double wjx, wjy, wjz;  // omega_j
+    double m_eff;          // m* = m_i m_j/(m_i+m_j) [kg]
+  };
+  /// Tangential displacement d_t [m], kept in the tangent plane.
+  struct History {
+    double tx, ty, tz;
+  };
+  struct Load {
+    double fx, fy, fz;     // force on j [N]; i gets the negative
+    double mix, miy, miz;  // moment on i [N m]
+    double mjx, mjy, mjz;  // moment on j [N m]
+    double dissipated;     // energy dissipated in this step [J] (damping and slip)
+  };
+
+  [[gnu::always_inline]] static inline void eval(const Geometry& g, const Params& p, History& h,
+                                                 double dt, Load& out) {
+    const double dist2 = g.dx * g.dx + g.dy * g.dy + g.dz * g.dz;
+    const double rsum = g.ri + g.rj;
+    if (dist2 >= rsum * rsum) {  // no contact: no load, history forgotten
+      out = Load{0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+      h = History{0, 0, 0};
+      return;
+    }
+    const double dist = std::sqrt(dist2);
+    const double inv = 1.0 / dist;
+    const double nx = g.dx * inv, ny = g.dy * inv, nz = g.dz * inv;
+    const double dn = rsum - dist;  // overlap d_n > 0
+    const double Rs = g.ri * g.rj / rsum;
+    const double a = std::sqrt(Rs * dn);  // contact radius
+    const double Sn = 2.0 * p.E_star * a, St = 8.0 * p.G_star * a;
+    // Arms from the centres to the contact point (the middle of the overlap).
+    const double li = g.ri - 0.5 * dn, lj = g.rj - 0.5 * dn;
+    // Relative velocity of the contact point, j relative to i.
+    const double sx = lj * g.wjx + li * g.wix, sy = lj * g.wjy + li * g.wiy,
+                 sz = lj * g.wjz + li * g.wiz;
+    const double vx = g.dvx - (sy * nz - sz * ny);
+    const double vy = g.dvy - (sz * nx - sx * nz);
+    const double vz = g.dvz - (sx * ny - sy * nx);
+    const double vn = vx * nx + vy * ny + vz * nz;  // > 0 separating
+    const double vtx = vx - vn * nx, vty = vy - vn * ny, vtz = vz - vn * nz;
+
+    // Normal: elastic 4/3 E* sqrt(R*) d^(3/2) = 2/3 S_n d_n, damping 2 sqrt(5/6) beta sqrt(S_n m*) v_n.
+    const double fn_el = (2.0 / 3.0) * Sn * dn;
+    const double fn_d = kDamp * p.beta * std::sqrt(Sn * g.m_eff) * vn;
+    const double fn = fn_el + fn_d;
+    double diss = -fn_d * vn * dt;
+
+    // Tangential: bring d_t into the current tangent plane keeping its length, then add v_t dt.
+    double tx = h.tx, ty = h.ty, tz = h.tz;
+    const double old2 = tx * tx + ty * ty + tz * tz;
+    double ftx = 0, fty = 0, ftz = 0;
+    if (p.mu > 0.0) {
+      if (old2 > 0.0) {
+        const double tn = tx * nx + ty * ny + tz * nz;
+        tx -= tn * nx, ty -= tn * ny, tz -= tn * nz;
+        const double new2 = tx * tx + ty * ty + tz * tz;
+        const double s = new2 > 0.0 ? std::sqrt(old2 / new2) : 0.0;
+        tx *= s, ty *= s, tz *= s;
+      }
+      tx += vtx * dt, ty += vty * dt, tz += vtz * dt;
+      const double cd = kDamp * p.beta * std::sqrt(St * g.m_eff);
+      ftx = -St * tx + cd * vtx, fty = -St * ty + cd * vty, ftz = -St * tz + cd * vtz;
+      diss -= cd * (vtx * vtx + vty * vty + vtz * vtz) * dt;
+      const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+      const double lim = p.mu * std::fabs(fn);
+      if (ft2 > lim * lim) {
+        // Slip: put the force on the Coulomb cone, and rescale d_t so the spring force alone
+        // sits on the cone (spec §2). The elastic energy the spring loses is dissipated.
+        const double s = lim / std::sqrt(ft2);
+        ftx *= s, fty *= s, ftz *= s;
+        const double t2 = tx * tx + ty * ty + tz * tz;
+        const double fs = St * std::sqrt(t2);
+        if (fs > lim) {
+          const double r = lim / fs;
+          diss += 0.5 * St * t2 * (1.0 - r * r);
+          tx *= r, ty *= r, tz *= r;
+        }
+      }
+    } else {
+      tx = ty = tz = 0.0;  // frictionless: no tangential force, no history
+    }
+    out.fx = fn * nx + ftx, out.fy = fn * ny + fty, out.fz = fn * nz + ftz;
+    // M_i = a_i x F_i = -li n x F_t, M_j = a_j x F_j = -lj n x F_t (normal part has no arm).
+    const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+    out.mix = -li * cx, out.miy = -li * cy, out.miz = -li * cz;
+    out.mjx = -lj * cx, out.mjy = -lj * cy, out.mjz = -lj * cz;
+    out.dissipated = diss;
+    h = History{tx, ty, tz};
+  }
+
+  /// Elastic energy of a contact [J]: 8/15 E* sqrt(R*) d^(5/2) normal, 1/2 S_t |d_t|^2 tangential.
+  static inline double energy(const Geometry& g, const Params& p, const History& h) {
+    const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
+    const double dn = g.ri + g.rj - dist;
+    if (dn <= 0) return 0.0;
+    const double Rs = g.ri * g.rj / (g.ri + g.rj);
+    const double a = std::sqrt(Rs * dn);
+    const double t2 = h.tx * h.tx + h.ty * h.ty + h.tz * h.tz;
+    return (8.0 / 15.0) * p.E_star * a * dn * dn + 0.5 * 8.0 * p.G_star * a * t2;
+  }
+};
+
+/// Hertz normal contact of a sphere against an analytic body (spec §2 particle–support contact):
+/// equivalent radius R_e, no tangential force (supports are frictionless rollers by default).
+struct HertzBody {
+  static inline double normal_force(double E_star, double beta, double Re, double dn,
+                                    double m, double vn, double& Sn_out) {
+    const double a = std::sqrt(Re * dn);
+    const double Sn = 2.0 * E_star * a;
+    Sn_out = Sn;
+    return (2.0 / 3.0) * Sn * dn + HertzMindlin::kDamp * beta * std::sqrt(Sn * m) * vn;
+  }
+};
+
+}  // namespace flexdem::laws

@@ -1,0 +1,138 @@
+#include "laws/pair_loops.hpp"
+
+#include <algorithm>
+
+#include "core/reduce.hpp"
+#include "laws/hertz_mindlin.hpp"
+#include "laws/parallel_bond.hpp"
+
+namespace flexdem {
+
+void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
+  const Particles& p = s.particles;
+  Bonds& b = s.bonds;
+  const std::size_t nb = b.size();
+  w.bond_loads.resize(nb);
+  PairLoads& L = w.bond_loads;
+  const double hertz_on = m.bond_hertz ? 1.0 : 0.0;
+  const std::size_t nblocks = (nb + kPairBlock - 1) / kPairBlock;
+  // Restrict-qualified raw pointers let the compiler vectorise the block loop.
+  const double* __restrict px = p.x.data();
+  const double* __restrict py = p.y.data();
+  const double* __restrict pz = p.z.data();
+  const double* __restrict pvx = p.vx.data();
+  const double* __restrict pvy = p.vy.data();
+  const double* __restrict pvz = p.vz.data();
+  const double* __restrict pwx = p.wx.data();
+  const double* __restrict pwy = p.wy.data();
+  const double* __restrict pwz = p.wz.data();
+  const double* __restrict pr = p.radius.data();
+  const std::uint32_t* __restrict bi = b.i.data();
+  const std::uint32_t* __restrict bj = b.j.data();
+  double* __restrict T = b.tension.data();
+  double* __restrict fsx = b.fsx.data();
+  double* __restrict fsy = b.fsy.data();
+  double* __restrict fsz = b.fsz.data();
+  double* __restrict mn = b.mn.data();
+  double* __restrict msx = b.msx.data();
+  double* __restrict msy = b.msy.data();
+  double* __restrict msz = b.msz.data();
+  double* __restrict bnx = b.nx.data();
+  double* __restrict bny = b.ny.data();
+  double* __restrict bnz = b.nz.data();
+  const double* __restrict kn = b.kn.data();
+  const double* __restrict kt = b.kt.data();
+  const double* __restrict rb = b.rb.data();
+  const double* __restrict hk = b.hertz_k.data();
+  const std::uint8_t* __restrict intact = b.intact.data();
+  double* __restrict out_slots = L.v.data();
+
+  // Per block: (1) gather particle data into contiguous block-local arrays, (2) evaluate the law
+  // in a branch-free loop over contiguous data, which the compiler vectorises, (3) scatter the
+  // loads into the per-pair-end slots.
+#pragma omp parallel for schedule(static)
+  for (std::size_t blk = 0; blk < nblocks; ++blk) {
+    const std::size_t k0 = blk * kPairBlock, k1 = std::min(nb, k0 + kPairBlock);
+    const std::size_t len = k1 - k0;
+    alignas(64) double G[14][kPairBlock];
+    alignas(64) double O[9][kPairBlock];
+    for (std::size_t q = 0; q < len; ++q) {
+      const std::uint32_t i = bi[k0 + q], j = bj[k0 + q];
+      G[0][q] = px[j] - px[i], G[1][q] = py[j] - py[i], G[2][q] = pz[j] - pz[i];
+      G[3][q] = pr[i], G[4][q] = pr[j];
+      G[5][q] = pvx[j] - pvx[i], G[6][q] = pvy[j] - pvy[i], G[7][q] = pvz[j] - pvz[i];
+      G[8][q] = pwx[i], G[9][q] = pwy[i], G[10][q] = pwz[i];
+      G[11][q] = pwx[j], G[12][q] = pwy[j], G[13][q] = pwz[j];
+    }
+#pragma omp simd
+    for (std::size_t q = 0; q < len; ++q) {
+      const std::size_t k = k0 + q;
+      const laws::ParallelBond::Geometry g{G[0][q], G[1][q],  G[2][q],  G[3][q],  G[4][q],
+                                           G[5][q], G[6][q],  G[7][q],  G[8][q],  G[9][q],
+                                           G[10][q], G[11][q], G[12][q], G[13][q]};
+      const laws::ParallelBond::Params prm{kn[k], kt[k], rb[k], hk[k] * hertz_on};
+      laws::ParallelBond::History h{T[k],  fsx[k], fsy[k], fsz[k], mn[k], msx[k],
+                                    msy[k], msz[k], bnx[k], bny[k], bnz[k]};
+      laws::ParallelBond::Load out;
+      laws::ParallelBond::eval(g, prm, h, dt, out);
+      // Room for failure: a broken bond (intact = 0) carries nothing.
+      const double on = static_cast<double>(intact[k]);
+      T[k] = h.T, fsx[k] = h.fsx, fsy[k] = h.fsy, fsz[k] = h.fsz, mn[k] = h.mn;
+      msx[k] = h.msx, msy[k] = h.msy, msz[k] = h.msz, bnx[k] = h.nx, bny[k] = h.ny, bnz[k] = h.nz;
+      O[0][q] = out.fx * on, O[1][q] = out.fy * on, O[2][q] = out.fz * on;
+      O[3][q] = out.mix * on, O[4][q] = out.miy * on, O[5][q] = out.miz * on;
+      O[6][q] = out.mjx * on, O[7][q] = out.mjy * on, O[8][q] = out.mjz * on;
+    }
+    for (std::size_t q = 0; q < len; ++q) {
+      double* si = out_slots + 2 * (k0 + q) * PairLoads::kStride;
+      double* sj = si + PairLoads::kStride;
+      si[0] = -O[0][q], si[1] = -O[1][q], si[2] = -O[2][q];
+      si[3] = O[3][q], si[4] = O[4][q], si[5] = O[5][q];
+      sj[0] = O[0][q], sj[1] = O[1][q], sj[2] = O[2][q];
+      sj[3] = O[6][q], sj[4] = O[7][q], sj[5] = O[8][q];
+    }
+  }
+}
+
+double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
+  const Particles& p = s.particles;
+  Contacts& c = s.contacts;
+  const std::size_t nc = c.size();
+  w.contact_loads.resize(nc);
+  w.contact_dissipated.resize(nc);
+  PairLoads& L = w.contact_loads;
+  const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
+  const std::size_t nblocks = (nc + kPairBlock - 1) / kPairBlock;
+#pragma omp parallel for schedule(static)
+  for (std::size_t blk = 0; blk < nblocks; ++blk) {
+    const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::uint32_t i = c.i[k], j = c.j[k];
+      const PairParams& pp = m.pp(p.material[i], p.material[j]);
+      const laws::HertzMindlin::Params prm{pp.E_star_Pa, pp.G_star_Pa, pp.beta, pp.friction};
+      const double m_eff = 1.0 / (p.inv_mass[i] + p.inv_mass[j]);
+      const laws::HertzMindlin::Geometry g{p.x[j] - p.x[i],   p.y[j] - p.y[i],   p.z[j] - p.z[i],
+                                           r[i],              r[j],              p.vx[j] - p.vx[i],
+                                           p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i],
+                                           p.wy[i],           p.wz[i],           p.wx[j],
+                                           p.wy[j],           p.wz[j],           m_eff};
+      laws::HertzMindlin::History h{c.dtx[k], c.dty[k], c.dtz[k]};
+      laws::HertzMindlin::Load out;
+      laws::HertzMindlin::eval(g, prm, h, dt, out);
+      c.dtx[k] = h.tx, c.dty[k] = h.ty, c.dtz[k] = h.tz;
+      double* si = L.slot(2 * k);
+      double* sj = L.slot(2 * k + 1);
+      si[0] = -out.fx, si[1] = -out.fy, si[2] = -out.fz, si[3] = out.mix, si[4] = out.miy;
+      si[5] = out.miz;
+      sj[0] = out.fx, sj[1] = out.fy, sj[2] = out.fz, sj[3] = out.mjx, sj[4] = out.mjy;
+      sj[5] = out.mjz;
+      w.contact_dissipated[k] = out.dissipated;
+    }
+  }
+  const auto d = deterministic_sum<1>(nc, [&](std::size_t k, std::array<double, 1>& acc) {
+    acc[0] += w.contact_dissipated[k];
+  });
+  return d[0];
+}
+
+}  // namespace flexdem

@@ -1,0 +1,145 @@
+#pragma once
+// Potyondy–Cundall parallel bond, linear elastic, incremental form.
+//   D.O. Potyondy, P.A. Cundall, "A bonded-particle model for rock", Int. J. Rock Mech. Min. Sci.
+//   41 (2004) 1329–1364. Restated in spec §3 (model.md); equation labels below refer to it.
+// Between bonded particles the elastic Hertz normal force also acts while the physical radii
+// overlap (spec §2 "Bonded pairs"); it is evaluated here so a bonded pair needs no contact entry.
+//
+// Pure: geometry, parameters and history in, loads out. No I/O, no allocation, no virtual call.
+// Written so that a loop over bonds in struct-of-arrays form vectorises (no branches).
+#include <cmath>
+#include <numbers>
+
+namespace flexdem::laws {
+
+struct ParallelBond {
+  /// Per-bond parameters.
+  struct Params {
+    double kn;       // normal stiffness per unit area [N/m^3]
+    double kt;       // tangential stiffness per unit area [N/m^3]
+    double rb;       // bond radius [m]
+    double hertz_k;  // 4/3 E* sqrt(R*) [N/m^1.5]; 0 disables the bonded-pair Hertz force
+  };
+  /// Relative kinematics of the two particles; i -> j.
+  struct Geometry {
+    double dx, dy, dz;     // x_j - x_i [m]
+    double ri, rj;         // physical radii [m]
+    double dvx, dvy, dvz;  // v_j - v_i [m/s]
+    double wix, wiy, wiz;  // omega_i [rad/s]
+    double wjx, wjy, wjz;  // omega_j [rad/s]
+  };
+  /// Loads carried by the bond, acting on j, plus the normal at the previous step.
+  struct History {
+    double T;                // tension [N]
+    double fsx, fsy, fsz;    // shear force [N]
+    double mn;               // twisting moment [N m]
+    double msx, msy, msz;    // bending moment [N m]
+    double nx, ny, nz;       // previous unit normal
+  };
+  /// Force on j (force on i is its negative) and moments on i and j.
+  struct Load {
+    double fx, fy, fz;        // F_j [N]
+    double mix, miy, miz;     // M_i [N m]
+    double mjx, mjy, mjz;     // M_j [N m]
+  };
+
+  [[gnu::always_inline]] static inline void eval(const Geometry& g, const Params& p, History& h,
+                                                 double dt, Load& out) {
+    const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
+    const double inv = 1.0 / dist;
+    const double nx = g.dx * inv, ny = g.dy * inv, nz = g.dz * inv;
+    // Geometry (§3): gap g, bond point in the middle of the gap, arms a_i = li n, a_j = -lj n.
+    const double gap = dist - g.ri - g.rj;
+    const double li = g.ri + 0.5 * gap, lj = g.rj + 0.5 * gap;
+
+    // Step 1a: rotate the shear force and bending moment by the rotation taking the old normal o
+    // onto n (Rodrigues with the unnormalised axis k = o x n, c = o.n):
+    //   R v = c v + k x v + (k.v)/(1+c) k,   exact and length-preserving for unit o, n.
+    const double ox = h.nx, oy = h.ny, oz = h.nz;
+    const double kx = oy * nz - oz * ny, ky = oz * nx - ox * nz, kz = ox * ny - oy * nx;
+    const double c = ox * nx + oy * ny + oz * nz;
+    const double inv1c = 1.0 / (1.0 + c);
+    auto rot1 = [&](double& vx, double& vy, double& vz) __attribute__((always_inline)) {
+      const double kv = (kx * vx + ky * vy + kz * vz) * inv1c;
+      const double rx = c * vx + (ky * vz - kz * vy) + kv * kx;
+      const double ry = c * vy + (kz * vx - kx * vz) + kv * ky;
+      const double rz = c * vz + (kx * vy - ky * vx) + kv * kz;
+      vx = rx, vy = ry, vz = rz;
+    };
+    // Step 1b: spin about n by phi = 1/2 (w_i + w_j).n dt. The Cayley form
+    // cos = (1-t^2)/(1+t^2), sin = 2t/(1+t^2), t = phi/2, is an exact rotation (length kept to
+    // rounding) by an angle phi + O(phi^3); phi ~ 1e-9 here, so the difference is far below
+    // rounding, and it costs no trigonometric call.
+    const double phi = 0.5 * ((g.wix + g.wjx) * nx + (g.wiy + g.wjy) * ny + (g.wiz + g.wjz) * nz) * dt;
+    const double t = 0.5 * phi, t2 = t * t, den = 1.0 / (1.0 + t2);
+    const double cs = (1.0 - t2) * den, sn = 2.0 * t * den, omc = 1.0 - cs;
+    auto rot2 = [&](double& vx, double& vy, double& vz) __attribute__((always_inline)) {
+      const double nv = (nx * vx + ny * vy + nz * vz) * omc;
+      const double rx = cs * vx + sn * (ny * vz - nz * vy) + nv * nx;
+      const double ry = cs * vy + sn * (nz * vx - nx * vz) + nv * ny;
+      const double rz = cs * vz + sn * (nx * vy - ny * vx) + nv * nz;
+      vx = rx, vy = ry, vz = rz;
+    };
+    double fsx = h.fsx, fsy = h.fsy, fsz = h.fsz, msx = h.msx, msy = h.msy, msz = h.msz;
+    rot1(fsx, fsy, fsz);
+    rot1(msx, msy, msz);
+    rot2(fsx, fsy, fsz);
+    rot2(msx, msy, msz);
+
+    // Step 2: relative velocity of the bond point,
+    //   v_rel = (v_j + w_j x a_j) - (v_i + w_i x a_i) = dv - (lj w_j + li w_i) x n.
+    const double sx = lj * g.wjx + li * g.wix, sy = lj * g.wjy + li * g.wiy,
+                 sz = lj * g.wjz + li * g.wiz;
+    const double dux = (g.dvx - (sy * nz - sz * ny)) * dt;
+    const double duy = (g.dvy - (sz * nx - sx * nz)) * dt;
+    const double duz = (g.dvz - (sx * ny - sy * nx)) * dt;
+    const double dun = dux * nx + duy * ny + duz * nz;
+    const double tx = (g.wjx - g.wix) * dt, ty = (g.wjy - g.wiy) * dt, tz = (g.wjz - g.wiz) * dt;
+    const double thn = tx * nx + ty * ny + tz * nz;
+
+    // Step 3: increments. A = pi rb^2, I_b = pi rb^4/4, J = pi rb^4/2.
+    const double r2 = p.rb * p.rb;
+    const double A = std::numbers::pi * r2, Ib = 0.25 * A * r2, J = 2.0 * Ib;
+    const double knA = p.kn * A, ktA = p.kt * A, ktJ = p.kt * J, knI = p.kn * Ib;
+    const double T = h.T + knA * dun;
+    fsx -= ktA * (dux - dun * nx);
+    fsy -= ktA * (duy - dun * ny);
+    fsz -= ktA * (duz - dun * nz);
+    const double mn = h.mn - ktJ * thn;
+    msx -= knI * (tx - thn * nx);
+    msy -= knI * (ty - thn * ny);
+    msz -= knI * (tz - thn * nz);
+
+    // Bonded-pair Hertz (spec §2): 4/3 E* sqrt(R*) d^(3/2) while the physical radii overlap.
+    const double ov = (gap < 0.0 ? -gap : 0.0);
+    const double fh = p.hertz_k * ov * std::sqrt(ov);
+
+    // Step 4: loads. F_j = -T n + Fs (+ Hertz along +n); M_j = Mn n + Ms + a_j x F_j;
+    // M_i = -(Mn n + Ms) + a_i x F_i, with a_i x F_i = -li n x F_j and a_j x F_j = -lj n x F_j.
+    const double fn = fh - T;
+    out.fx = fn * nx + fsx;
+    out.fy = fn * ny + fsy;
+    out.fz = fn * nz + fsz;
+    const double cx = ny * fsz - nz * fsy, cy = nz * fsx - nx * fsz, cz = nx * fsy - ny * fsx;
+    const double bx = mn * nx + msx, by = mn * ny + msy, bz = mn * nz + msz;
+    out.mjx = bx - lj * cx, out.mjy = by - lj * cy, out.mjz = bz - lj * cz;
+    out.mix = -bx - li * cx, out.miy = -by - li * cy, out.miz = -bz - li * cz;
+
+    h.T = T, h.fsx = fsx, h.fsy = fsy, h.fsz = fsz;
+    h.mn = mn, h.msx = msx, h.msy = msy, h.msz = msz;
+    h.nx = nx, h.ny = ny, h.nz = nz;
+  }
+
+  /// Elastic energy stored in the bond springs [J]: T^2/(2 kn A) + |Fs|^2/(2 kt A)
+  /// + Mn^2/(2 kt J) + |Ms|^2/(2 kn I_b).
+  static inline double energy(const Params& p, const History& h) {
+    const double r2 = p.rb * p.rb;
+    const double A = std::numbers::pi * r2, Ib = 0.25 * A * r2, J = 2.0 * Ib;
+    const double fs2 = h.fsx * h.fsx + h.fsy * h.fsy + h.fsz * h.fsz;
+    const double ms2 = h.msx * h.msx + h.msy * h.msy + h.msz * h.msz;
+    return 0.5 * (h.T * h.T / (p.kn * A) + fs2 / (p.kt * A) + h.mn * h.mn / (p.kt * J) +
+                  ms2 / (p.kn * Ib));
+  }
+};
+
+}  // namespace flexdem::laws

@@ -1,0 +1,21 @@
+#pragma once
+// Candidate contact pairs from the Verlet list, with their tangential history. Arrays have shape
+// [n_pairs]. History survives rebuilds: it is carried over by particle-id pair, never by index.
+#include <cstdint>
+#include <vector>
+
+#include "core/aligned.hpp"
+
+namespace flexdem {
+
+struct Contacts {
+  avec<std::uint32_t> i, j;      // storage indices, id[i] < id[j]
+  avec<double> dtx, dty, dtz;    // accumulated tangential displacement d_t [m], spec §2
+  // Verlet bookkeeping: positions at the last build [n_particles], and the build's skin.
+  avec<double> ref_x, ref_y, ref_z;
+  bool built_with_contact_radius = false;
+  std::int64_t builds = 0;       // number of list builds so far (diagnostics)
+  std::size_t size() const { return i.size(); }
+};
+
+}  // namespace flexdem

@@ -1,0 +1,141 @@
+#include "step/engine.hpp"
+
+#include <cmath>
+
+#include <omp.h>
+
+#include <fmt/format.h>
+
+#include "bodies/body_contacts.hpp"
+#include "core/errors.hpp"
+#include "integrate/velocity_verlet.hpp"
+#include "laws/pair_loops.hpp"
+#include "neighbor/verlet_list.hpp"
+#include "step/gather.hpp"
+
+namespace flexdem {
+
+Engine::Engine(const Model& model, State& state) : model_(model), state_(state) {
+  if (state_.bodies.size() != model_.bodies.size())
+    throw std::logic_error("State::bodies must match Model::bodies");
+  refresh();
+}
+
+void Engine::refresh() {
+  ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
+                                     state_.particles.id);
+  state_.contacts.builds = 0;  // force a neighbour rebuild (bond exclusions may have changed)
+  compute_forces(0.0);
+}
+
+void Engine::set_use_contact_radius(bool on) { state_.use_contact_radius = on; }
+
+// The whole time step, stage by stage (ARCHITECTURE.md, "One time step").
+void Engine::step() {
+  const Model& m = model_;
+  State& s = state_;
+  double t0 = timing_ ? omp_get_wtime() : 0.0;
+  // 1. integrate: first half-kick and drift, x(t+dt), v(t+dt/2)
+  const DriftReport drift = integrate_first_half(m, s);
+  if (drift.max_frac > m.max_step_displacement_frac) {
+    const auto a = drift.particle;
+    throw NumericalError(fmt::format(
+        "step {}: particle {} moved {:.3g} of its radius in one step (limit {:.3g}); likely cause: "
+        "time step too large for the stiffness, or overlapping input",
+        s.step + 1, s.particles.id[a], drift.max_frac, m.max_step_displacement_frac));
+  }
+  // 2. bodies: prescribed motion of supports
+  move_bodies(m, s);
+  if (timing_) times_.integrate += omp_get_wtime() - t0;
+  // 3-7. neighbours, contacts, bonds, gather, supports, damping
+  compute_forces(m.dt_s);
+  // 8. integrate: second half-kick, v(t+dt)
+  if (timing_) t0 = omp_get_wtime();
+  integrate_second_half(m, s);
+  s.step += 1;
+  s.time_s += m.dt_s;
+  // 9. guard: NaN/Inf stops the run naming particle, step and quantity
+  check_finite();
+  if (timing_) times_.integrate += omp_get_wtime() - t0;
+}
+
+void Engine::compute_forces(double dt_hist) {
+  const Model& m = model_;
+  State& s = state_;
+  auto lap = [this, t = timing_ ? omp_get_wtime() : 0.0](double StageTimes::*field) mutable {
+    if (!timing_) return;
+    const double now = omp_get_wtime();
+    times_.*field += now - t;
+    t = now;
+  };
+  // 3. neighbours: rebuild only when the largest displacement exceeds skin/2
+  if (verlet_needs_rebuild(s.particles, s.contacts, m.neighbor_skin_m, s.use_contact_radius)) {
+    verlet_rebuild(s.particles, ws_.bond_partners, m.neighbor_skin_m, s.use_contact_radius,
+                   s.contacts);
+  }
+  if (ws_.contact_builds_seen != s.contacts.builds) {
+    ws_.contact_partners =
+        build_partners(s.particles.size(), s.contacts.i, s.contacts.j, s.particles.id);
+    ws_.contact_builds_seen = s.contacts.builds;
+  }
+  lap(&StageTimes::neighbors);
+  // 4. contacts: Hertz–Mindlin per candidate pair into per-pair-end slots
+  const double diss_contacts = contact_forces(m, s, ws_, dt_hist);
+  lap(&StageTimes::contacts);
+  // 5. bonds: parallel bond per bond into per-pair-end slots
+  bond_forces(m, s, ws_, dt_hist);
+  lap(&StageTimes::bonds);
+  // 6. gather: per-particle sums ordered by partner id (deterministic)
+  gather_pair_loads(s.particles, ws_);
+  lap(&StageTimes::gather);
+  // 7. supports: particle–body contacts add forces; body reactions recorded
+  const BodyStepEnergy be = body_contacts(m, s);
+  // 7b. optional viscous damping and prescribed-particle reactions
+  const DampingEnergy de = apply_damping_and_constraints(m, s);
+  lap(&StageTimes::supports);
+  if (dt_hist > 0) {
+    s.energy.dissipated += diss_contacts + be.dissipated + de.dissipated;
+    s.energy.body_work += be.work + de.constraint_work;
+  }
+}
+
+void Engine::run(std::int64_t n, const std::function<void(const State&)>& after_step) {
+  for (std::int64_t k = 0; k < n; ++k) {
+    step();
+    if (after_step) after_step(state_);
+  }
+}
+
+void Engine::check_finite() const {
+  const Particles& p = state_.particles;
+  const std::size_t n = p.size();
+  double acc = 0;
+#pragma omp parallel for schedule(static) reduction(+ : acc)
+  for (std::size_t a = 0; a < n; ++a)
+    acc += p.x[a] + p.y[a] + p.z[a] + p.vx[a] + p.vy[a] + p.vz[a] + p.wx[a] + p.wy[a] + p.wz[a] +
+           p.fx[a] + p.fy[a] + p.fz[a] + p.tx[a] + p.ty[a] + p.tz[a];
+  if (std::isfinite(acc) || n == 0) return;
+  // Rare path: find the first offending particle and quantity in storage order.
+  struct Q {
+    const char* name;
+    const avec<double>* v;
+  };
+  const Q qs[] = {{"force x", &p.fx},           {"force y", &p.fy},
+                  {"force z", &p.fz},           {"torque x", &p.tx},
+                  {"torque y", &p.ty},          {"torque z", &p.tz},
+                  {"position x", &p.x},         {"position y", &p.y},
+                  {"position z", &p.z},         {"velocity x", &p.vx},
+                  {"velocity y", &p.vy},        {"velocity z", &p.vz},
+                  {"angular velocity x", &p.wx}, {"angular velocity y", &p.wy},
+                  {"angular velocity z", &p.wz}};
+  for (std::size_t a = 0; a < n; ++a)
+    for (const Q& q : qs)
+      if (!std::isfinite((*q.v)[a]))
+        throw NumericalError(fmt::format(
+            "step {}: {} of particle {} is {} (likely cause: time step too large for the "
+            "stiffness, or overlapping input)",
+            state_.step, q.name, p.id[a], (*q.v)[a]));
+  // Finite values can still overflow when summed; nothing is wrong then.
+}
+
+}  // namespace flexdem

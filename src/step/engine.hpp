@@ -1,0 +1,55 @@
+#pragma once
+// The engine: owns the scratch workspace and runs steps on a (Model, State) pair.
+#include <cstdint>
+#include <functional>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "step/workspace.hpp"
+
+namespace flexdem {
+
+/// Wall time spent per stage [s], accumulated while timing is enabled (benchmarks).
+struct StageTimes {
+  double integrate = 0, neighbors = 0, contacts = 0, bonds = 0, gather = 0, supports = 0;
+  double total() const { return integrate + neighbors + contacts + bonds + gather + supports; }
+};
+
+class Engine {
+ public:
+  /// Prepares the workspace and evaluates the forces of the initial state (no history advance),
+  /// so the first half-kick of velocity Verlet uses F(t0).
+  Engine(const Model& model, State& state);
+
+  /// One time step; the list of stages is in engine.cpp, Engine::step.
+  void step();
+  /// Runs n steps, calling `after_step` (if set) after each.
+  void run(std::int64_t n, const std::function<void(const State&)>& after_step = {});
+
+  /// Switches every particle between contact radius (true) and physical radius (false); the
+  /// neighbour list is rebuilt at the next force evaluation (spec §4.5).
+  void set_use_contact_radius(bool on);
+  /// Call after bonds were added or removed, or particles added: rebuilds derived topology and
+  /// re-evaluates forces without advancing history.
+  void refresh();
+
+  const Model& model() const { return model_; }
+  State& state() { return state_; }
+  const State& state() const { return state_; }
+  const Workspace& workspace() const { return ws_; }
+  /// Stage timing (off by default; costs a clock read per stage when on).
+  void enable_timing(bool on) { timing_ = on; }
+  const StageTimes& stage_times() const { return times_; }
+
+ private:
+  void compute_forces(double dt_hist);
+  void check_finite() const;
+
+  const Model& model_;
+  State& state_;
+  Workspace ws_;
+  bool timing_ = false;
+  StageTimes times_;
+};
+
+}  // namespace flexdem

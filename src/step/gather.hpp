@@ -1,0 +1,20 @@
+#pragma once
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "step/workspace.hpp"
+
+namespace flexdem {
+
+/// Sets each particle's force and torque to the sum of its bond loads, then its contact loads,
+/// each in order of partner id. Bit-identical for any thread count and any rebuild history.
+void gather_pair_loads(Particles& p, const Workspace& w);
+
+struct DampingEnergy {
+  double dissipated = 0;       // viscous damping, this step [J]
+  double constraint_work = 0;  // work done on prescribed particles by their constraint [J]
+};
+/// Mass-proportional viscous damping F -= gamma m v, T -= gamma I w (off when gamma = 0), and the
+/// work of the constraint that holds prescribed particles at their velocity.
+DampingEnergy apply_damping_and_constraints(const Model& m, State& s);
+
+}  // namespace flexdem

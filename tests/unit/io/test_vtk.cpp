@@ -1,0 +1,212 @@
+#include "io/vtk.hpp"
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#ifndef FLEXDEM_SOURCE_DIR
+#error "FLEXDEM_SOURCE_DIR must name the source tree (for tests/unit/io/read_vtk.py)"
+#endif
+
+namespace flexdem::io {
+namespace {
+
+namespace fs = std::filesystem;
+
+class VtkTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = fs::temp_directory_path() /
+           (std::string("flexdem_vtk_") + info->name() + "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir_);  // keep the files of a failure for inspection
+  }
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+// Five particles with distinct, non-round values so a permuted or truncated array shows.
+Particles sample_particles(double shift) {
+  Particles p;
+  const std::int64_t ids[] = {7, std::numeric_limits<std::int64_t>::max(), -3, 1, 1000};
+  for (int k = 0; k < 5; ++k) {
+    const double s = k + shift;
+    const std::size_t i = p.add(ids[k], {0.1 * s, -0.2 * s + 1e-17, 1.0 / (s + 3)}, 1e-3 * (s + 1),
+                                1.1e-3 * (s + 1), 2500);
+    p.set_vel(i, {s, -s, 1e-300});
+    p.set_omega(i, {0.5 * s, 0.25, -0.125});
+    p.fx[i] = 3.0 / (s + 7), p.fy[i] = -1.0, p.fz[i] = s * s;
+  }
+  return p;
+}
+
+Bonds sample_bonds(const Particles& p) {
+  Bonds b;
+  const std::uint32_t pairs[][2] = {{0, 1}, {1, 2}, {2, 3}, {0, 4}};
+  for (const auto& ij : pairs)
+    b.add(p.id[ij[0]], p.id[ij[1]], ij[0], ij[1], 1e9, 4e8, 4e-4 + ij[0] * 1e-5, 1e3, 1, 0, 0);
+  b.tension = {1.25, -3.5, 0.0, 1e-12};
+  b.fsx = {1, 2, 3, 4};
+  b.fsy = {-1, -2, -3, -4};
+  b.fsz = {0.5, 0.25, 0.125, 1.0 / 3};
+  b.intact = {1, 0, 1, 1};
+  b.sort_by_ids();
+  return b;
+}
+
+// JSON of exact values: fmt's "{}" prints the shortest round-trip decimal, which Python's json
+// parses back to the same double.
+template <class A>
+std::string json_list(const A& values) {
+  std::string out = "[";
+  for (std::size_t k = 0; k < values.size(); ++k)
+    out += fmt::format("{}{}", k ? ", " : "", +values[k]);
+  return out + "]";
+}
+
+template <class A>
+std::string json_vec3(const A& a, const A& b, const A& c) {
+  std::vector<double> v;
+  for (std::size_t k = 0; k < a.size(); ++k) v.insert(v.end(), {a[k], b[k], c[k]});
+  return json_list(v);
+}
+
+std::string json_field(const Field& f) {
+  return fmt::format("\"{}\": {{\"components\": {}, \"values\": {}}}", f.name, f.components,
+                     json_list(f.values));
+}
+
+TEST_F(VtkTest, particles_bonds_and_pvd_read_back_in_vtk_with_exact_values) {
+  const Particles p0 = sample_particles(0.0), p1 = sample_particles(0.5);
+  const Bonds b = sample_bonds(p0);
+  Field stress{"stress", 6, {}};
+  for (int k = 0; k < 30; ++k) stress.values.push_back(k * 1e5 - 0.1);
+  Field damage{"damage", 1, {0.0, 0.5, 1.0, 0.25}};
+
+  write_particles_vtp(path("particles_0.vtp"), p0, {stress});
+  write_particles_vtp(path("particles_1.vtp"), p1, {stress});
+  write_bonds_vtp(path("bonds_0.vtp"), p0, b, {damage});
+  write_particles_vtp(path("empty_particles.vtp"), Particles{});
+  write_bonds_vtp(path("empty_bonds.vtp"), Particles{}, Bonds{});
+  const std::vector<PvdEntry> series = {{0.0, "particles_0.vtp"}, {1.5e-3, "particles_1.vtp"}};
+  write_pvd(path("particles.pvd"), series);
+
+  std::vector<std::int64_t> lines;
+  for (std::size_t k = 0; k < b.size(); ++k) lines.insert(lines.end(), {b.i[k], b.j[k]});
+  std::vector<double> normal_force;
+  for (double t : b.tension) normal_force.push_back(-t);
+  std::vector<double> times;
+  std::string files;
+  for (const auto& e : series) {
+    times.push_back(e.time_s);
+    files += fmt::format("{}\"{}\"", files.empty() ? "" : ", ", e.file);
+  }
+
+  std::ofstream json(path("expected.json"));
+  json << "{\n"
+       << "\"particles\": {\"file\": \"particles_0.vtp\", \"n\": " << p0.size()
+       << ", \"points\": " << json_vec3(p0.x, p0.y, p0.z) << ",\n  \"point_data\": {"
+       << "\"id\": {\"components\": 1, \"values\": " << json_list(p0.id) << "},\n"
+       << "  \"radius\": {\"components\": 1, \"values\": " << json_list(p0.radius) << "},\n"
+       << "  \"velocity\": {\"components\": 3, \"values\": " << json_vec3(p0.vx, p0.vy, p0.vz)
+       << "},\n  \"angular_velocity\": {\"components\": 3, \"values\": "
+       << json_vec3(p0.wx, p0.wy, p0.wz) << "},\n"
+       << "  \"force\": {\"components\": 3, \"values\": " << json_vec3(p0.fx, p0.fy, p0.fz)
+       << "},\n  " << json_field(stress) << "}},\n"
+       << "\"bonds\": {\"file\": \"bonds_0.vtp\", \"n_points\": " << p0.size()
+       << ", \"n\": " << b.size() << ", \"lines\": " << json_list(lines) << ",\n  \"cell_data\": {"
+       << "\"id_i\": {\"components\": 1, \"values\": " << json_list(b.id_i) << "},\n"
+       << "  \"id_j\": {\"components\": 1, \"values\": " << json_list(b.id_j) << "},\n"
+       << "  \"tension\": {\"components\": 1, \"values\": " << json_list(b.tension) << "},\n"
+       << "  \"normal_force_N\": {\"components\": 1, \"values\": " << json_list(normal_force)
+       << "},\n  \"shear_force\": {\"components\": 3, \"values\": "
+       << json_vec3(b.fsx, b.fsy, b.fsz) << "},\n"
+       << "  \"bond_radius\": {\"components\": 1, \"values\": " << json_list(b.rb) << "},\n"
+       << "  \"intact\": {\"components\": 1, \"values\": " << json_list(b.intact) << "},\n  "
+       << json_field(damage) << "}},\n"
+       << "\"empty\": [\"empty_particles.vtp\", \"empty_bonds.vtp\"],\n"
+       << "\"pvd\": {\"file\": \"particles.pvd\", \"times\": " << json_list(times)
+       << ", \"files\": [" << files << "]}\n"
+       << "}\n";
+  json.close();
+  ASSERT_TRUE(json);
+
+  const std::string cmd = fmt::format("/usr/bin/python3 '{}/tests/unit/io/read_vtk.py' '{}'",
+                                      FLEXDEM_SOURCE_DIR, dir_.string());
+  const int status = std::system(cmd.c_str());
+  ASSERT_NE(status, -1) << "could not run: " << cmd;
+  ASSERT_TRUE(WIFEXITED(status)) << cmd;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << cmd << " (files kept in " << dir_ << ")";
+}
+
+TEST_F(VtkTest, files_use_inline_base64_with_uint64_headers) {
+  write_particles_vtp(path("p.vtp"), sample_particles(0));
+  std::ifstream in(path("p.vtp"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string xml = ss.str();
+  EXPECT_NE(xml.find("type=\"PolyData\""), std::string::npos);
+  EXPECT_NE(xml.find("header_type=\"UInt64\""), std::string::npos);
+  EXPECT_NE(xml.find("format=\"binary\""), std::string::npos);
+  EXPECT_EQ(xml.find("format=\"ascii\""), std::string::npos);
+  EXPECT_NE(xml.find("type=\"Int64\" Name=\"id\""), std::string::npos);
+}
+
+TEST_F(VtkTest, writes_leave_no_temporary_files) {
+  const Particles p = sample_particles(0);
+  write_particles_vtp(path("p.vtp"), p);
+  write_particles_vtp(path("p.vtp"), p);  // overwrite in place
+  write_bonds_vtp(path("b.vtp"), p, sample_bonds(p));
+  write_pvd(path("s.pvd"), {{0.0, "p.vtp"}});
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"b.vtp", "p.vtp", "s.pvd"}));
+}
+
+TEST_F(VtkTest, unwritable_path_error_names_path_and_reason) {
+  const std::string target = path("missing_dir/p.vtp");
+  for (int which = 0; which < 3; ++which) {
+    try {
+      const Particles p = sample_particles(0);
+      if (which == 0) write_particles_vtp(target, p);
+      if (which == 1) write_bonds_vtp(target, p, sample_bonds(p));
+      if (which == 2) write_pvd(target, {});
+      ADD_FAILURE() << "expected an exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(target), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("No such file or directory"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST_F(VtkTest, malformed_extra_fields_are_rejected) {
+  const Particles p = sample_particles(0);
+  const Bonds b = sample_bonds(p);
+  EXPECT_THROW(write_particles_vtp(path("p.vtp"), p, {{"stress", 6, std::vector<double>(29)}}),
+               std::invalid_argument);
+  EXPECT_THROW(write_particles_vtp(path("p.vtp"), p, {{"radius", 1, std::vector<double>(5)}}),
+               std::invalid_argument);
+  EXPECT_THROW(write_particles_vtp(path("p.vtp"), p, {{"zero", 0, {}}}), std::invalid_argument);
+  EXPECT_THROW(write_bonds_vtp(path("b.vtp"), p, b, {{"damage", 1, std::vector<double>(5)}}),
+               std::invalid_argument);
+  EXPECT_FALSE(fs::exists(path("p.vtp")));
+  EXPECT_FALSE(fs::exists(path("b.vtp")));
+}
+
+}  // namespace
+}  // namespace flexdem::io
