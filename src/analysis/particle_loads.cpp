@@ -1,0 +1,37 @@
+#include "analysis/particle_loads.hpp"
+
+#include <cmath>
+
+namespace flexdem {
+
+std::vector<double> compressive_force(const Model& m, const State& s) {
+  const Particles& p = s.particles;
+  std::vector<double> out(p.size(), 0.0);
+  auto dist = [&](std::uint32_t i, std::uint32_t j) {
+    return std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
+                     std::pow(p.z[j] - p.z[i], 2));
+  };
+  const Bonds& b = s.bonds;
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    if (!b.intact[k]) continue;
+    const std::uint32_t i = b.i[k], j = b.j[k];
+    double fn = -b.tension[k];
+    const double ov = p.radius[i] + p.radius[j] - dist(i, j);
+    if (m.bond_hertz && ov > 0) fn += b.hertz_k[k] * ov * std::sqrt(ov);
+    out[i] += fn, out[j] += fn;
+  }
+  const Contacts& c = s.contacts;
+  const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const std::uint32_t i = c.i[k], j = c.j[k];
+    const double ov = r[i] + r[j] - dist(i, j);
+    if (ov <= 0) continue;
+    const double Rs = r[i] * r[j] / (r[i] + r[j]);
+    const double fn = 4.0 / 3.0 * m.pp(p.material[i], p.material[j]).E_star_Pa * std::sqrt(Rs) *
+                      ov * std::sqrt(ov);
+    out[i] += fn, out[j] += fn;
+  }
+  return out;
+}
+
+}  // namespace flexdem

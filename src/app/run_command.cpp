@@ -1,0 +1,215 @@
+#include "app/run_command.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "analysis/energy.hpp"
+#include "analysis/particle_loads.hpp"
+#include "app/output_dir.hpp"
+#include "core/errors.hpp"
+#include "core/version.hpp"
+#include "integrate/time_step.hpp"
+#include "io/config.hpp"
+#include "io/csv_series.hpp"
+#include "io/state_file.hpp"
+#include "io/vtk.hpp"
+#include "scene/scene.hpp"
+#include "step/engine.hpp"
+
+namespace flexdem::app {
+
+namespace {
+
+std::vector<std::string> series_columns(const Model& m) {
+  std::vector<std::string> c = {"step", "time_s"};
+  for (const auto& b : m.bodies)
+    for (const char* q : {"x_m", "y_m", "z_m", "fx_N", "fy_N", "fz_N", "tx_Nm", "ty_Nm", "tz_Nm"})
+      c.push_back(b.name + "_" + q);
+  for (const char* q : {"kinetic_J", "bond_elastic_J", "contact_elastic_J", "dissipated_J",
+                        "body_work_J", "energy_balance_J"})
+    c.push_back(q);
+  return c;
+}
+
+std::vector<double> series_row(const State& s) {
+  std::vector<double> v = {static_cast<double>(s.step), s.time_s};
+  for (const auto& b : s.bodies)
+    for (double q : {b.position.x, b.position.y, b.position.z, b.force.x, b.force.y, b.force.z,
+                     b.torque.x, b.torque.y, b.torque.z})
+      v.push_back(q);
+  const Energy& e = s.energy;
+  const double kin = e.kinetic_translational + e.kinetic_rotational;
+  v.push_back(kin);
+  v.push_back(e.bond_elastic);
+  v.push_back(e.contact_elastic);
+  v.push_back(e.dissipated);
+  v.push_back(e.body_work);
+  // Stored + dissipated - work done on the system: zero up to the integration error.
+  v.push_back(e.total() + e.dissipated - e.body_work);
+  return v;
+}
+
+struct Snapshots {
+  std::string dir;
+  std::vector<io::PvdEntry> particles, bonds;
+  void write(const Model& m, const State& s) {
+    const std::string stem = fmt::format("{:09d}", s.step);
+    const std::string pf = "particles_" + stem + ".vtp", bf = "bonds_" + stem + ".vtp";
+    const std::vector<double> fc = compressive_force(m, s);
+    io::write_particles_vtp(dir + "/" + pf, s.particles, {{"compressive_force_N", 1, fc}});
+    io::write_bonds_vtp(dir + "/" + bf, s.particles, s.bonds);
+    particles.push_back({s.time_s, pf});
+    bonds.push_back({s.time_s, bf});
+    io::write_pvd(dir + "/particles.pvd", particles);
+    io::write_pvd(dir + "/bonds.pvd", bonds);
+  }
+};
+
+/// Least-squares slope of y against x.
+double slope(const std::vector<double>& x, const std::vector<double>& y) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t k = 0; k < x.size(); ++k)
+    sx += x[k], sy += y[k], sxx += x[k] * x[k], sxy += x[k] * y[k];
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
+}  // namespace
+
+int run_command(const RunOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  // 1. Everything the input can get wrong is checked before any output exists.
+  const cfg::Schema schema = scene_schema();
+  const cfg::Config c =
+      opt.config_path.empty()
+          ? cfg::Config::from_string(opt.config_text, opt.config_name, schema, opt.overrides)
+          : cfg::Config::from_file(opt.config_path, schema, opt.overrides);
+  Scene sc = build_scene(c);
+  Model& m = sc.model;
+  State& s = sc.state;
+  if (sc.run.threads > 0) omp_set_num_threads(sc.run.threads);
+  const int threads = omp_get_max_threads();
+
+  Engine engine(m, s);
+  if (sc.run.dt_auto) {
+    const TimeStepEstimate est = estimate_time_step(m, s, sc.run.dt_safety, sc.run.overlap_ref);
+    if (!std::isfinite(est.dt_s))
+      throw InputError(fmt::format("{}: run.dt = \"auto\" found nothing to bound the time step "
+                                   "(no bonds, contacts or bodies); give run.dt explicitly",
+                                   c.source_name()));
+    m.dt_s = est.dt_s;
+    fmt::print("time step: auto, dt = {:.4g} s = {} x {:.4g} s critical (limited by {}; bonds: "
+               "translation {:.3g} s, rotation {:.3g} s; contacts {:.3g} s; supports {:.3g} s)\n",
+               m.dt_s, sc.run.dt_safety, est.critical_s, est.limiting, est.bond_translational_s,
+               est.bond_rotational_s, est.contact_s, est.body_s);
+  } else {
+    fmt::print("time step: dt = {:.4g} s (fixed)\n", m.dt_s);
+  }
+  std::int64_t steps = sc.run.steps;
+  if (steps < 0) steps = static_cast<std::int64_t>(std::ceil(c.real("run.duration") / m.dt_s));
+
+  prepare_output_dir(opt.out_dir, opt.force);
+  const std::string dir = opt.out_dir;
+  write_text_atomic(dir + "/config.resolved.toml",
+                    c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
+                                     "command: " + opt.command_line,
+                                     fmt::format("threads: {}", threads),
+                                     fmt::format("dt_s resolved: {:.17g}", m.dt_s)}));
+  fmt::print("flexdem {} (commit {}): {}; {} steps of {:.4g} s on {} thread(s)\n", version(),
+             git_commit(), sc.description, steps, m.dt_s, threads);
+
+  io::CsvSeries series(dir + "/series.csv", series_columns(m));
+  Snapshots snaps{dir, {}, {}};
+  update_energy(m, s);
+  series.row(series_row(s));
+  snaps.write(m, s);
+
+  std::vector<double> demo_dz, demo_fz;  // upper support displacement and force (demo report)
+  const double z0_upper = s.bodies.empty() ? 0.0 : s.bodies.back().position.z;
+  const std::int64_t report_every = std::max<std::int64_t>(1, steps / 10);
+  for (std::int64_t k = 1; k <= steps; ++k) {
+    if (s.use_contact_radius && s.time_s >= sc.run.radius_switch_time_s)
+      engine.set_use_contact_radius(false);
+    engine.step();
+    if (s.step % sc.run.series_every == 0 || k == steps) {
+      update_energy(m, s);
+      series.row(series_row(s));
+      if (opt.demo_report && !s.bodies.empty()) {
+        demo_dz.push_back(z0_upper - s.bodies.back().position.z);
+        demo_fz.push_back(s.bodies.back().force.z);
+      }
+    }
+    if (sc.run.vtk_every > 0 && s.step % sc.run.vtk_every == 0 && k != steps) snaps.write(m, s);
+    if (k % report_every == 0)
+      fmt::print("  step {:>9d}  t = {:.4g} s  ({:.0f}%)\n", s.step, s.time_s,
+                 100.0 * static_cast<double>(k) / static_cast<double>(steps));
+  }
+  series.close();
+  snaps.write(m, s);
+
+  io::StateFile f;
+  f.particles = s.particles;
+  f.bonds = s.bonds;
+  f.time_s = s.time_s;
+  f.step = s.step;
+  f.use_contact_radius = s.use_contact_radius;
+  f.meta["flexdem_version"] = version();
+  f.meta["git_commit"] = git_commit();
+  io::write_state(dir + "/final.state", f);
+
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const std::string hash = hash_hex(state_hash(s));
+  std::string summary = fmt::format(
+      "{{\n  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n  \"n_particles\": {},\n"
+      "  \"n_bonds\": {},\n  \"steps\": {},\n  \"dt_s\": {:.17g},\n  \"time_s\": {:.17g},\n"
+      "  \"threads\": {},\n  \"state_hash\": \"{}\",\n  \"energy_J\": {{\"kinetic\": {:.17g}, "
+      "\"bond_elastic\": {:.17g}, \"contact_elastic\": {:.17g}, \"dissipated\": {:.17g}, "
+      "\"body_work\": {:.17g}}},\n  \"wall_time_s\": {:.3f}\n}}\n",
+      version(), git_commit(), s.particles.size(), s.bonds.size(), s.step, m.dt_s, s.time_s,
+      threads, hash, s.energy.kinetic_translational + s.energy.kinetic_rotational,
+      s.energy.bond_elastic, s.energy.contact_elastic, s.energy.dissipated, s.energy.body_work,
+      wall);
+  write_text_atomic(dir + "/summary.json", summary);
+  fmt::print("done: {} steps in {:.2f} s wall ({:.3g} steps/s); state hash {}\n", s.step, wall,
+             static_cast<double>(steps) / wall, hash);
+
+  if (opt.demo_report && demo_dz.size() > 4) {
+    // Fit over the second half of the loading (after the start-up transient).
+    const std::size_t h = demo_dz.size() / 2;
+    const std::vector<double> dz(demo_dz.begin() + static_cast<std::ptrdiff_t>(h), demo_dz.end());
+    const std::vector<double> fz(demo_fz.begin() + static_cast<std::ptrdiff_t>(h), demo_fz.end());
+    const double k = slope(dz, fz);
+    const double span = s.bodies[1].position.x - s.bodies[0].position.x;
+    const auto n = c.int3("lattice.n");
+    const double l = c.real("lattice.spacing");
+    const double w = static_cast<double>(n[1]) * l, hh = static_cast<double>(n[2]) * l;
+    const double I = w * hh * hh * hh / 12.0;
+    const double rb = c.real("bond.radius"), A = std::numbers::pi * rb * rb;
+    const double E_lat = c.real("bond.kn") * A / l;
+    const double G_lat = c.real("bond.kn") / c.real("bond.kn_kt_ratio") * A / (2 * l);
+    const double k_pred =
+        1.0 / (span * span * span / (48 * E_lat * I) + span / (4 * (5.0 / 6.0) * G_lat * w * hh));
+    fmt::print("\ndemo: 3-point bending of a bonded simple-cubic beam (span {:.3g} mm, w = h = {:.3g} um)\n",
+               span * 1e3, w * 1e6);
+    fmt::print("  measured stiffness dF/dz = {:.4g} N/m over the second half of the loading\n", k);
+    fmt::print("  Euler-Bernoulli modulus from it: E = L^3 k / (48 I) = {:.4g} GPa\n",
+               span * span * span * k / (48 * I) * 1e-9);
+    fmt::print("  lattice theory (spec §6): E = kn A / l = {:.4g} GPa; with the Timoshenko shear\n"
+               "  term the predicted stiffness is {:.4g} N/m ({:+.1f}% from the measurement; the\n"
+               "  demo loads fast and briefly, so it is only roughly quasi-static)\n",
+               E_lat * 1e-9, k_pred, 100.0 * (k / k_pred - 1.0));
+  }
+  fmt::print("outputs in {}/: series.csv, particles.pvd, bonds.pvd, final.state, summary.json, "
+             "config.resolved.toml\n",
+             dir);
+  return 0;
+}
+
+}  // namespace flexdem::app

@@ -1,0 +1,294 @@
+#include "scene/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "io/state_file.hpp"
+#include "scene/bonding.hpp"
+#include "scene/lattice.hpp"
+
+namespace flexdem {
+
+using cfg::Dim;
+
+cfg::Schema scene_schema() {
+  cfg::Schema s;
+  s.integer("seed").def(1).ge(0).doc("Random seed (lattice jitter and radius spread). The same "
+                                     "config, seed and thread count give bit-identical results.");
+  s.integer("threads").def(0).ge(0).doc("OpenMP threads; 0 uses OMP_NUM_THREADS or all cores.");
+
+  s.table("material", "Particle and support material (spec §1). Default: alpha-alumina.");
+  s.real("material.density", Dim::density).def(3980.0).gt(0).doc("Density rho.");
+  s.real("material.shear_modulus", Dim::pressure).def(169e9).gt(0).doc("Shear modulus G.");
+  s.real("material.poisson", Dim::none).def(0.23).ge(0).lt(0.5).doc("Poisson ratio nu.");
+
+  s.table("contact", "Hertz–Mindlin contacts between unbonded particles (spec §2).");
+  s.real("contact.restitution", Dim::none).def(0.9).gt(0).le(1)
+      .doc("Coefficient of restitution e; 1 means no damping.");
+  s.real("contact.friction", Dim::none).def(0.5).ge(0).doc("Coulomb friction coefficient mu.");
+
+  s.table("bond", "Potyondy–Cundall parallel bonds (spec §3).");
+  s.real("bond.kn", Dim::stiffness_per_area).def(1e15).gt(0)
+      .doc("Normal stiffness per unit area kn.");
+  s.real("bond.kn_kt_ratio", Dim::none).def(1.16).gt(0)
+      .doc("kn/kt; the reference study's table value is 1.16 (spec §3).");
+  s.real("bond.radius", Dim::length).def(11e-6).gt(0).doc("Bond radius rb.");
+  s.string("bond.create").def("contact_radius").choices({"contact_radius", "gap", "none"})
+      .doc("Which pairs are bonded at the start: contact radii overlapping (spec §3), physical "
+           "surface gap <= bond.max_gap, or none.");
+  s.real("bond.max_gap", Dim::length).def(0.0).ge(0).doc("Largest surface gap bonded by the "
+                                                         "\"gap\" rule.");
+  s.boolean("bond.hertz").def(true).doc("Elastic Hertz normal force between bonded particles "
+                                        "while their physical radii overlap (spec §2).");
+
+  s.table("particles", "Where the particles come from.");
+  s.string("particles.source").def("lattice").choices({"lattice", "file"})
+      .doc("\"lattice\": built from [lattice]; \"file\": a flexdem state file.");
+  s.string("particles.file").def("").doc("State file to read with source = \"file\" (relative "
+                                         "paths are relative to the config file).");
+  s.real("particles.shell", Dim::length).def(0.0).ge(0)
+      .doc("Contact shell thickness s: contact radius = radius + s (spec §1). Lattice only.");
+
+  s.table("lattice", "A regular packing (tests, demos, benchmarks).");
+  s.string("lattice.type").def("simple_cubic").choices({"simple_cubic", "bcc", "fcc"})
+      .doc("Lattice type.");
+  s.int3("lattice.n").def({40, 6, 6}).doc("Number of cells along x, y, z (simple cubic: spheres).");
+  s.real("lattice.spacing", Dim::length).def(32e-6).gt(0).doc("Cubic cell edge (simple cubic: "
+                                                              "centre distance).");
+  s.real("lattice.radius", Dim::length).def(15e-6).gt(0).doc("Particle radius.");
+  s.real("lattice.radius_spread", Dim::none).def(0.0).ge(0).lt(0.3)
+      .doc("Relative standard deviation of the radii (normal, cut at 3 sd).");
+  s.real("lattice.jitter", Dim::none).def(0.0).ge(0).lt(0.5)
+      .doc("Uniform random displacement per axis, as a fraction of the spacing.");
+  s.vec3("lattice.center", Dim::length).def({0, 0, 0}).doc("Centre of the lattice.");
+
+  s.table("body[]", "Rigid bodies (supports, walls): analytic cylinders with their axis along y, "
+                    "and planes. Each moves at a prescribed velocity; its force and torque are "
+                    "recorded every step.");
+  s.string("body[].name").required().doc("Name used in outputs (series.csv columns).");
+  s.string("body[].kind").def("cylinder").choices({"cylinder", "plane"}).doc("Shape.");
+  s.vec3("body[].position", Dim::length).required()
+      .doc("Cylinder: centre of its axis; plane: a point on it.");
+  s.vec3("body[].velocity", Dim::velocity).def({0, 0, 0}).doc("Prescribed velocity.");
+  s.real("body[].radius", Dim::length).def(100e-6).gt(0).doc("Cylinder radius.");
+  s.real("body[].length", Dim::length).def(1e-3).gt(0).doc("Cylinder length along y.");
+  s.vec3("body[].normal", Dim::none).def({0, 0, 1})
+      .doc("Plane normal, pointing to the side where particles are (normalised on input).");
+  s.real("body[].restitution", Dim::none).def(0.9).gt(0).le(1)
+      .doc("Restitution of particle–body contacts.");
+  s.real("body[].friction", Dim::none).def(0.0).ge(0).le(0)
+      .doc("Friction against particles. Supports are frictionless (ideal rollers, spec §2); "
+           "friction at supports is not implemented yet, so only 0 is accepted.");
+
+  s.table("run", "Time stepping.");
+  s.real_or_auto("run.dt", Dim::time).def("auto").gt(0)
+      .doc("Time step, or \"auto\": safety x the stability bound of bonds and contacts "
+           "(spec §5; ARCHITECTURE.md explains the bound).");
+  s.real("run.dt_safety", Dim::none).def(0.3).gt(0).le(1)
+      .doc("Safety factor applied to the stability bound with dt = \"auto\".");
+  s.real("run.overlap_ref", Dim::none).def(0.01).gt(0).lt(1)
+      .doc("Hertz stiffness for dt = \"auto\" is taken at this overlap (fraction of the smaller "
+           "radius) or at the largest current overlap, whichever is larger.");
+  s.integer("run.steps").def(0).ge(0).doc("Steps to run (used when run.duration is 0).");
+  s.real("run.duration", Dim::time).def(0.0).ge(0)
+      .doc("Simulated time to run; when > 0 it sets the number of steps.");
+  s.real("run.radius_switch_time", Dim::time).def(0.0).ge(0)
+      .doc("Contacts use contact radii until this time, physical radii after (spec §4.5).");
+
+  s.table("neighbor", "Neighbour search.");
+  s.real_or_auto("neighbor.skin", Dim::length).def("auto").gt(0)
+      .doc("Verlet skin; the list is rebuilt when a particle moved more than skin/2. \"auto\": "
+           "0.2 x the median radius.");
+
+  s.table("damping", "Optional global damping (off by default).");
+  s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0)
+      .doc("Mass-proportional viscous damping rate gamma: F -= gamma m v, T -= gamma I w.");
+
+  s.table("output", "What is written to the output directory.");
+  s.integer("output.series_every").def(100).ge(1).doc("Steps between rows of series.csv.");
+  s.integer("output.vtk_every").def(0).ge(0)
+      .doc("Steps between VTK snapshots; 0 writes the first and last state only.");
+  return s;
+}
+
+namespace {
+
+Vec3 v3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+
+double median_radius(const Particles& p) {
+  std::vector<double> r(p.radius.begin(), p.radius.end());
+  if (r.empty()) return 0;
+  std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+  return r[r.size() / 2];
+}
+
+}  // namespace
+
+Scene build_scene(const cfg::Config& c) {
+  Scene sc;
+  Model& m = sc.model;
+  State& s = sc.state;
+  RunControl& run = sc.run;
+  const std::string& src = c.source_name();
+  run.seed = static_cast<std::uint64_t>(c.integer("seed"));
+  run.threads = static_cast<int>(c.integer("threads"));
+
+  Material mat;
+  mat.density_kg_m3 = c.real("material.density");
+  mat.shear_modulus_Pa = c.real("material.shear_modulus");
+  mat.poisson = c.real("material.poisson");
+  m.materials.push_back(mat);
+
+  for (std::size_t k = 0; k < c.count("body"); ++k) {
+    const std::string b = fmt::format("body[{}].", k);
+    BodyShape sh;
+    sh.name = c.string(b + "name");
+    sh.kind = c.string(b + "kind") == "plane" ? BodyKind::plane : BodyKind::cylinder;
+    sh.radius_m = c.real(b + "radius");
+    sh.length_m = c.real(b + "length");
+    Vec3 nrm = v3(c.vec3(b + "normal"));
+    const double len = norm(nrm);
+    if (sh.kind == BodyKind::plane && !(len > 0))
+      throw cfg::ConfigError(fmt::format("{}: key '{}normal' = [0, 0, 0] is not a direction",
+                                         src, b));
+    sh.normal = nrm / len;
+    sh.restitution = c.real(b + "restitution");
+    sh.friction = c.real(b + "friction");
+    for (const auto& other : m.bodies)
+      if (other.name == sh.name)
+        throw cfg::ConfigError(fmt::format("{}: key '{}name' = \"{}\" is used by two bodies", src,
+                                           b, sh.name));
+    m.bodies.push_back(sh);
+    BodyState bs;
+    bs.position = v3(c.vec3(b + "position"));
+    bs.velocity = v3(c.vec3(b + "velocity"));
+    s.bodies.push_back(bs);
+  }
+  m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
+
+  const std::string source = c.string("particles.source");
+  if (source == "lattice") {
+    LatticeSpec ls;
+    ls.type = c.string("lattice.type");
+    ls.n = c.int3("lattice.n");
+    for (int d = 0; d < 3; ++d)
+      if (ls.n[d] < 1)
+        throw cfg::ConfigError(fmt::format("{}: key 'lattice.n' = [{}, {}, {}] must have every "
+                                           "entry >= 1",
+                                           src, ls.n[0], ls.n[1], ls.n[2]));
+    ls.spacing_m = c.real("lattice.spacing");
+    ls.radius_m = c.real("lattice.radius");
+    ls.radius_spread = c.real("lattice.radius_spread");
+    ls.jitter = c.real("lattice.jitter");
+    ls.center = v3(c.vec3("lattice.center"));
+    ls.shell_m = c.real("particles.shell");
+    ls.density_kg_m3 = mat.density_kg_m3;
+    ls.seed = run.seed;
+    if (ls.shell_m >= ls.radius_m * (1 - 3 * ls.radius_spread))
+      throw cfg::ConfigError(fmt::format(
+          "{}: key 'particles.shell' = {:g} m must be smaller than the smallest radius ({:g} m)",
+          src, ls.shell_m, ls.radius_m * (1 - 3 * ls.radius_spread)));
+    add_lattice(ls, s.particles);
+  } else {
+    std::string path = c.string("particles.file");
+    if (path.empty())
+      throw cfg::ConfigError(fmt::format("{}: key 'particles.file' is required when "
+                                         "particles.source = \"file\"",
+                                         src));
+    const auto slash = src.find_last_of('/');
+    if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
+    io::StateFile f = io::read_state(path);
+    s.particles = std::move(f.particles);
+    s.bonds = std::move(f.bonds);
+    s.use_contact_radius = f.use_contact_radius;
+  }
+  if (s.particles.size() == 0)
+    throw cfg::ConfigError(fmt::format("{}: the scene has no particles", src));
+
+  const std::string rule = c.string("bond.create");
+  const double kn = c.real("bond.kn");
+  if (rule != "none" && !(source == "file" && s.bonds.size() > 0)) {
+    BondSpec bs;
+    bs.kn_N_m3 = kn;
+    bs.kt_N_m3 = kn / c.real("bond.kn_kt_ratio");
+    bs.radius_m = c.real("bond.radius");
+    bs.rule = rule;
+    bs.max_gap_m = c.real("bond.max_gap");
+    create_bonds(m, s, bs);
+  }
+  m.bond_hertz = c.boolean("bond.hertz");
+
+  run.radius_switch_time_s = c.real("run.radius_switch_time");
+  if (source == "lattice") s.use_contact_radius = run.radius_switch_time_s > 0;
+
+  m.neighbor_skin_m =
+      c.is_auto("neighbor.skin") ? 0.2 * median_radius(s.particles) : c.real("neighbor.skin");
+  m.viscous_damping_per_s = c.real("damping.viscous_rate");
+  run.dt_auto = c.is_auto("run.dt");
+  m.dt_s = run.dt_auto ? 0.0 : c.real("run.dt");
+  run.dt_safety = c.real("run.dt_safety");
+  run.overlap_ref = c.real("run.overlap_ref");
+  run.steps = c.integer("run.steps");
+  const double duration = c.real("run.duration");
+  if (duration > 0) run.steps = -1;  // resolved once dt is known (auto dt needs the engine)
+  sc.description = fmt::format("{} particles, {} bonds, {} bodies", s.particles.size(),
+                               s.bonds.size(), m.bodies.size());
+  run.series_every = c.integer("output.series_every");
+  run.vtk_every = c.integer("output.vtk_every");
+  return sc;
+}
+
+std::string demo_config_toml() {
+  return R"(# flexdem built-in demo: a bonded simple-cubic beam in 3-point bending.
+# 41 x 6 x 6 spheres of radius 15 um at 32 um spacing (2 um gaps: no Hertz contact engages), each
+# bonded to its six neighbours with kn = 1e15 N/m^3, kn/kt = 1.16, rb = 11 um. Lower supports
+# (cylinders, r = 100 um) at x = +-0.544 mm, under sphere columns, touching the beam; the upper
+# one at x = 0 starts touching and moves down at 20 mm/s.
+# For this lattice the modulus is E = kn A / l (spec §6); the demo compares its 3-point estimate.
+seed = 1
+
+[lattice]
+type = "simple_cubic"
+n = [41, 6, 6]
+spacing = "32 um"
+radius = "15 um"
+
+[bond]
+kn = 1e15
+kn_kt_ratio = 1.16
+radius = "11 um"
+create = "gap"
+max_gap = "3 um"
+
+[[body]]
+name = "lower_left"
+position = ["-0.544 mm", 0, "-195 um"]
+radius = "100 um"
+
+[[body]]
+name = "lower_right"
+position = ["0.544 mm", 0, "-195 um"]
+radius = "100 um"
+
+[[body]]
+name = "upper"
+position = [0, 0, "195 um"]
+radius = "100 um"
+velocity = [0, 0, "-20 mm/s"]
+
+[damping]
+viscous_rate = "2e5 1/s"
+
+[run]
+dt = "auto"
+duration = "60 us"
+
+[output]
+series_every = 200
+vtk_every = 5000
+)";
+}
+
+}  // namespace flexdem

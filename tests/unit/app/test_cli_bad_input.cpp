@@ -1,0 +1,139 @@
+// Bad input at the command line: each case fails before any work with a message naming the key,
+// the value and the unit, and leaves no output directory behind.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <sys/wait.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(FLEXDEM_BINARY) + " " + args + " 2>&1";
+  std::FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+class CliBadInput : public ::testing::Test {
+ protected:
+  fs::path dir;
+  void SetUp() override {
+    dir = fs::temp_directory_path() /
+          ("flexdem-cli-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  Result run_config(const std::string& toml, const std::string& extra = "") {
+    const fs::path cfgp = dir / "case.toml";
+    std::ofstream(cfgp) << toml;
+    return run("run " + cfgp.string() + " -o " + (dir / "out").string() + " " + extra);
+  }
+  bool output_exists() const { return fs::exists(dir / "out"); }
+};
+
+constexpr const char* kSmall = R"(
+[lattice]
+n = [3, 3, 3]
+[run]
+steps = 2
+)";
+
+TEST_F(CliBadInput, small_valid_config_runs_and_writes_every_output) {
+  const Result r = run_config(kSmall);
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"config.resolved.toml", "series.csv", "particles.pvd", "bonds.pvd",
+                        "final.state", "summary.json"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  std::ifstream in(dir / "out" / "config.resolved.toml");
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(text.find("flexdem 0."), std::string::npos);
+  EXPECT_NE(text.find("commit"), std::string::npos);
+}
+
+TEST_F(CliBadInput, unknown_key_is_named_with_a_suggestion) {
+  const Result r = run_config("[bond]\nkn_kt_ration = 1.16\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown key 'bond.kn_kt_ration'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("did you mean 'bond.kn_kt_ratio'"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(CliBadInput, negative_radius_names_key_value_and_unit) {
+  const Result r = run_config("[lattice]\nradius = \"-15 um\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'lattice.radius'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("-15 um"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("must be > 0 m"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(CliBadInput, restitution_above_one_is_out_of_range) {
+  const Result r = run_config("[contact]\nrestitution = 1.2\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'contact.restitution' = 1.2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("must be <= 1"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(CliBadInput, missing_required_key_is_named_with_its_unit) {
+  // A body needs a position (metres).
+  const Result r = run_config("[[body]]\nname = \"upper\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("required key 'body[0].position'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" m"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(CliBadInput, bad_override_names_the_set_option) {
+  const Result r = run_config(kSmall, "--set bond.kn=-5e14");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--set bond.kn=-5e14"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("N/m^3"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(CliBadInput, wrong_unit_for_a_length_is_rejected) {
+  const Result r = run_config("[lattice]\nspacing = \"32 us\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'lattice.spacing'"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(CliBadInput, existing_output_directory_is_not_overwritten_without_force) {
+  fs::create_directories(dir / "out");
+  std::ofstream(dir / "out" / "keep.txt") << "precious\n";
+  const Result r = run_config(kSmall);
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("--force"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out" / "series.csv"));
+  const Result forced = run_config(kSmall, "--force");
+  EXPECT_EQ(forced.status, 0) << forced.output;
+  EXPECT_TRUE(fs::exists(dir / "out" / "keep.txt"));
+}
+
+TEST(CliDocs, config_reference_in_docs_matches_the_schema) {
+  const Result r = run("config-reference");
+  ASSERT_EQ(r.status, 0);
+  std::ifstream in(std::string(FLEXDEM_SOURCE_DIR) + "/docs/config.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(doc, r.output) << "docs/config.md is stale: regenerate it with "
+                              "`flexdem config-reference > docs/config.md`";
+}
+
+}  // namespace
