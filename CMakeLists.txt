@@ -31,7 +31,9 @@ if(FLEXDEM_WERROR)
   target_compile_options(flexdem_options INTERFACE -Werror)
 endif()
 if(FLEXDEM_NATIVE)
-  target_compile_options(flexdem_options INTERFACE -march=native)
+  # 512-bit vectors where the CPU has them: the bond loop runs ~13% faster than with 256-bit
+  # (bench/README.md); on CPUs without AVX-512 the preference has no effect.
+  target_compile_options(flexdem_options INTERFACE -march=native -mprefer-vector-width=512)
 endif()
 # No -ffast-math: results must be reproducible and IEEE. FMA contraction is allowed; determinism
 # across thread counts comes from fixed work blocks (see ARCHITECTURE.md, "Determinism").

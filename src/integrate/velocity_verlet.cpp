@@ -1,6 +1,10 @@
 #include "integrate/velocity_verlet.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
+
+#include "core/blocks.hpp"
 
 namespace flexdem {
 
@@ -8,60 +12,97 @@ DriftReport integrate_first_half(const Model& m, State& s) {
   Particles& p = s.particles;
   const std::size_t n = p.size();
   const double dt = m.dt_s, h = 0.5 * m.dt_s;
-  double worst = 0;
-#pragma omp parallel for schedule(static) reduction(max : worst)
-  for (std::size_t a = 0; a < n; ++a) {
-    if (p.motion[a] == Motion::free) {
-      p.vx[a] += p.fx[a] * p.inv_mass[a] * h;
-      p.vy[a] += p.fy[a] * p.inv_mass[a] * h;
-      p.vz[a] += p.fz[a] * p.inv_mass[a] * h;
-      p.wx[a] += p.tx[a] * p.inv_inertia[a] * h;
-      p.wy[a] += p.ty[a] * p.inv_inertia[a] * h;
-      p.wz[a] += p.tz[a] * p.inv_inertia[a] * h;
+  const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
+  std::vector<double> worst(nblk, 0.0);  // per block: max (|v| dt / r)^2
+  double* __restrict x = p.x.data();
+  double* __restrict y = p.y.data();
+  double* __restrict z = p.z.data();
+  double* __restrict vx = p.vx.data();
+  double* __restrict vy = p.vy.data();
+  double* __restrict vz = p.vz.data();
+  double* __restrict wx = p.wx.data();
+  double* __restrict wy = p.wy.data();
+  double* __restrict wz = p.wz.data();
+  double* __restrict qw = p.qw.data();
+  double* __restrict qx = p.qx.data();
+  double* __restrict qy = p.qy.data();
+  double* __restrict qz = p.qz.data();
+  const double* __restrict fx = p.fx.data();
+  const double* __restrict fy = p.fy.data();
+  const double* __restrict fz = p.fz.data();
+  const double* __restrict tx = p.tx.data();
+  const double* __restrict ty = p.ty.data();
+  const double* __restrict tz = p.tz.data();
+  const double* __restrict im = p.inv_mass.data();
+  const double* __restrict ii = p.inv_inertia.data();
+  const double* __restrict r = p.radius.data();
+  const Motion* __restrict mo = p.motion.data();
+  for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+    double wmax = 0;
+#pragma omp simd reduction(max : wmax)
+    for (std::size_t a = a0; a < a1; ++a) {
+      // Prescribed particles keep their velocities: the kick is multiplied by 0.
+      const double kick = mo[a] == Motion::free ? h : 0.0;
+      vx[a] += fx[a] * im[a] * kick, vy[a] += fy[a] * im[a] * kick, vz[a] += fz[a] * im[a] * kick;
+      wx[a] += tx[a] * ii[a] * kick, wy[a] += ty[a] * ii[a] * kick, wz[a] += tz[a] * ii[a] * kick;
+      const double dx = vx[a] * dt, dy = vy[a] * dt, dz = vz[a] * dt;
+      x[a] += dx, y[a] += dy, z[a] += dz;
+      const double frac2 = (dx * dx + dy * dy + dz * dz) / (r[a] * r[a]);
+      wmax = frac2 > wmax ? frac2 : wmax;
+      // q' = q + dt/2 (0, w) * q, renormalised: second-order accurate; orientation feeds no law.
+      const double ax = 0.5 * dt * wx[a], ay = 0.5 * dt * wy[a], az = 0.5 * dt * wz[a];
+      const double w0 = qw[a], x0 = qx[a], y0 = qy[a], z0 = qz[a];
+      const double nw = w0 - ax * x0 - ay * y0 - az * z0;
+      const double nx = x0 + ax * w0 + ay * z0 - az * y0;
+      const double ny = y0 - ax * z0 + ay * w0 + az * x0;
+      const double nz = z0 + ax * y0 - ay * x0 + az * w0;
+      const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+      qw[a] = nw * inv, qx[a] = nx * inv, qy[a] = ny * inv, qz[a] = nz * inv;
     }
-    const double dx = p.vx[a] * dt, dy = p.vy[a] * dt, dz = p.vz[a] * dt;
-    p.x[a] += dx, p.y[a] += dy, p.z[a] += dz;
-    const double frac2 = (dx * dx + dy * dy + dz * dz) / (p.radius[a] * p.radius[a]);
-    worst = std::max(worst, frac2);
-    // q' = q + dt/2 (0, w) * q, renormalised: second-order accurate; orientation feeds no law.
-    const double ax = 0.5 * dt * p.wx[a], ay = 0.5 * dt * p.wy[a], az = 0.5 * dt * p.wz[a];
-    const double w = p.qw[a], x = p.qx[a], y = p.qy[a], z = p.qz[a];
-    double nw = w - ax * x - ay * y - az * z;
-    double nx = x + ax * w + ay * z - az * y;
-    double ny = y - ax * z + ay * w + az * x;
-    double nz = z + ax * y - ay * x + az * w;
-    const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
-    p.qw[a] = nw * inv, p.qx[a] = nx * inv, p.qy[a] = ny * inv, p.qz[a] = nz * inv;
-  }
-  DriftReport r;
-  r.max_frac = std::sqrt(worst);
-  if (r.max_frac > m.max_step_displacement_frac) {  // find the particle (rare path)
+    worst[a0 / kWorkBlock] = wmax;
+  });
+  DriftReport rep;
+  double w2 = 0;
+  for (double v : worst) w2 = std::max(w2, v);
+  rep.max_frac = std::sqrt(w2);
+  if (rep.max_frac > m.max_step_displacement_frac) {  // find the particle (rare path)
     for (std::size_t a = 0; a < n; ++a) {
-      const double d = std::sqrt(p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a]) * dt /
-                       p.radius[a];
-      if (d >= r.max_frac * (1 - 1e-12)) {
-        r.particle = a;
+      const double d = std::sqrt(vx[a] * vx[a] + vy[a] * vy[a] + vz[a] * vz[a]) * dt / r[a];
+      if (d >= rep.max_frac * (1 - 1e-12)) {
+        rep.particle = a;
         break;
       }
     }
   }
-  return r;
+  return rep;
 }
 
 void integrate_second_half(const Model& m, State& s) {
   Particles& p = s.particles;
-  const std::size_t n = p.size();
   const double h = 0.5 * m.dt_s;
-#pragma omp parallel for schedule(static)
-  for (std::size_t a = 0; a < n; ++a) {
-    if (p.motion[a] != Motion::free) continue;
-    p.vx[a] += p.fx[a] * p.inv_mass[a] * h;
-    p.vy[a] += p.fy[a] * p.inv_mass[a] * h;
-    p.vz[a] += p.fz[a] * p.inv_mass[a] * h;
-    p.wx[a] += p.tx[a] * p.inv_inertia[a] * h;
-    p.wy[a] += p.ty[a] * p.inv_inertia[a] * h;
-    p.wz[a] += p.tz[a] * p.inv_inertia[a] * h;
-  }
+  double* __restrict vx = p.vx.data();
+  double* __restrict vy = p.vy.data();
+  double* __restrict vz = p.vz.data();
+  double* __restrict wx = p.wx.data();
+  double* __restrict wy = p.wy.data();
+  double* __restrict wz = p.wz.data();
+  const double* __restrict fx = p.fx.data();
+  const double* __restrict fy = p.fy.data();
+  const double* __restrict fz = p.fz.data();
+  const double* __restrict tx = p.tx.data();
+  const double* __restrict ty = p.ty.data();
+  const double* __restrict tz = p.tz.data();
+  const double* __restrict im = p.inv_mass.data();
+  const double* __restrict ii = p.inv_inertia.data();
+  const Motion* __restrict mo = p.motion.data();
+  for_blocks(p.size(), [&](std::size_t a0, std::size_t a1) {
+#pragma omp simd
+    for (std::size_t a = a0; a < a1; ++a) {
+      const double kick = mo[a] == Motion::free ? h : 0.0;
+      vx[a] += fx[a] * im[a] * kick, vy[a] += fy[a] * im[a] * kick, vz[a] += fz[a] * im[a] * kick;
+      wx[a] += tx[a] * ii[a] * kick, wy[a] += ty[a] * ii[a] * kick, wz[a] += tz[a] * ii[a] * kick;
+    }
+  });
 }
 
 void move_bodies(const Model& m, State& s) {

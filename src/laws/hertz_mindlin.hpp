@@ -87,7 +87,6 @@ struct HertzMindlin {
       tx += vtx * dt, ty += vty * dt, tz += vtz * dt;
       const double cd = kDamp * p.beta * std::sqrt(St * g.m_eff);
       ftx = -St * tx + cd * vtx, fty = -St * ty + cd * vty, ftz = -St * tz + cd * vtz;
-      diss -= cd * (vtx * vtx + vty * vty + vtz * vtz) * dt;
       const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
       const double lim = p.mu * std::fabs(fn);
       if (ft2 > lim * lim) {
@@ -99,10 +98,14 @@ struct HertzMindlin {
         const double fs = St * std::sqrt(t2);
         if (fs > lim) {
           const double r = lim / fs;
-          diss += 0.5 * St * t2 * (1.0 - r * r);
           tx *= r, ty *= r, tz *= r;
         }
       }
+      // Tangential dissipation = work the tangential force takes out of the relative motion,
+      // -F_t.v_t dt, less what went into the spring, 1/2 S_t (|d_t|^2 - |d_t,old|^2). It covers
+      // damping and slip together (the slip rescale above changes the spring energy).
+      const double new2 = tx * tx + ty * ty + tz * tz;
+      diss += -(ftx * vtx + fty * vty + ftz * vtz) * dt - 0.5 * St * (new2 - old2);
     } else {
       tx = ty = tz = 0.0;  // frictionless: no tangential force, no history
     }

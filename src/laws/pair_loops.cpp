@@ -84,12 +84,8 @@ void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
       O[6][q] = out.mjx * on, O[7][q] = out.mjy * on, O[8][q] = out.mjz * on;
     }
     for (std::size_t q = 0; q < len; ++q) {
-      double* si = out_slots + 2 * (k0 + q) * PairLoads::kStride;
-      double* sj = si + PairLoads::kStride;
-      si[0] = -O[0][q], si[1] = -O[1][q], si[2] = -O[2][q];
-      si[3] = O[3][q], si[4] = O[4][q], si[5] = O[5][q];
-      sj[0] = O[0][q], sj[1] = O[1][q], sj[2] = O[2][q];
-      sj[3] = O[6][q], sj[4] = O[7][q], sj[5] = O[8][q];
+      double* sl = out_slots + (k0 + q) * PairLoads::kStride;
+      for (std::size_t c = 0; c < 9; ++c) sl[c] = O[c][q];
     }
   }
 }
@@ -120,12 +116,10 @@ double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
       laws::HertzMindlin::Load out;
       laws::HertzMindlin::eval(g, prm, h, dt, out);
       c.dtx[k] = h.tx, c.dty[k] = h.ty, c.dtz[k] = h.tz;
-      double* si = L.slot(2 * k);
-      double* sj = L.slot(2 * k + 1);
-      si[0] = -out.fx, si[1] = -out.fy, si[2] = -out.fz, si[3] = out.mix, si[4] = out.miy;
-      si[5] = out.miz;
-      sj[0] = out.fx, sj[1] = out.fy, sj[2] = out.fz, sj[3] = out.mjx, sj[4] = out.mjy;
-      sj[5] = out.mjz;
+      double* sl = L.slot(k);
+      sl[0] = out.fx, sl[1] = out.fy, sl[2] = out.fz;
+      sl[3] = out.mix, sl[4] = out.miy, sl[5] = out.miz;
+      sl[6] = out.mjx, sl[7] = out.mjy, sl[8] = out.mjz;
       w.contact_dissipated[k] = out.dissipated;
     }
   }

@@ -8,9 +8,13 @@ namespace {
 inline void add_loads(const Partners& pt, const PairLoads& L, std::size_t a, double& fx,
                       double& fy, double& fz, double& mx, double& my, double& mz) {
   for (std::uint32_t k = pt.offset[a]; k < pt.offset[a + 1]; ++k) {
-    const double* v = L.slot(pt.entry[k]);
-    fx += v[0], fy += v[1], fz += v[2];
-    mx += v[3], my += v[4], mz += v[5];
+    // entry = 2 * pair + side; side 1 (particle is j) takes +F, side 0 takes -F.
+    const std::uint32_t e = pt.entry[k], side = e & 1u;
+    const double* v = L.slot(e >> 1);
+    const double sg = side ? 1.0 : -1.0;
+    const double* mv = v + 3 + 3 * side;
+    fx += sg * v[0], fy += sg * v[1], fz += sg * v[2];
+    mx += mv[0], my += mv[1], mz += mv[2];
   }
 }
 }  // namespace

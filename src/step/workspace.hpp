@@ -9,16 +9,15 @@
 
 namespace flexdem {
 
-/// Loads of one kind of pair, one slot per pair end: slot 2k+0 is the load on particle i of pair
-/// k, slot 2k+1 the load on j. Shape [2 n_pairs][6]: fx, fy, fz [N], mx, my, mz [N m]. The six
-/// numbers of a slot are adjacent because the gather reads them together (one cache line instead
-/// of six).
+/// Loads of one kind of pair, one slot per pair k: shape [n_pairs][9] = force on j (fx, fy, fz)
+/// [N], moment on i (3) and moment on j (3) [N m]. The force on i is the negative of the force on
+/// j. A slot's numbers are adjacent because the gather reads them together.
 struct PairLoads {
-  static constexpr std::size_t kStride = 6;
+  static constexpr std::size_t kStride = 9;
   avec<double> v;
-  void resize(std::size_t n_pairs) { v.resize(2 * n_pairs * kStride); }
-  double* slot(std::size_t e) { return v.data() + e * kStride; }
-  const double* slot(std::size_t e) const { return v.data() + e * kStride; }
+  void resize(std::size_t n_pairs) { v.resize(n_pairs * kStride); }
+  double* slot(std::size_t k) { return v.data() + k * kStride; }
+  const double* slot(std::size_t k) const { return v.data() + k * kStride; }
 };
 
 struct Workspace {

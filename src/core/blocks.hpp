@@ -1,0 +1,20 @@
+#pragma once
+// Fixed-size work blocks. Every parallel loop over particles or pairs is cut into blocks whose
+// boundaries do not depend on the thread count, so each element always runs through the same code
+// path (vector body or scalar tail) and results are bit-identical for any thread count.
+#include <algorithm>
+#include <cstddef>
+
+namespace flexdem {
+
+inline constexpr std::size_t kWorkBlock = 256;
+
+/// Calls f(begin, end) for each block of [0, n), blocks distributed over the OpenMP team.
+template <class F>
+void for_blocks(std::size_t n, F&& f) {
+  const std::size_t nb = (n + kWorkBlock - 1) / kWorkBlock;
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < nb; ++b) f(b * kWorkBlock, std::min(n, (b + 1) * kWorkBlock));
+}
+
+}  // namespace flexdem
