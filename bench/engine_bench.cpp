@@ -25,9 +25,8 @@ namespace {
 /// jittered, with log-normal (in mass) diameters, d50,3 = 31 um, sigma_ln = 0.1, truncated at
 /// 2.5 sigma, shrunk where needed so that no two physical spheres overlap. Bonds join every pair
 /// whose surface gap is at most 12 um (the stand-in until the generator exists).
-State make_bench_beam(const Model& m, std::uint64_t seed) {
+State make_bench_beam(const Model& m, std::uint64_t seed, std::size_t target) {
   const double W = 235e-6, H = 256e-6;
-  const std::size_t target = 9500;
   // BCC: 8 nearest neighbours at a_nn and 6 more at 1.155 a_nn, both within the 12 um gap, so
   // each site has 14 bond partners, close to the ~13 of a random dense packing.
   const double a_nn = 32.0e-6;
@@ -139,7 +138,7 @@ int run_engine_bench(const EngineBenchOptions& opt) {
   m.neighbor_skin_m = 1e-6;
   m.finalize_pairs(0.9, 0.5);
   const auto tb0 = std::chrono::steady_clock::now();
-  const State s = make_bench_beam(m, opt.seed);
+  const State s = make_bench_beam(m, opt.seed, opt.particles);
   const double build_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count();
   const std::size_t np = s.particles.size(), nb = s.bonds.size();

@@ -10,6 +10,7 @@ struct EngineBenchOptions {
   std::int64_t steps = 3000;   // timed steps per thread count
   std::int64_t warmup = 200;   // untimed steps first
   std::uint64_t seed = 1;
+  std::size_t particles = 9500; // beam size (the cross-section stays the reference one)
   std::string json_path;       // optional: also write the JSON line here
 };
 

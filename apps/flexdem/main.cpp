@@ -67,6 +67,8 @@ int main(int argc, char** argv) {
   bench_engine->add_option("--steps", bopt.steps, "Timed steps per thread count")
       ->default_val(3000);
   bench_engine->add_option("--json", bopt.json_path, "Also write the JSON line to this file");
+  bench_engine->add_option("--particles", bopt.particles, "Beam size in particles")
+      ->default_val(9500);
 
   CLI::App* cref = app.add_subcommand(
       "config-reference", "Print the reference of every config key (Markdown)");

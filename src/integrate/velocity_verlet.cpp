@@ -77,7 +77,7 @@ DriftReport integrate_first_half(const Model& m, State& s) {
   return rep;
 }
 
-void integrate_second_half(const Model& m, State& s) {
+bool integrate_second_half(const Model& m, State& s) {
   Particles& p = s.particles;
   const double h = 0.5 * m.dt_s;
   double* __restrict vx = p.vx.data();
@@ -95,14 +95,26 @@ void integrate_second_half(const Model& m, State& s) {
   const double* __restrict im = p.inv_mass.data();
   const double* __restrict ii = p.inv_inertia.data();
   const Motion* __restrict mo = p.motion.data();
-  for_blocks(p.size(), [&](std::size_t a0, std::size_t a1) {
-#pragma omp simd
+  const std::size_t n = p.size();
+  const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
+  std::vector<double> probe(nblk, 0.0);
+  for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+    // A NaN or Inf in any force or torque reaches the velocities now (NaN * 0 and Inf * 0 are NaN,
+    // so prescribed particles too), and one in a velocity reaches this sum: the cheap finite
+    // check of the step rides on the kick.
+    double acc = 0;
+#pragma omp simd reduction(+ : acc)
     for (std::size_t a = a0; a < a1; ++a) {
       const double kick = mo[a] == Motion::free ? h : 0.0;
       vx[a] += fx[a] * im[a] * kick, vy[a] += fy[a] * im[a] * kick, vz[a] += fz[a] * im[a] * kick;
       wx[a] += tx[a] * ii[a] * kick, wy[a] += ty[a] * ii[a] * kick, wz[a] += tz[a] * ii[a] * kick;
+      acc += (vx[a] + vy[a] + vz[a]) + (wx[a] + wy[a] + wz[a]);
     }
+    probe[a0 / kWorkBlock] = acc;
   });
+  for (double v : probe)
+    if (!std::isfinite(v)) return false;
+  return true;
 }
 
 void move_bodies(const Model& m, State& s) {

@@ -15,7 +15,8 @@ struct DriftReport {
   std::size_t particle = 0;
 };
 DriftReport integrate_first_half(const Model& m, State& s);
-void integrate_second_half(const Model& m, State& s);
+/// Returns false if some velocity, force or torque is not finite (the caller finds which).
+bool integrate_second_half(const Model& m, State& s);
 void move_bodies(const Model& m, State& s);
 
 }  // namespace flexdem

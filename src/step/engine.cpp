@@ -51,11 +51,11 @@ void Engine::step() {
   compute_forces(m.dt_s);
   // 8. integrate: second half-kick, v(t+dt)
   if (timing_) t0 = omp_get_wtime();
-  integrate_second_half(m, s);
+  const bool finite = integrate_second_half(m, s);
   s.step += 1;
   s.time_s += m.dt_s;
   // 9. guard: NaN/Inf stops the run naming particle, step and quantity
-  check_finite();
+  if (!finite) check_finite();
   if (timing_) times_.integrate += omp_get_wtime() - t0;
 }
 
@@ -109,25 +109,21 @@ void Engine::run(std::int64_t n, const std::function<void(const State&)>& after_
 void Engine::check_finite() const {
   const Particles& p = state_.particles;
   const std::size_t n = p.size();
-  double acc = 0;
-#pragma omp parallel for schedule(static) reduction(+ : acc)
-  for (std::size_t a = 0; a < n; ++a)
-    acc += p.x[a] + p.y[a] + p.z[a] + p.vx[a] + p.vy[a] + p.vz[a] + p.wx[a] + p.wy[a] + p.wz[a] +
-           p.fx[a] + p.fy[a] + p.fz[a] + p.tx[a] + p.ty[a] + p.tz[a];
-  if (std::isfinite(acc) || n == 0) return;
-  // Rare path: find the first offending particle and quantity in storage order.
+  // Called only when the step's cheap check failed: find the first offending particle and
+  // quantity in storage order.
   struct Q {
     const char* name;
     const avec<double>* v;
   };
+  // Causes before effects: a bad force makes a bad velocity, which makes a bad position.
   const Q qs[] = {{"force x", &p.fx},           {"force y", &p.fy},
                   {"force z", &p.fz},           {"torque x", &p.tx},
                   {"torque y", &p.ty},          {"torque z", &p.tz},
+                  {"velocity x", &p.vx},        {"velocity y", &p.vy},
+                  {"velocity z", &p.vz},        {"angular velocity x", &p.wx},
+                  {"angular velocity y", &p.wy}, {"angular velocity z", &p.wz},
                   {"position x", &p.x},         {"position y", &p.y},
-                  {"position z", &p.z},         {"velocity x", &p.vx},
-                  {"velocity y", &p.vy},        {"velocity z", &p.vz},
-                  {"angular velocity x", &p.wx}, {"angular velocity y", &p.wy},
-                  {"angular velocity z", &p.wz}};
+                  {"position z", &p.z}};
   for (std::size_t a = 0; a < n; ++a)
     for (const Q& q : qs)
       if (!std::isfinite((*q.v)[a]))

@@ -23,8 +23,8 @@ struct PairLoads {
 struct Workspace {
   Partners bond_partners;     // from the bond list; rebuilt when bonds change
   Partners contact_partners;  // from the Verlet list; rebuilt with it
-  PairLoads bond_loads;       // [2 n_bonds]
-  PairLoads contact_loads;    // [2 n_pairs]
+  PairLoads bond_loads;       // [n_bonds]
+  PairLoads contact_loads;    // [n_pairs]
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
   std::int64_t contact_builds_seen = -1;
 };
