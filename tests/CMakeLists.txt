@@ -14,8 +14,8 @@ target_compile_definitions(flexdem_tests PRIVATE
   FLEXDEM_BINARY="$<TARGET_FILE:flexdem>")
 add_dependencies(flexdem_tests flexdem)
 gtest_discover_tests(flexdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-# GCC 12 reports -Wmaybe-uninitialized inside Eigen's AVX-512 kernels (false positives in system
+# GCC 12 reports -W(maybe-)uninitialized inside Eigen's AVX-512 kernels (false positives in system
 # headers, surfacing through inlining); they are not ours to fix.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(flexdem_tests PRIVATE -Wno-maybe-uninitialized)
+  target_compile_options(flexdem_tests PRIVATE -Wno-maybe-uninitialized -Wno-uninitialized)
 endif()

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "app/generate_command.hpp"
 #include "app/run_command.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
@@ -59,6 +60,18 @@ int main(int argc, char** argv) {
   demo->add_flag("--print-config", print_demo, "Print the demo's config and exit");
   add_common(demo);
 
+  app::GenerateOptions gen_opt;
+  CLI::App* gen = app.add_subcommand(
+      "generate", "Generate a bonded specimen from a particle size distribution (spec §4)");
+  gen->add_option("config", gen_opt.config_path, "Generator config (TOML)")->required();
+  gen->add_option("-o,--output", gen_opt.out_dir, "Output directory")->required();
+  gen->add_option("--set", gen_opt.overrides, "Override a config key, e.g. --set specimen.n=500")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->take_all();
+  gen->add_flag("--force", gen_opt.force, "Write into an existing non-empty output directory");
+  gen->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
+
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print figures");
   bench->require_subcommand(1);
   bench::EngineBenchOptions bopt;
@@ -82,7 +95,9 @@ int main(int argc, char** argv) {
   if (threads > 0) {
     omp_set_num_threads(threads);
     run_opt.overrides.push_back(fmt::format("threads={}", threads));
+    gen_opt.overrides.push_back(fmt::format("threads={}", threads));
   }
+  gen_opt.command_line = run_opt.command_line;
 
   try {
     if (*run) return app::run_command(run_opt);
@@ -96,6 +111,7 @@ int main(int argc, char** argv) {
       run_opt.demo_report = true;
       return app::run_command(run_opt);
     }
+    if (*gen) return app::generate_command(gen_opt);
     if (*bench_engine) return bench::run_engine_bench(bopt);
     if (*cref) {
       fmt::print("# flexdem run configuration reference\n\n"

@@ -22,6 +22,10 @@ struct Model {
   double max_step_displacement_frac = 0.1; // a particle moving > this * radius in one step is a
                                            // blow-up (reported, run stops)
   bool bond_hertz = true;  // elastic Hertz normal force between bonded pairs while overlapping
+  // Specimen generation only (0 = off): while contacts use contact radii, the physical cores of a
+  // pair also repel with an elastic Hertz force of this effective modulus E* [Pa], so that soft
+  // shells cannot be squeezed through to deep core overlaps (docs/generator.md).
+  double core_repulsion_E_star_Pa = 0;
 
   const PairParams& pp(std::uint16_t a, std::uint16_t b) const {
     return particle_pairs[a * materials.size() + b];

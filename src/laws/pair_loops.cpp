@@ -79,8 +79,8 @@ void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
       const double on = static_cast<double>(intact[k]);
       T[k] = h.T, fsx[k] = h.fsx, fsy[k] = h.fsy, fsz[k] = h.fsz, mn[k] = h.mn;
       msx[k] = h.msx, msy[k] = h.msy, msz[k] = h.msz, bnx[k] = h.nx, bny[k] = h.ny, bnz[k] = h.nz;
-      O[0][q] = out.fx * on, O[1][q] = out.fy * on, O[2][q] = out.fz * on;
-      O[3][q] = out.mix * on, O[4][q] = out.miy * on, O[5][q] = out.miz * on;
+      O[0][q] = out.mix * on, O[1][q] = out.miy * on, O[2][q] = out.miz * on;
+      O[3][q] = out.fx * on, O[4][q] = out.fy * on, O[5][q] = out.fz * on;
       O[6][q] = out.mjx * on, O[7][q] = out.mjy * on, O[8][q] = out.mjz * on;
     }
     for (std::size_t q = 0; q < len; ++q) {
@@ -98,6 +98,7 @@ double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
   w.contact_dissipated.resize(nc);
   PairLoads& L = w.contact_loads;
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
+  const bool core_on = s.use_contact_radius && m.core_repulsion_E_star_Pa > 0;
   const std::size_t nblocks = (nc + kPairBlock - 1) / kPairBlock;
 #pragma omp parallel for schedule(static)
   for (std::size_t blk = 0; blk < nblocks; ++blk) {
@@ -116,9 +117,21 @@ double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
       laws::HertzMindlin::Load out;
       laws::HertzMindlin::eval(g, prm, h, dt, out);
       c.dtx[k] = h.tx, c.dty[k] = h.ty, c.dtz[k] = h.tz;
+      if (core_on) {
+        // Generation only: elastic Hertz repulsion of the physical cores (see Model).
+        const double dx = g.dx, dy = g.dy, dz = g.dz;
+        const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+        const double ov = p.radius[i] + p.radius[j] - dist;
+        if (ov > 0) {
+          const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+          const double f = 4.0 / 3.0 * m.core_repulsion_E_star_Pa * std::sqrt(Rs) * ov *
+                           std::sqrt(ov) / dist;
+          out.fx += f * dx, out.fy += f * dy, out.fz += f * dz;
+        }
+      }
       double* sl = L.slot(k);
-      sl[0] = out.fx, sl[1] = out.fy, sl[2] = out.fz;
-      sl[3] = out.mix, sl[4] = out.miy, sl[5] = out.miz;
+      sl[0] = out.mix, sl[1] = out.miy, sl[2] = out.miz;
+      sl[3] = out.fx, sl[4] = out.fy, sl[5] = out.fz;
       sl[6] = out.mjx, sl[7] = out.mjy, sl[8] = out.mjz;
       w.contact_dissipated[k] = out.dissipated;
     }

@@ -14,6 +14,9 @@ struct Contacts {
   // Verlet bookkeeping: positions at the last build [n_particles], and the build's skin.
   avec<double> ref_x, ref_y, ref_z;
   bool built_with_contact_radius = false;
+  // Product of the affine scale factors applied to all positions since the build (generation's
+  // affine compression multiplies positions and ref_* by g and this by g); 1 otherwise.
+  double affine_since_build = 1.0;
   std::int64_t builds = 0;       // number of list builds so far (diagnostics)
   std::size_t size() const { return i.size(); }
 };

@@ -81,7 +81,20 @@ bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin,
   const std::size_t n = p.size();
   if (c.ref_x.size() != n || c.builds == 0 || c.built_with_contact_radius != use_contact_radius)
     return true;
-  const double lim2 = 0.25 * skin * skin;
+  // A pair left out at the build was at least r_i + r_j + skin apart. After an affine shrink G of
+  // all positions (generation only) and individual displacements of at most d (measured from the
+  // affinely moved reference), it is at least G (r_i + r_j + skin) - 2 d apart: still out of
+  // contact while 2 d + (1 - G) 2 r_max <= G skin. Without affine motion (G = 1) this is the
+  // usual d <= skin/2.
+  const double G = c.affine_since_build;
+  double rmax = 0;
+  if (G != 1.0) {
+    const avec<double>& r = radii(p, use_contact_radius);
+    for (std::size_t a = 0; a < n; ++a) rmax = std::max(rmax, r[a]);
+  }
+  const double room = 0.5 * (G * skin - (1.0 - G) * 2.0 * rmax);
+  if (room <= 0) return true;
+  const double lim2 = room * room;
   double worst = 0;
 #pragma omp parallel for reduction(max : worst) schedule(static)
   for (std::size_t a = 0; a < n; ++a) {

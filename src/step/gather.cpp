@@ -1,20 +1,22 @@
 #include "step/gather.hpp"
 
+#include "core/blocks.hpp"
 #include "core/reduce.hpp"
 
 namespace flexdem {
 
 namespace {
-inline void add_loads(const Partners& pt, const PairLoads& L, std::size_t a, double& fx,
-                      double& fy, double& fz, double& mx, double& my, double& mz) {
+/// Adds the loads of one particle's pair entries. Entries where the particle is i (partner id
+/// larger) add slot[0..5] = (M_i, F_j) into `as_i`; entries where it is j (partner id smaller) add
+/// slot[3..8] = (F_j, M_j) into `as_j`. Each accumulator sums in partner-id order.
+inline void add_loads(const Partners& pt, const PairLoads& L, std::size_t a, double (&as_i)[6],
+                      double (&as_j)[6]) {
+  const double* base = L.v.data();
   for (std::uint32_t k = pt.offset[a]; k < pt.offset[a + 1]; ++k) {
-    // entry = 2 * pair + side; side 1 (particle is j) takes +F, side 0 takes -F.
-    const std::uint32_t e = pt.entry[k], side = e & 1u;
-    const double* v = L.slot(e >> 1);
-    const double sg = side ? 1.0 : -1.0;
-    const double* mv = v + 3 + 3 * side;
-    fx += sg * v[0], fy += sg * v[1], fz += sg * v[2];
-    mx += mv[0], my += mv[1], mz += mv[2];
+    const std::uint32_t e = pt.entry[k];
+    const double* v = base + (e >> 1) * PairLoads::kStride + 3 * (e & 1u);
+    double* acc = (e & 1u) ? as_j : as_i;
+    for (int c = 0; c < 6; ++c) acc[c] += v[c];
   }
 }
 }  // namespace
@@ -23,14 +25,21 @@ void gather_pair_loads(Particles& p, const Workspace& w) {
   const std::size_t n = p.size();
   const bool bonds = !w.bond_partners.offset.empty();
   const bool contacts = !w.contact_partners.offset.empty();
-#pragma omp parallel for schedule(static)
-  for (std::size_t a = 0; a < n; ++a) {
-    double fx = 0, fy = 0, fz = 0, mx = 0, my = 0, mz = 0;
-    if (bonds) add_loads(w.bond_partners, w.bond_loads, a, fx, fy, fz, mx, my, mz);
-    if (contacts) add_loads(w.contact_partners, w.contact_loads, a, fx, fy, fz, mx, my, mz);
-    p.fx[a] = fx, p.fy[a] = fy, p.fz[a] = fz;
-    p.tx[a] = mx, p.ty[a] = my, p.tz[a] = mz;
-  }
+  for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+    for (std::size_t a = a0; a < a1; ++a) {
+      double bi[6] = {0, 0, 0, 0, 0, 0}, bj[6] = {0, 0, 0, 0, 0, 0};
+      double ci[6] = {0, 0, 0, 0, 0, 0}, cj[6] = {0, 0, 0, 0, 0, 0};
+      if (bonds) add_loads(w.bond_partners, w.bond_loads, a, bi, bj);
+      if (contacts) add_loads(w.contact_partners, w.contact_loads, a, ci, cj);
+      // Force: +F_j where the particle is j, -F_j where it is i; moments add.
+      p.fx[a] = (bj[0] - bi[3]) + (cj[0] - ci[3]);
+      p.fy[a] = (bj[1] - bi[4]) + (cj[1] - ci[4]);
+      p.fz[a] = (bj[2] - bi[5]) + (cj[2] - ci[5]);
+      p.tx[a] = (bi[0] + bj[3]) + (ci[0] + cj[3]);
+      p.ty[a] = (bi[1] + bj[4]) + (ci[1] + cj[4]);
+      p.tz[a] = (bi[2] + bj[5]) + (ci[2] + cj[5]);
+    }
+  });
 }
 
 DampingEnergy apply_damping_and_constraints(const Model& m, State& s) {

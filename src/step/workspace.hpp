@@ -9,9 +9,10 @@
 
 namespace flexdem {
 
-/// Loads of one kind of pair, one slot per pair k: shape [n_pairs][9] = force on j (fx, fy, fz)
-/// [N], moment on i (3) and moment on j (3) [N m]. The force on i is the negative of the force on
-/// j. A slot's numbers are adjacent because the gather reads them together.
+/// Loads of one kind of pair, one slot per pair k: shape [n_pairs][9] = moment on i (3) [N m],
+/// force on j (3) [N], moment on j (3) [N m]; the force on i is minus the force on j. With this
+/// order each end's six numbers are adjacent: i reads slot[0..5] = (M_i, F_j), j reads
+/// slot[3..8] = (F_j, M_j), so the gather adds one contiguous run per entry.
 struct PairLoads {
   static constexpr std::size_t kStride = 9;
   avec<double> v;

@@ -1,0 +1,283 @@
+#include "app/generate_command.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <fmt/format.h>
+
+#include "analysis/particle_loads.hpp"
+#include "app/output_dir.hpp"
+#include "core/errors.hpp"
+#include "core/version.hpp"
+#include "io/state_file.hpp"
+#include "io/vtk.hpp"
+#include "scene/bonding.hpp"
+#include "specimen/compaction.hpp"
+#include "specimen/packing_density.hpp"
+#include "specimen/placement.hpp"
+#include "specimen/psd.hpp"
+#include "step/engine.hpp"
+
+namespace flexdem::app {
+
+using cfg::Dim;
+
+cfg::Schema generate_schema() {
+  cfg::Schema s;
+  s.integer("seed").def(1).ge(0).doc("Random seed: sizes and placement. The same seed gives a "
+                                     "bit-identical specimen.");
+  s.integer("threads").def(0).ge(0).doc("OpenMP threads; 0 uses OMP_NUM_THREADS or all cores.");
+
+  s.table("material", "Particle material (spec §1). Default: alpha-alumina.");
+  s.real("material.density", Dim::density).def(3980.0).gt(0).doc("Density rho.");
+  s.real("material.shear_modulus", Dim::pressure).def(169e9).gt(0).doc("Shear modulus G.");
+  s.real("material.poisson", Dim::none).def(0.23).ge(0).lt(0.5).doc("Poisson ratio nu.");
+
+  s.table("psd", "Particle size distribution (spec §4.1).");
+  s.string("psd.kind").def("lognormal").choices({"lognormal", "table"})
+      .doc("\"lognormal\": log-normal in mass by psd.d50_3 and psd.sigma_ln; \"table\": "
+           "cumulative mass fraction psd.table_Q3 at diameters psd.table_d.");
+  s.real("psd.d50_3", Dim::length).def(31e-6).gt(0).doc("Mass median diameter d50,3.");
+  s.real("psd.sigma_ln", Dim::none).def(0.1).gt(0).doc("Spread: standard deviation of ln d.");
+  s.real("psd.truncate_sigma", Dim::none).def(2.5).ge(0)
+      .doc("Truncation of the log-normal at ln d50,3 +- this many sigma (0: none).");
+  s.real_list("psd.table_d", Dim::length).def(std::vector<double>{})
+      .doc("Diameters of the Q3 table, increasing.");
+  s.real_list("psd.table_Q3", Dim::none).def(std::vector<double>{})
+      .doc("Cumulative mass fractions at psd.table_d, from 0 to 1, non-decreasing.");
+  s.real("psd.d_min", Dim::length).def(0.0).ge(0).doc("Extra lower truncation (0: none).");
+  s.real("psd.d_max", Dim::length).def(0.0).ge(0).doc("Extra upper truncation (0: none).");
+
+  s.table("specimen", "The specimen: particle count, target cuboid, shells (spec §4).");
+  s.integer("specimen.n").def(9500).ge(1).doc("Number of particles N.");
+  s.real("specimen.solid_volume", Dim::none).def(0.0).ge(0)
+      .doc("Target solid volume in m^3 (e.g. 1.51e-10 for 0.151 mm^3): the drawn sizes are "
+           "rescaled to it; 0 keeps the drawn sizes.");
+  s.vec3("specimen.box", Dim::length).def({4.27e-3, 235e-6, 256e-6})
+      .doc("Target cuboid [L (x), w (y), h (z)]; the final box is the nominal specimen size.");
+  s.real("specimen.shell", Dim::length).def(6e-6).ge(0)
+      .doc("Contact shell s: contact radius = r + s; bonds join pairs whose contact radii "
+           "overlap (spec §1, §3).");
+  s.real("specimen.initial_box_ratio", Dim::none).def(132.0).gt(1)
+      .doc("V_box / V_particles of the random placement (spec §4.2).");
+
+  s.table("generation", "How the compression is done (docs/generator.md).");
+  s.real("generation.shell_modulus", Dim::pressure).def(1e7).gt(0)
+      .doc("Young's modulus of the shells during compression (generation only).");
+  s.real("generation.core_modulus", Dim::pressure).def(1e9).gt(0)
+      .doc("Young's modulus of the generation-only repulsion of the physical cores, and of the "
+           "walls, during compression.");
+  s.real("generation.stage_strain", Dim::none).def(0.004).gt(0).lt(0.1)
+      .doc("Linear shrink of the box per compression stage.");
+  s.integer("generation.stage_iterations").def(60).ge(1)
+      .doc("FIRE iterations per compression stage (at most).");
+  s.integer("generation.final_shell_iterations").def(4000).ge(0)
+      .doc("FIRE iterations at the target box before the shells are switched off.");
+  s.real("generation.overlap_bound", Dim::none).def(1e-4).gt(0)
+      .doc("Largest allowed physical overlap / smaller radius of the final specimen.");
+  s.real("generation.force_bound", Dim::force).def(5e-5).gt(0)
+      .doc("Largest allowed residual particle–particle contact force after the radius switch.");
+  s.integer("generation.core_max_iterations").def(200000).ge(0)
+      .doc("Cap on FIRE iterations of the core relaxation.");
+
+  s.table("bond", "Bonds written into the specimen (the bending test may override kn, kt, rb).");
+  s.real("bond.kn", Dim::stiffness_per_area).def(1e15).gt(0).doc("Normal stiffness per area.");
+  s.real("bond.kn_kt_ratio", Dim::none).def(1.16).gt(0).doc("kn/kt (spec §3).");
+  s.real("bond.radius", Dim::length).def(11e-6).gt(0).doc("Bond radius rb.");
+
+  s.table("packing", "Bulk packing density by nested cuboids (spec §4.4).");
+  s.real_list("packing.fractions", Dim::none).def(std::vector<double>{})
+      .doc("Cuboid sides as fractions of the box less the wall margin; empty: the default of "
+           "specimen/packing_density.hpp.");
+  return s;
+}
+
+namespace {
+
+std::string json_array(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t k = 0; k < v.size(); ++k) s += fmt::format("{}{:.10g}", k ? ", " : "", v[k]);
+  return s + "]";
+}
+
+}  // namespace
+
+int generate_command(const GenerateOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const cfg::Schema schema = generate_schema();
+  const cfg::Config c = cfg::Config::from_file(opt.config_path, schema, opt.overrides);
+  const std::string& src = c.source_name();
+  if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
+
+  // ---- everything that can be checked before work ----
+  specimen::PsdSpec psd;
+  psd.kind = c.string("psd.kind");
+  psd.d50_3_m = c.real("psd.d50_3");
+  psd.sigma_ln = c.real("psd.sigma_ln");
+  psd.truncate_sigma = c.real("psd.truncate_sigma");
+  psd.table_d_m = c.real_list("psd.table_d");
+  psd.table_Q3 = c.real_list("psd.table_Q3");
+  psd.d_min_m = c.real("psd.d_min");
+  psd.d_max_m = c.real("psd.d_max");
+  try {
+    specimen::validate(psd);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(fmt::format("{}: {}", src, e.what()));
+  }
+  const auto n = static_cast<std::size_t>(c.integer("specimen.n"));
+  const auto boxv = c.vec3("specimen.box");
+  const std::array<double, 3> box{boxv[0], boxv[1], boxv[2]};
+  for (int k = 0; k < 3; ++k)
+    if (!(box[k] > 0))
+      throw InputError(fmt::format("{}: key 'specimen.box' = [{:g}, {:g}, {:g}] m must be "
+                                   "positive in every direction",
+                                   src, box[0], box[1], box[2]));
+  const double box_volume = box[0] * box[1] * box[2];
+  const double shell = c.real("specimen.shell");
+  const std::uint64_t seed = static_cast<std::uint64_t>(c.integer("seed"));
+  std::mt19937_64 rng(seed);
+  std::vector<double> d = specimen::draw_diameters(psd, n, rng);
+  const double target_volume = c.real("specimen.solid_volume");
+  if (target_volume > 0) {
+    if (target_volume >= box_volume)
+      throw InputError(fmt::format(
+          "{}: key 'specimen.solid_volume' = {:g} m^3 is not smaller than the box volume {:g} "
+          "m^3 (specimen.box)",
+          src, target_volume, box_volume));
+    specimen::rescale_to_solid_volume(d, target_volume);
+  }
+  double vsolid = 0, dmin = 1e300, dmax = 0;
+  for (double x : d) vsolid += std::numbers::pi / 6 * x * x * x, dmin = std::min(dmin, x),
+                     dmax = std::max(dmax, x);
+  if (vsolid >= box_volume)
+    throw InputError(fmt::format("{}: the particles' solid volume {:g} m^3 exceeds the box volume "
+                                 "{:g} m^3 (specimen.box, specimen.n, psd)",
+                                 src, vsolid, box_volume));
+  if (shell >= 0.5 * dmin)
+    throw InputError(fmt::format("{}: key 'specimen.shell' = {:g} m is not smaller than the "
+                                 "smallest radius {:g} m",
+                                 src, shell, 0.5 * dmin));
+  if (dmax > *std::min_element(box.begin(), box.end()))
+    throw InputError(fmt::format("{}: the box ({:g} x {:g} x {:g} m, specimen.box) is smaller "
+                                 "than the largest particle ({:g} m)",
+                                 src, box[0], box[1], box[2], dmax));
+  prepare_output_dir(opt.out_dir, opt.force);
+  const std::string dir = opt.out_dir;
+  write_text_atomic(dir + "/config.resolved.toml",
+                    c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
+                                     "command: " + opt.command_line}));
+  fmt::print("flexdem generate: {} particles, d50,3 = {:.4g} um, solid volume {:.4g} mm^3, box "
+             "{:.4g} x {:.4g} x {:.4g} mm, shell {:.3g} um, seed {}\n",
+             n, specimen::mass_quantile(d, 0.5) * 1e6, vsolid * 1e9, box[0] * 1e3, box[1] * 1e3,
+             box[2] * 1e3, shell * 1e6, seed);
+
+  // ---- place ----
+  Model m;
+  Material mat;
+  mat.density_kg_m3 = c.real("material.density");
+  mat.shear_modulus_Pa = c.real("material.shear_modulus");
+  mat.poisson = c.real("material.poisson");
+  m.materials.push_back(mat);
+  m.finalize_pairs(1.0, 0.0);
+  State s;
+  const double scale = std::cbrt(c.real("specimen.initial_box_ratio") * vsolid / box_volume);
+  const std::array<double, 3> box0{box[0] * scale, box[1] * scale, box[2] * scale};
+  specimen::place_random(d, shell, box0, mat.density_kg_m3, rng, s.particles);
+  fmt::print("placed at random in {:.4g} x {:.4g} x {:.4g} mm (V_box/V_particles = {:g})\n",
+             box0[0] * 1e3, box0[1] * 1e3, box0[2] * 1e3, c.real("specimen.initial_box_ratio"));
+
+  // ---- compress ----
+  specimen::CompactionParams cp;
+  cp.target_box_m = box;
+  cp.shell_modulus_Pa = c.real("generation.shell_modulus");
+  cp.core_modulus_Pa = c.real("generation.core_modulus");
+  cp.stage_strain = c.real("generation.stage_strain");
+  cp.stage_iterations = static_cast<int>(c.integer("generation.stage_iterations"));
+  cp.final_shell_iterations = static_cast<int>(c.integer("generation.final_shell_iterations"));
+  cp.overlap_bound = c.real("generation.overlap_bound");
+  cp.core_max_iterations = c.integer("generation.core_max_iterations");
+  const specimen::CompactionReport rep = specimen::compact(m, s, box0, cp);
+
+  // ---- measure, switch, bond ----
+  std::vector<std::array<double, 3>> cuboids;
+  const std::vector<double> fr = c.real_list("packing.fractions");
+  const double d50 = specimen::mass_quantile(d, 0.5);
+  cuboids = specimen::default_cuboids(box, d50);
+  if (!fr.empty()) {
+    cuboids.clear();
+    for (double f : fr) cuboids.push_back({f * (box[0] - 4 * d50), f * (box[1] - 4 * d50),
+                                           f * (box[2] - 4 * d50)});
+  }
+  const specimen::PackingDensity pd =
+      specimen::nested_cuboid_density(s.particles, Vec3{0, 0, 0}, cuboids);
+  BondSpec bs;
+  bs.kn_N_m3 = c.real("bond.kn");
+  bs.kt_N_m3 = bs.kn_N_m3 / c.real("bond.kn_kt_ratio");
+  bs.radius_m = c.real("bond.radius");
+  bs.rule = "contact_radius";
+  s.use_contact_radius = false;
+  create_bonds(m, s, bs);
+  const double force_bound = c.real("generation.force_bound");
+  const bool ok = rep.reached && rep.max_contact_force_N <= force_bound;
+
+  // ---- write ----
+  io::StateFile f;
+  f.particles = s.particles;
+  f.bonds = s.bonds;
+  f.meta["flexdem_version"] = version();
+  f.meta["git_commit"] = git_commit();
+  f.meta["seed"] = std::to_string(seed);
+  f.meta["box_m"] = fmt::format("{:.17g},{:.17g},{:.17g}", box[0], box[1], box[2]);
+  f.meta["shell_m"] = fmt::format("{:.17g}", shell);
+  f.meta["bounds_met"] = ok ? "true" : "false";
+  // A specimen that misses the bounds is kept for inspection under another name, so that no
+  // later step picks it up as if it were good.
+  const std::string state_name = ok ? "specimen.state" : "specimen.rejected.state";
+  io::write_state(dir + "/" + state_name, f);
+  io::write_particles_vtp(dir + "/specimen.vtp", s.particles,
+                          {{"compressive_force_N", 1, compressive_force(m, s)}});
+  io::write_bonds_vtp(dir + "/specimen_bonds.vtp", s.particles, s.bonds);
+
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double nb = static_cast<double>(s.bonds.size()), np = static_cast<double>(n);
+  std::string cub;
+  for (std::size_t k = 0; k < pd.cuboids_m.size(); ++k)
+    cub += fmt::format("{}[{:.6g}, {:.6g}, {:.6g}]", k ? ", " : "", pd.cuboids_m[k][0],
+                       pd.cuboids_m[k][1], pd.cuboids_m[k][2]);
+  const std::string summary = fmt::format(
+      "{{\n  \"n_particles\": {},\n  \"n_bonds\": {},\n  \"bonds_per_particle\": {:.6g},\n"
+      "  \"coordination_number\": {:.6g},\n  \"solid_volume_m3\": {:.10g},\n  \"box_m\": [{:.10g}, "
+      "{:.10g}, {:.10g}],\n  \"packing_density_bulk\": {:.6g},\n  \"packing_density_cuboids_m\": "
+      "[{}],\n  \"packing_density_per_cuboid\": {},\n  \"packing_density_overall\": {:.6g},\n"
+      "  \"max_physical_overlap_rel\": {:.6g},\n  \"max_residual_force_N\": {:.6g},\n"
+      "  \"physically_touching_pairs\": {},\n  \"bounds_met\": {},\n  \"d10_3_m\": {:.6g},\n"
+      "  \"d50_3_m\": {:.6g},\n  \"d90_3_m\": {:.6g},\n  \"compression_stages\": {},\n"
+      "  \"fire_iterations_shells\": {},\n  \"fire_iterations_cores\": {},\n  \"seed\": {},\n"
+      "  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f}\n}}\n",
+      n, s.bonds.size(), nb / np, 2 * nb / np, vsolid, rep.box_m[0], rep.box_m[1], rep.box_m[2],
+      pd.mean, cub, json_array(pd.density), vsolid / box_volume, rep.max_overlap_rel,
+      rep.max_contact_force_N, rep.touching_pairs, ok ? "true" : "false",
+      specimen::mass_quantile(d, 0.1), d50, specimen::mass_quantile(d, 0.9), rep.stages,
+      rep.shell_iterations, rep.core_iterations, seed, version(), git_commit(), wall);
+  write_text_atomic(dir + "/summary.json", summary);
+  fmt::print("{}", summary);
+  fmt::print("outputs in {}/: {}, specimen.vtp, specimen_bonds.vtp, summary.json, "
+             "config.resolved.toml; plots: /usr/bin/python3 scripts/plot_specimen.py {}\n",
+             dir, state_name, dir);
+  if (!ok) {
+    fmt::print(stderr,
+               "flexdem generate: the specimen does NOT meet the bounds: max physical overlap "
+               "{:.3g} r (bound {:.3g}), max residual force {:.3g} N (bound {:.3g}). It was "
+               "written for inspection only.\n",
+               rep.max_overlap_rel, cp.overlap_bound, rep.max_contact_force_N, force_bound);
+    return 4;
+  }
+  return 0;
+}
+
+}  // namespace flexdem::app

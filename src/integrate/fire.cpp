@@ -1,0 +1,69 @@
+#include "integrate/fire.hpp"
+
+#include <cmath>
+
+#include "core/reduce.hpp"
+
+namespace flexdem {
+
+Fire::Fire(Model& model, Engine& engine, double dt0, FireParams params)
+    : model_(model), engine_(engine), dt0_(dt0), prm_(params), alpha_(params.alpha_start) {
+  model_.dt_s = dt0_;
+}
+
+void Fire::restart() {
+  Particles& p = engine_.state().particles;
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    p.vx[a] = p.vy[a] = p.vz[a] = 0.0;
+    p.wx[a] = p.wy[a] = p.wz[a] = 0.0;
+  }
+  model_.dt_s = dt0_;
+  alpha_ = prm_.alpha_start;
+  n_pos_ = 0;
+}
+
+double Fire::iterate() {
+  engine_.step();
+  ++iterations_;
+  Particles& p = engine_.state().particles;
+  const std::size_t n = p.size();
+  // Power, |v|^2, |F|^2 and max |F|^2 over free particles (translation only: generation is
+  // frictionless, so torques vanish).
+  const auto r = deterministic_sum<3>(n, [&](std::size_t a, std::array<double, 3>& acc) {
+    if (p.motion[a] != Motion::free) return;
+    acc[0] += p.fx[a] * p.vx[a] + p.fy[a] * p.vy[a] + p.fz[a] * p.vz[a];
+    acc[1] += p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
+    acc[2] += p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a];
+  });
+  double fmax2 = 0;
+  for (std::size_t a = 0; a < n; ++a)
+    if (p.motion[a] == Motion::free)
+      fmax2 = std::max(fmax2, p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a]);
+  const double P = r[0], vnorm = std::sqrt(r[1]), fnorm = std::sqrt(r[2]);
+  if (P > 0) {
+    if (fnorm > 0) {
+      const double mix = alpha_ * vnorm / fnorm;
+      for (std::size_t a = 0; a < n; ++a) {
+        if (p.motion[a] != Motion::free) continue;
+        p.vx[a] = (1 - alpha_) * p.vx[a] + mix * p.fx[a];
+        p.vy[a] = (1 - alpha_) * p.vy[a] + mix * p.fy[a];
+        p.vz[a] = (1 - alpha_) * p.vz[a] + mix * p.fz[a];
+      }
+    }
+    if (++n_pos_ > prm_.n_min) {
+      model_.dt_s = std::min(model_.dt_s * prm_.f_inc, prm_.dt_max_factor * dt0_);
+      alpha_ *= prm_.f_alpha;
+    }
+  } else {
+    n_pos_ = 0;
+    model_.dt_s *= prm_.f_dec;
+    alpha_ = prm_.alpha_start;
+    for (std::size_t a = 0; a < n; ++a) {
+      p.vx[a] = p.vy[a] = p.vz[a] = 0.0;
+      p.wx[a] = p.wy[a] = p.wz[a] = 0.0;
+    }
+  }
+  return std::sqrt(fmax2);
+}
+
+}  // namespace flexdem

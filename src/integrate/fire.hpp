@@ -1,0 +1,46 @@
+#pragma once
+// FIRE: the Fast Inertial Relaxation Engine, a damped-dynamics energy minimiser.
+//   E. Bitzek, P. Koskinen, F. Gähler, M. Moseler, P. Gumbsch, "Structural relaxation made
+//   simple", Phys. Rev. Lett. 97 (2006) 170201. Parameters are the paper's recommended ones.
+// It drives an Engine: after each velocity-Verlet step the velocities are mixed towards the force
+// direction, v <- (1 - alpha) v + alpha |v| F/|F|; while the power P = F.v stays positive the time
+// step grows and alpha shrinks, and as soon as P <= 0 the velocities are zeroed and the step is
+// halved. Used for specimen generation only (statics: masses then only set the time scale).
+#include <cstdint>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "step/engine.hpp"
+
+namespace flexdem {
+
+struct FireParams {
+  double dt_max_factor = 10.0;  // dt_max = factor * the initial dt
+  double f_inc = 1.1, f_dec = 0.5, alpha_start = 0.1, f_alpha = 0.99;
+  int n_min = 5;
+};
+
+class Fire {
+ public:
+  /// `model` must be the Model the engine was built on; Fire changes only its dt between steps.
+  Fire(Model& model, Engine& engine, double dt0, FireParams params = {});
+  /// One FIRE iteration (one engine step plus the velocity mixing). Returns max |F| [N] over free
+  /// particles after the step.
+  double iterate();
+  /// Resets velocities to zero and dt/alpha to their starting values (after an external change of
+  /// the configuration, e.g. an affine compression).
+  void restart();
+  double dt() const { return model_.dt_s; }
+  std::int64_t iterations() const { return iterations_; }
+
+ private:
+  Model& model_;
+  Engine& engine_;
+  double dt0_;
+  FireParams prm_;
+  double alpha_;
+  int n_pos_ = 0;
+  std::int64_t iterations_ = 0;
+};
+
+}  // namespace flexdem

@@ -1,0 +1,192 @@
+#include "specimen/compaction.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "integrate/fire.hpp"
+#include "integrate/time_step.hpp"
+#include "neighbor/verlet_list.hpp"
+#include "step/engine.hpp"
+
+namespace flexdem::specimen {
+
+namespace {
+
+void set_walls(Model& m, State& s, const std::array<double, 3>& box) {
+  if (m.bodies.empty()) {
+    const char* names[6] = {"wall_x-", "wall_x+", "wall_y-", "wall_y+", "wall_z-", "wall_z+"};
+    for (int k = 0; k < 6; ++k) {
+      BodyShape b;
+      b.name = names[k];
+      b.kind = BodyKind::plane;
+      Vec3 nrm{0, 0, 0};
+      (k / 2 == 0 ? nrm.x : k / 2 == 1 ? nrm.y : nrm.z) = (k % 2 == 0) ? 1.0 : -1.0;
+      b.normal = nrm;
+      b.restitution = 1.0;
+      m.bodies.push_back(b);
+      s.bodies.push_back(BodyState{});
+    }
+  }
+  for (int k = 0; k < 6; ++k) {
+    Vec3 p{0, 0, 0};
+    const double half = 0.5 * box[static_cast<std::size_t>(k / 2)] * (k % 2 == 0 ? -1.0 : 1.0);
+    (k / 2 == 0 ? p.x : k / 2 == 1 ? p.y : p.z) = half;
+    s.bodies[static_cast<std::size_t>(k)].position = p;
+  }
+}
+
+/// Sets the material modulus (keeping Poisson's ratio) and rebuilds the pair tables.
+void set_modulus(Model& m, const Material& real, double youngs_Pa) {
+  m.materials[0] = real;
+  m.materials[0].shear_modulus_Pa = youngs_Pa / (2.0 * (1.0 + real.poisson));
+  m.finalize_pairs(1.0, 0.0);
+}
+
+/// A stable step for the dense shell packing that compression will reach, whatever the current
+/// packing: every particle with 12 shell contacts at the deepest shell overlap (2 s) against the
+/// lightest partner (Gershgorin row sum, as in integrate/time_step.cpp), times a safety of 0.3.
+double dense_shell_dt(const Model& m, const State& s) {
+  const Particles& p = s.particles;
+  double rmin = 1e300, shell = 0, mmin = 1e300;
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    rmin = std::min(rmin, p.radius[a]);
+    shell = std::max(shell, p.contact_radius[a] - p.radius[a]);
+    mmin = std::min(mmin, p.mass(a));
+  }
+  const double rc = rmin + shell, Rs = 0.5 * rc;
+  const double ov = std::max(2.0 * shell, 0.05 * rc);
+  // Shell and core springs act together; the core at 1% overlap of the smallest radius.
+  const double S = 2.0 * m.pp(0, 0).E_star_Pa * std::sqrt(Rs * ov) +
+                   2.0 * m.core_repulsion_E_star_Pa * std::sqrt(0.5 * rmin * 0.01 * rmin);
+  const double w2 = 12.0 * 2.0 * S / mmin + 2.0 * S / mmin;  // 12 partners + a wall
+  return 0.3 * 2.0 / std::sqrt(w2);
+}
+
+}  // namespace
+
+void physical_overlaps(const Model& m, const State& s, double& max_rel, double& max_force,
+                       std::int64_t& touching) {
+  const Particles& p = s.particles;
+  Contacts c;
+  verlet_rebuild(p, Partners{}, 1e-12, false, c);
+  max_rel = 0, max_force = 0, touching = 0;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const auto i = c.i[k], j = c.j[k];
+    const double dist = norm(p.pos(j) - p.pos(i));
+    const double ov = p.radius[i] + p.radius[j] - dist;
+    if (ov <= 0) continue;
+    ++touching;
+    max_rel = std::max(max_rel, ov / std::min(p.radius[i], p.radius[j]));
+    const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+    max_force = std::max(max_force, 4.0 / 3.0 * m.pp(p.material[i], p.material[j]).E_star_Pa *
+                                        std::sqrt(Rs) * ov * std::sqrt(ov));
+  }
+}
+
+CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initial_box,
+                         const CompactionParams& prm) {
+  const Material real = m.materials[0];
+  CompactionReport rep;
+  std::array<double, 3> box = initial_box;
+  m.bodies.clear();
+  s.bodies.clear();
+  set_walls(m, s, box);
+  m.viscous_damping_per_s = 0;
+  m.bond_hertz = false;
+  s.bonds.clear();
+  double rmin = 1e300;
+  for (double r : s.particles.radius) rmin = std::min(rmin, r);
+  m.neighbor_skin_m = 0.2 * rmin;
+
+  // ---- Stage A: affine compression with soft shells ----
+  set_modulus(m, real, prm.shell_modulus_Pa);
+  // Cores repel with a generation-only modulus, walls act on the cores with it too.
+  {
+    Material core = real;
+    core.shear_modulus_Pa = prm.core_modulus_Pa / (2.0 * (1.0 + real.poisson));
+    const PairParams cp = make_pair_params(core, core, 1.0, 0.0);
+    m.core_repulsion_E_star_Pa = cp.E_star_Pa;
+    for (auto& bp : m.body_pairs) bp = cp;
+  }
+  s.use_contact_radius = true;
+  {
+    Engine e(m, s);
+    const double dt0 = dense_shell_dt(m, s);
+    FireParams fp;
+    fp.dt_max_factor = 3.0;
+    Fire fire(m, e, dt0, fp);
+    // Shrink factor per stage, the last stage landing exactly on the target.
+    const double ratio = box[0] / prm.target_box_m[0];
+    const auto stages = static_cast<std::int64_t>(
+        std::ceil(std::log(ratio) / -std::log(1.0 - prm.stage_strain)));
+    const double f = std::pow(1.0 / ratio, 1.0 / static_cast<double>(std::max<std::int64_t>(1, stages)));
+    for (std::int64_t st = 1; st <= stages; ++st) {
+      const double g = st == stages ? prm.target_box_m[0] / box[0] : f;
+      for (int k = 0; k < 3; ++k) box[k] = st == stages ? prm.target_box_m[k] : box[k] * g;
+      Particles& p = s.particles;
+      for (std::size_t a = 0; a < p.size(); ++a) p.x[a] *= g, p.y[a] *= g, p.z[a] *= g;
+      // Move the Verlet reference with the affine shrink (neighbor/verlet_list.cpp) so the list
+      // is rebuilt for relative motion only, not for every stage.
+      Contacts& c = s.contacts;
+      for (std::size_t a = 0; a < c.ref_x.size(); ++a)
+        c.ref_x[a] *= g, c.ref_y[a] *= g, c.ref_z[a] *= g;
+      c.affine_since_build *= g;
+      set_walls(m, s, box);
+      fire.restart();
+      for (int it = 0; it < prm.stage_iterations; ++it)
+        if (fire.iterate() < prm.stage_force_tol_N) break;
+      ++rep.stages;
+      if (prm.verbose && (st % 50 == 0 || st == stages))
+        fmt::print("  compress stage {:>4d}/{}: box {:.4g} x {:.4g} x {:.4g} mm\n", st, stages,
+                   box[0] * 1e3, box[1] * 1e3, box[2] * 1e3);
+    }
+    fire.restart();
+    for (int it = 0; it < prm.final_shell_iterations; ++it)
+      if (fire.iterate() < prm.stage_force_tol_N) break;
+    rep.shell_iterations = fire.iterations();
+  }
+
+  // ---- Stage B: real cores, no shells, walls fixed at the target ----
+  m.core_repulsion_E_star_Pa = 0;
+  set_modulus(m, real, real.youngs_modulus_Pa());
+  s.use_contact_radius = false;
+  {
+    Engine e(m, s);
+    // Overlaps only shrink from here, so the bound at the current overlaps stays safe.
+    const double dt0 = estimate_time_step(m, s, 0.3, 0.01).dt_s;
+    FireParams fp;
+    fp.dt_max_factor = 3.0;
+    Fire fire(m, e, dt0, fp);
+    double max_rel = 0, max_f = 0;
+    std::int64_t touching = 0;
+    physical_overlaps(m, s, max_rel, max_f, touching);
+    if (prm.verbose)
+      fmt::print("  core relaxation: start max overlap {:.3g} r, {} touching pairs\n", max_rel,
+                 touching);
+    std::int64_t it = 0;
+    while (max_rel > 0.5 * prm.overlap_bound && it < prm.core_max_iterations) {
+      for (int k = 0; k < 200; ++k, ++it) fire.iterate();
+      physical_overlaps(m, s, max_rel, max_f, touching);
+      if (prm.verbose && it % 10000 == 0)
+        fmt::print("  core relaxation: {} iterations, max overlap {:.3g} r, {} touching pairs\n",
+                   it, max_rel, touching);
+    }
+    rep.core_iterations = fire.iterations();
+    // Remove the walls' last kick: the state is meant to be at rest.
+    for (std::size_t a = 0; a < s.particles.size(); ++a) {
+      s.particles.set_vel(a, {0, 0, 0});
+      s.particles.set_omega(a, {0, 0, 0});
+    }
+  }
+  physical_overlaps(m, s, rep.max_overlap_rel, rep.max_contact_force_N, rep.touching_pairs);
+  rep.reached = rep.max_overlap_rel <= prm.overlap_bound;
+  rep.box_m = box;
+  m.bodies.clear();
+  s.bodies.clear();
+  m.finalize_pairs(1.0, 0.0);
+  return rep;
+}
+
+}  // namespace flexdem::specimen

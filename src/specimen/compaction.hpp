@@ -1,0 +1,59 @@
+#pragma once
+// Compression of a random placement into the target cuboid (spec §4.3), frictionless.
+//
+// What we do (documented in docs/generator.md):
+//  A. Affine compression with shells. The box (six frictionless planes acting on the physical
+//     radii) and all particle centres are shrunk together by a small strain per stage; after each
+//     stage FIRE relaxes the packing. Particle contacts use the contact radii (r + shell) with a
+//     generation-only Hertz modulus, soft enough that the shells can be compressed deeply; the
+//     physical cores (and the walls) repel with a stiffer generation-only modulus, so that the
+//     shells cannot be squeezed through to deep core overlaps.
+//  B. Core relaxation. At the target box the shells are switched off and the particles are given
+//     the real material; FIRE then relaxes the Hertz contacts of the physical cores (walls fixed)
+//     until the largest physical overlap is below the bound. Below jamming this removes every
+//     overlap while moving particles by a fraction of their gap.
+// The affine shrink replaces wall-driven compression because the box is 18 mm long at the start:
+// pushing particles millimetres through wall contact alone would take far more steps.
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+
+namespace flexdem::specimen {
+
+struct CompactionParams {
+  std::array<double, 3> target_box_m{4.27e-3, 235e-6, 256e-6};
+  double shell_modulus_Pa = 1e7;      // Young's modulus of the shells during stage A
+  double core_modulus_Pa = 1e9;       // Young's modulus of the core repulsion (and walls), stage A
+  double stage_strain = 0.004;        // linear shrink per stage
+  int stage_iterations = 60;          // FIRE iterations per stage (at most)
+  double stage_force_tol_N = 1e-7;    // a stage ends early when max |F| is below this
+  int final_shell_iterations = 4000;  // FIRE iterations at the target box with shells
+  double overlap_bound = 1e-4;        // stage B goal: max physical overlap / smaller radius
+  std::int64_t core_max_iterations = 200000;
+  bool verbose = true;
+};
+
+struct CompactionReport {
+  std::array<double, 3> box_m{};
+  double max_overlap_rel = 0;      // largest physical overlap / smaller radius at the end
+  double max_contact_force_N = 0;  // largest physical particle–particle Hertz force at the end
+  std::int64_t touching_pairs = 0; // pairs whose physical radii overlap
+  std::int64_t stages = 0, shell_iterations = 0, core_iterations = 0;
+  bool reached = false;            // overlap bound met
+};
+
+/// Runs stages A and B on `s`, whose particles were placed in the box `initial_box_m` centred at
+/// the origin. `m` must hold the real material (index 0); the walls are created here and removed
+/// at the end (s.bodies and m.bodies are left empty). Frictionless throughout.
+CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initial_box_m,
+                         const CompactionParams& prm);
+
+/// Largest physical overlap (relative to the smaller radius), largest physical Hertz force and the
+/// number of physically overlapping pairs of the current state (brute force over a cell list).
+void physical_overlaps(const Model& m, const State& s, double& max_rel, double& max_force_N,
+                       std::int64_t& touching);
+
+}  // namespace flexdem::specimen
