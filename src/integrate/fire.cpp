@@ -50,7 +50,18 @@ double Fire::iterate() {
         p.vz[a] = (1 - alpha_) * p.vz[a] + mix * p.fz[a];
       }
     }
-    if (++n_pos_ > prm_.n_min) {
+    const double dt_next = ++n_pos_ > prm_.n_min
+                               ? std::min(model_.dt_s * prm_.f_inc, prm_.dt_max_factor * dt0_)
+                               : model_.dt_s;
+    for (std::size_t a = 0; a < n; ++a) {
+      const double v2 = p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
+      const double vmax = prm_.max_move_frac * p.radius[a] / dt_next;
+      if (v2 > vmax * vmax) {
+        const double f = vmax / std::sqrt(v2);
+        p.vx[a] *= f, p.vy[a] *= f, p.vz[a] *= f;
+      }
+    }
+    if (n_pos_ > prm_.n_min) {
       model_.dt_s = std::min(model_.dt_s * prm_.f_inc, prm_.dt_max_factor * dt0_);
       alpha_ *= prm_.f_alpha;
     }

@@ -18,6 +18,10 @@ struct FireParams {
   double dt_max_factor = 10.0;  // dt_max = factor * the initial dt
   double f_inc = 1.1, f_dec = 0.5, alpha_start = 0.1, f_alpha = 0.99;
   int n_min = 5;
+  // Largest move per iteration as a fraction of the particle radius; faster particles are slowed
+  // to it (as in common FIRE implementations' "maxmove"), which keeps FIRE's growing step and
+  // velocity mixing from throwing a particle through its neighbours.
+  double max_move_frac = 0.01;
 };
 
 class Fire {
