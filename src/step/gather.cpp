@@ -6,18 +6,27 @@
 namespace flexdem {
 
 namespace {
-/// Adds the loads of one particle's pair entries. Entries where the particle is i (partner id
-/// larger) add slot[0..5] = (M_i, F_j) into `as_i`; entries where it is j (partner id smaller) add
-/// slot[3..8] = (F_j, M_j) into `as_j`. Each accumulator sums in partner-id order.
+/// Adds the loads of one particle's pair entries. A pair is stored with id_i < id_j, so in a list
+/// sorted by partner id the entries where the particle is j (smaller partner ids) come first, then
+/// those where it is i. The first run adds slot[3..8] = (F_j, M_j) into `as_j`, the second adds
+/// slot[0..5] = (M_i, F_j) into `as_i`; each sums in partner-id order, in registers.
 inline void add_loads(const Partners& pt, const PairLoads& L, std::size_t a, double (&as_i)[6],
                       double (&as_j)[6]) {
   const double* base = L.v.data();
-  for (std::uint32_t k = pt.offset[a]; k < pt.offset[a + 1]; ++k) {
-    const std::uint32_t e = pt.entry[k];
-    const double* v = base + (e >> 1) * PairLoads::kStride + 3 * (e & 1u);
-    double* acc = (e & 1u) ? as_j : as_i;
-    for (int c = 0; c < 6; ++c) acc[c] += v[c];
+  std::uint32_t k = pt.offset[a];
+  const std::uint32_t end = pt.offset[a + 1];
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
+  for (; k < end && (pt.entry[k] & 1u); ++k) {
+    const double* v = base + (pt.entry[k] >> 1) * PairLoads::kStride + 3;
+    s0 += v[0], s1 += v[1], s2 += v[2], s3 += v[3], s4 += v[4], s5 += v[5];
   }
+  as_j[0] = s0, as_j[1] = s1, as_j[2] = s2, as_j[3] = s3, as_j[4] = s4, as_j[5] = s5;
+  s0 = s1 = s2 = s3 = s4 = s5 = 0;
+  for (; k < end; ++k) {
+    const double* v = base + (pt.entry[k] >> 1) * PairLoads::kStride;
+    s0 += v[0], s1 += v[1], s2 += v[2], s3 += v[3], s4 += v[4], s5 += v[5];
+  }
+  as_i[0] = s0, as_i[1] = s1, as_i[2] = s2, as_i[3] = s3, as_i[4] = s4, as_i[5] = s5;
 }
 }  // namespace
 

@@ -1,0 +1,149 @@
+// `flexdem generate` end to end on a small specimen: bounds, bond list, reproducibility, and the
+// bad-input messages (issue "Specimen generator").
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <sys/wait.h>
+
+#include "io/state_file.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(FLEXDEM_BINARY) + " " + args + " 2>&1";
+  std::FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// 300 particles of the default PSD in a small cube at solid fraction 0.55 (a cube this small is
+// dominated by its walls, which jam it well below the reference beam's 0.588).
+constexpr const char* kSmall = R"(
+seed = 7
+threads = 1
+[specimen]
+n = 300
+box = ["192 um", "192 um", "192 um"]
+solid_volume = 3.9e-12
+shell = "6 um"
+)";
+
+class Generate : public ::testing::Test {
+ protected:
+  static fs::path dir;
+  static Result first;
+  static void SetUpTestSuite() {
+    dir = fs::temp_directory_path() / "flexdem-generate-test";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    std::ofstream(dir / "small.toml") << kSmall;
+    first = run("generate " + (dir / "small.toml").string() + " -o " + (dir / "a").string());
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir); }
+  Result generate(const std::string& extra, const std::string& out) {
+    return run("generate " + (dir / "small.toml").string() + " -o " + (dir / out).string() + " " +
+               extra);
+  }
+};
+fs::path Generate::dir;
+Result Generate::first;
+
+TEST_F(Generate, small_specimen_meets_the_overlap_and_force_bounds) {
+  ASSERT_EQ(first.status, 0) << first.output;
+  const auto f = flexdem::io::read_state((dir / "a" / "specimen.state").string());
+  ASSERT_EQ(f.particles.size(), 300u);
+  const auto& p = f.particles;
+  double worst = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const double d = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
+                                 std::pow(p.z[j] - p.z[i], 2));
+      worst = std::max(worst, (p.radius[i] + p.radius[j] - d) / std::min(p.radius[i], p.radius[j]));
+    }
+  EXPECT_LE(worst, 1e-4);
+  for (const char* k : {"\"n_bonds\"", "\"packing_density_bulk\"", "\"max_residual_force_N\"",
+                        "\"d50_3_m\"", "\"wall_time_s\"", "\"bounds_met\": true"})
+    EXPECT_NE(slurp(dir / "a" / "summary.json").find(k), std::string::npos) << k;
+}
+
+TEST_F(Generate, bond_list_equals_brute_force_search_of_overlapping_contact_radii) {
+  ASSERT_EQ(first.status, 0) << first.output;
+  const auto f = flexdem::io::read_state((dir / "a" / "specimen.state").string());
+  const auto& p = f.particles;
+  std::vector<std::pair<std::int64_t, std::int64_t>> brute, listed;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      if (p.id[i] >= p.id[j]) continue;
+      const double d = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
+                                 std::pow(p.z[j] - p.z[i], 2));
+      if (p.contact_radius[i] + p.contact_radius[j] - d >= 0) brute.emplace_back(p.id[i], p.id[j]);
+    }
+  std::sort(brute.begin(), brute.end());
+  for (std::size_t k = 0; k < f.bonds.size(); ++k) listed.emplace_back(f.bonds.id_i[k], f.bonds.id_j[k]);
+  EXPECT_GT(brute.size(), 300u);
+  EXPECT_EQ(listed, brute);
+}
+
+TEST_F(Generate, same_seed_gives_a_bit_identical_specimen_and_another_seed_a_different_one) {
+  ASSERT_EQ(first.status, 0) << first.output;
+  const Result again = generate("", "b");
+  ASSERT_EQ(again.status, 0) << again.output;
+  // The files record the git commit and version but nothing time-dependent: bytes must match.
+  EXPECT_EQ(slurp(dir / "a" / "specimen.state"), slurp(dir / "b" / "specimen.state"));
+  const Result other = generate("--set seed=8", "c");
+  ASSERT_EQ(other.status, 0) << other.output;
+  EXPECT_NE(slurp(dir / "a" / "specimen.state"), slurp(dir / "c" / "specimen.state"));
+}
+
+struct BadCase {
+  const char* set;
+  const char* message;
+};
+
+TEST_F(Generate, every_bad_input_is_reported_before_any_work) {
+  const BadCase cases[] = {
+      {"--set specimen.n=0", "'specimen.n' = 0"},
+      {"--set specimen.solid_volume=1e-9", "is not smaller than the box volume"},
+      {"--set specimen.shell=20um", "'specimen.shell'"},
+      {"--set specimen.n=10 --set specimen.solid_volume=0 "
+       "--set 'specimen.box=[\"236 um\", \"235 um\", \"25 um\"]'",
+       "smaller than the largest particle"},
+      {"--set psd.kind=table --set 'psd.table_d=[\"20 um\", \"30 um\", \"40 um\"]' "
+       "--set 'psd.table_Q3=[0, 0.6, 0.5]'",
+       "not monotone"},
+  };
+  int k = 0;
+  for (const BadCase& c : cases) {
+    const std::string out = "bad" + std::to_string(k++);
+    const Result r = generate(c.set, out);
+    EXPECT_EQ(r.status, 2) << c.set << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.set << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(dir / out)) << "no output may be written for " << c.set;
+  }
+}
+
+}  // namespace
