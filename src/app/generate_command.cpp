@@ -2,7 +2,10 @@
 
 #include <omp.h>
 
+#include <cerrno>
+#include <charconv>
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -13,6 +16,7 @@
 #include "app/output_dir.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
+#include "integrate/time_step.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
 #include "scene/bonding.hpp"
@@ -53,6 +57,9 @@ cfg::Schema generate_schema() {
   s.real("psd.d_max", Dim::length).def(0.0).ge(0).doc("Extra upper truncation (0: none).");
 
   s.table("specimen", "The specimen: particle count, target cuboid, shells (spec §4).");
+  s.string("specimen.source").def("generate").choices({"generate", "csv"})
+      .doc("\"generate\": draw, place and compress (spec §4.1-4.3); \"csv\": import a packing "
+           "from import.file, then measure and bond it the same way.");
   s.integer("specimen.n").def(9500).ge(1).doc("Number of particles N.");
   s.real("specimen.solid_volume", Dim::none).def(0.0).ge(0)
       .doc("Target solid volume in m^3 (e.g. 1.51e-10 for 0.151 mm^3): the drawn sizes are "
@@ -84,6 +91,21 @@ cfg::Schema generate_schema() {
   s.integer("generation.core_max_iterations").def(200000).ge(0)
       .doc("Cap on FIRE iterations of the core relaxation.");
 
+  s.integer("generation.relax_steps").def(1000).ge(0)
+      .doc("Damped steps after bonding with the walls removed (spec §4.5).");
+  s.real("generation.relax_damping", Dim::rate).def(1e6).ge(0)
+      .doc("Viscous damping rate of the relaxation after bonding.");
+
+  s.table("import", "Importing a packing of your own (specimen.source = \"csv\").");
+  s.string("import.file").def("").doc("CSV with columns x, y, z, r and optionally r_contact, one "
+                                      "particle per line; a header line is allowed. Relative "
+                                      "paths are relative to the config file.");
+  s.string("import.length_unit").def("m").choices({"m", "mm", "um"})
+      .doc("Unit of the numbers in the CSV.");
+  s.boolean("import.box_from_particles").def(true)
+      .doc("Nominal box = the bounding box of the physical spheres (true) or specimen.box "
+           "(false). The packing is centred at the origin either way.");
+
   s.table("bond", "Bonds written into the specimen (the bending test may override kn, kt, rb).");
   s.real("bond.kn", Dim::stiffness_per_area).def(1e15).gt(0).doc("Normal stiffness per area.");
   s.real("bond.kn_kt_ratio", Dim::none).def(1.16).gt(0).doc("kn/kt (spec §3).");
@@ -102,6 +124,56 @@ std::string json_array(const std::vector<double>& v) {
   std::string s = "[";
   for (std::size_t k = 0; k < v.size(); ++k) s += fmt::format("{}{:.10g}", k ? ", " : "", v[k]);
   return s + "]";
+}
+
+/// Reads x, y, z, r[, r_contact] rows (spec: import.file). Returns false rows as errors naming the
+/// file and line.
+void read_packing_csv(const std::string& path, double unit, double shell, double density,
+                      Particles& out) {
+  std::FILE* f = std::fopen(path.c_str(), "r");
+  if (!f) throw InputError(fmt::format("cannot read packing file '{}': {}", path,
+                                       std::strerror(errno)));
+  char buf[4096];
+  std::int64_t line = 0, id = 0;
+  while (std::fgets(buf, sizeof buf, f)) {
+    ++line;
+    std::string text(buf);
+    while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+    if (text.empty() || text[0] == '#') continue;
+    for (char& ch : text)
+      if (ch == ',' || ch == ';' || ch == '\t') ch = ' ';
+    std::vector<double> v;
+    std::size_t pos = 0;
+    bool bad = false;
+    while (pos < text.size()) {
+      while (pos < text.size() && text[pos] == ' ') ++pos;
+      if (pos >= text.size()) break;
+      std::size_t end = text.find(' ', pos);
+      if (end == std::string::npos) end = text.size();
+      double x = 0;
+      const auto r = std::from_chars(text.data() + pos, text.data() + end, x);
+      if (r.ec != std::errc() || r.ptr != text.data() + end || !std::isfinite(x)) bad = true;
+      v.push_back(x);
+      pos = end;
+    }
+    if (bad && line == 1 && id == 0) continue;  // a header line
+    if (bad || (v.size() != 4 && v.size() != 5)) {
+      std::fclose(f);
+      throw InputError(fmt::format("{}:{}: expected 4 or 5 numbers (x, y, z, r[, r_contact]), "
+                                   "got '{}'",
+                                   path, line, text));
+    }
+    const double r = v[3] * unit, rc = v.size() == 5 ? v[4] * unit : r + shell;
+    if (!(r > 0) || rc < r) {
+      std::fclose(f);
+      throw InputError(fmt::format("{}:{}: radius {:g} m and contact radius {:g} m must satisfy "
+                                   "0 < r <= r_contact",
+                                   path, line, r, rc));
+    }
+    out.add(id++, {v[0] * unit, v[1] * unit, v[2] * unit}, r, rc, density);
+  }
+  std::fclose(f);
+  if (id == 0) throw InputError(fmt::format("packing file '{}' holds no particles", path));
 }
 
 }  // namespace
@@ -128,27 +200,64 @@ int generate_command(const GenerateOptions& opt) {
   } catch (const std::invalid_argument& e) {
     throw InputError(fmt::format("{}: {}", src, e.what()));
   }
-  const auto n = static_cast<std::size_t>(c.integer("specimen.n"));
-  const auto boxv = c.vec3("specimen.box");
-  const std::array<double, 3> box{boxv[0], boxv[1], boxv[2]};
+  const bool import_csv = c.string("specimen.source") == "csv";
+  auto boxv = c.vec3("specimen.box");
+  std::array<double, 3> box{boxv[0], boxv[1], boxv[2]};
+  const double shell = c.real("specimen.shell");
+  const std::uint64_t seed = static_cast<std::uint64_t>(c.integer("seed"));
+  std::mt19937_64 rng(seed);
+  Model m;
+  Material mat;
+  mat.density_kg_m3 = c.real("material.density");
+  mat.shear_modulus_Pa = c.real("material.shear_modulus");
+  mat.poisson = c.real("material.poisson");
+  m.materials.push_back(mat);
+  m.finalize_pairs(1.0, 0.0);
+  State s;
+  std::vector<double> d;
+  if (import_csv) {
+    std::string path = c.string("import.file");
+    if (path.empty())
+      throw InputError(fmt::format("{}: key 'import.file' is required when specimen.source = "
+                                   "\"csv\"",
+                                   src));
+    const auto slash = src.find_last_of('/');
+    if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
+    const std::string u = c.string("import.length_unit");
+    read_packing_csv(path, u == "mm" ? 1e-3 : u == "um" ? 1e-6 : 1.0, shell, mat.density_kg_m3,
+                     s.particles);
+    // Centre the physical envelope at the origin (the frame of the bending test, spec §5).
+    Particles& p = s.particles;
+    std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const double q[3] = {p.x[k], p.y[k], p.z[k]};
+      for (int a2 = 0; a2 < 3; ++a2)
+        lo[a2] = std::min(lo[a2], q[a2] - p.radius[k]), hi[a2] = std::max(hi[a2], q[a2] + p.radius[k]);
+    }
+    const Vec3 centre{0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])};
+    for (std::size_t k = 0; k < p.size(); ++k) p.set_pos(k, p.pos(k) - centre);
+    if (c.boolean("import.box_from_particles"))
+      for (int a2 = 0; a2 < 3; ++a2) box[a2] = hi[a2] - lo[a2];
+    for (std::size_t k = 0; k < p.size(); ++k) d.push_back(2 * p.radius[k]);
+  }
+  const std::size_t n = import_csv ? d.size() : static_cast<std::size_t>(c.integer("specimen.n"));
   for (int k = 0; k < 3; ++k)
     if (!(box[k] > 0))
       throw InputError(fmt::format("{}: key 'specimen.box' = [{:g}, {:g}, {:g}] m must be "
                                    "positive in every direction",
                                    src, box[0], box[1], box[2]));
   const double box_volume = box[0] * box[1] * box[2];
-  const double shell = c.real("specimen.shell");
-  const std::uint64_t seed = static_cast<std::uint64_t>(c.integer("seed"));
-  std::mt19937_64 rng(seed);
-  std::vector<double> d = specimen::draw_diameters(psd, n, rng);
-  const double target_volume = c.real("specimen.solid_volume");
-  if (target_volume > 0) {
-    if (target_volume >= box_volume)
-      throw InputError(fmt::format(
-          "{}: key 'specimen.solid_volume' = {:g} m^3 is not smaller than the box volume {:g} "
-          "m^3 (specimen.box)",
-          src, target_volume, box_volume));
-    specimen::rescale_to_solid_volume(d, target_volume);
+  if (!import_csv) {
+    d = specimen::draw_diameters(psd, n, rng);
+    const double target_volume = c.real("specimen.solid_volume");
+    if (target_volume > 0) {
+      if (target_volume >= box_volume)
+        throw InputError(fmt::format(
+            "{}: key 'specimen.solid_volume' = {:g} m^3 is not smaller than the box volume {:g} "
+            "m^3 (specimen.box)",
+            src, target_volume, box_volume));
+      specimen::rescale_to_solid_volume(d, target_volume);
+    }
   }
   double vsolid = 0, dmin = 1e300, dmax = 0;
   for (double x : d) vsolid += std::numbers::pi / 6 * x * x * x, dmin = std::min(dmin, x),
@@ -157,7 +266,7 @@ int generate_command(const GenerateOptions& opt) {
     throw InputError(fmt::format("{}: the particles' solid volume {:g} m^3 exceeds the box volume "
                                  "{:g} m^3 (specimen.box, specimen.n, psd)",
                                  src, vsolid, box_volume));
-  if (shell >= 0.5 * dmin)
+  if (!import_csv && shell >= 0.5 * dmin)
     throw InputError(fmt::format("{}: key 'specimen.shell' = {:g} m is not smaller than the "
                                  "smallest radius {:g} m",
                                  src, shell, 0.5 * dmin));
@@ -171,36 +280,36 @@ int generate_command(const GenerateOptions& opt) {
                     c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
                                      "command: " + opt.command_line}));
   fmt::print("flexdem generate: {} particles, d50,3 = {:.4g} um, solid volume {:.4g} mm^3, box "
-             "{:.4g} x {:.4g} x {:.4g} mm, shell {:.3g} um, seed {}\n",
+             "{:.4g} x {:.4g} x {:.4g} mm, shell {:.3g} um, seed {}{}\n",
              n, specimen::mass_quantile(d, 0.5) * 1e6, vsolid * 1e9, box[0] * 1e3, box[1] * 1e3,
-             box[2] * 1e3, shell * 1e6, seed);
+             box[2] * 1e3, shell * 1e6, seed, import_csv ? " (imported packing)" : "");
 
-  // ---- place ----
-  Model m;
-  Material mat;
-  mat.density_kg_m3 = c.real("material.density");
-  mat.shear_modulus_Pa = c.real("material.shear_modulus");
-  mat.poisson = c.real("material.poisson");
-  m.materials.push_back(mat);
-  m.finalize_pairs(1.0, 0.0);
-  State s;
-  const double scale = std::cbrt(c.real("specimen.initial_box_ratio") * vsolid / box_volume);
-  const std::array<double, 3> box0{box[0] * scale, box[1] * scale, box[2] * scale};
-  specimen::place_random(d, shell, box0, mat.density_kg_m3, rng, s.particles);
-  fmt::print("placed at random in {:.4g} x {:.4g} x {:.4g} mm (V_box/V_particles = {:g})\n",
-             box0[0] * 1e3, box0[1] * 1e3, box0[2] * 1e3, c.real("specimen.initial_box_ratio"));
-
-  // ---- compress ----
   specimen::CompactionParams cp;
-  cp.target_box_m = box;
-  cp.shell_modulus_Pa = c.real("generation.shell_modulus");
-  cp.core_modulus_Pa = c.real("generation.core_modulus");
-  cp.stage_strain = c.real("generation.stage_strain");
-  cp.stage_iterations = static_cast<int>(c.integer("generation.stage_iterations"));
-  cp.final_shell_iterations = static_cast<int>(c.integer("generation.final_shell_iterations"));
   cp.overlap_bound = c.real("generation.overlap_bound");
-  cp.core_max_iterations = c.integer("generation.core_max_iterations");
-  const specimen::CompactionReport rep = specimen::compact(m, s, box0, cp);
+  specimen::CompactionReport rep;
+  if (import_csv) {
+    // An imported packing is measured and bonded as it is: its overlaps are reported, not fixed.
+    specimen::physical_overlaps(m, s, rep.max_overlap_rel, rep.max_contact_force_N,
+                                rep.touching_pairs);
+    rep.reached = rep.max_overlap_rel <= cp.overlap_bound;
+    rep.box_m = box;
+  } else {
+    // ---- place ----
+    const double scale = std::cbrt(c.real("specimen.initial_box_ratio") * vsolid / box_volume);
+    const std::array<double, 3> box0{box[0] * scale, box[1] * scale, box[2] * scale};
+    specimen::place_random(d, shell, box0, mat.density_kg_m3, rng, s.particles);
+    fmt::print("placed at random in {:.4g} x {:.4g} x {:.4g} mm (V_box/V_particles = {:g})\n",
+               box0[0] * 1e3, box0[1] * 1e3, box0[2] * 1e3, c.real("specimen.initial_box_ratio"));
+    // ---- compress ----
+    cp.target_box_m = box;
+    cp.shell_modulus_Pa = c.real("generation.shell_modulus");
+    cp.core_modulus_Pa = c.real("generation.core_modulus");
+    cp.stage_strain = c.real("generation.stage_strain");
+    cp.stage_iterations = static_cast<int>(c.integer("generation.stage_iterations"));
+    cp.final_shell_iterations = static_cast<int>(c.integer("generation.final_shell_iterations"));
+    cp.core_max_iterations = c.integer("generation.core_max_iterations");
+    rep = specimen::compact(m, s, box0, cp);
+  }
 
   // ---- measure, switch, bond ----
   std::vector<std::array<double, 3>> cuboids;
@@ -222,6 +331,22 @@ int generate_command(const GenerateOptions& opt) {
   s.use_contact_radius = false;
   create_bonds(m, s, bs);
   const double force_bound = c.real("generation.force_bound");
+  // ---- release: walls are gone; a brief damped relaxation with the bonds (spec §4.5) ----
+  const std::int64_t relax_steps = c.integer("generation.relax_steps");
+  if (relax_steps > 0) {
+    m.viscous_damping_per_s = c.real("generation.relax_damping");
+    m.bond_hertz = true;
+    m.neighbor_skin_m = 0.1 * dmin;
+    m.finalize_pairs(0.9, 0.0);
+    Engine e(m, s);
+    m.dt_s = estimate_time_step(m, s, 0.3, 0.01).dt_s;
+    e.run(relax_steps);
+    for (std::size_t a2 = 0; a2 < s.particles.size(); ++a2) {
+      s.particles.set_vel(a2, {0, 0, 0});
+      s.particles.set_omega(a2, {0, 0, 0});
+    }
+    m.viscous_damping_per_s = 0;
+  }
   const bool ok = rep.reached && rep.max_contact_force_N <= force_bound;
 
   // ---- write ----
@@ -233,6 +358,7 @@ int generate_command(const GenerateOptions& opt) {
   f.meta["seed"] = std::to_string(seed);
   f.meta["box_m"] = fmt::format("{:.17g},{:.17g},{:.17g}", box[0], box[1], box[2]);
   f.meta["shell_m"] = fmt::format("{:.17g}", shell);
+  f.meta["source"] = import_csv ? "csv" : "generate";
   f.meta["bounds_met"] = ok ? "true" : "false";
   // A specimen that misses the bounds is kept for inspection under another name, so that no
   // later step picks it up as if it were good.

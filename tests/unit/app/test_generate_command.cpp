@@ -119,6 +119,39 @@ TEST_F(Generate, same_seed_gives_a_bit_identical_specimen_and_another_seed_a_dif
   EXPECT_NE(slurp(dir / "a" / "specimen.state"), slurp(dir / "c" / "specimen.state"));
 }
 
+TEST_F(Generate, imported_csv_packing_is_measured_and_bonded_like_a_generated_one) {
+  ASSERT_EQ(first.status, 0) << first.output;
+  const auto f = flexdem::io::read_state((dir / "a" / "specimen.state").string());
+  const auto order = f.particles.index_by_id_sorted();
+  {
+    std::ofstream csv(dir / "packing.csv");
+    csv << "x_um,y_um,z_um,r_um\n";
+    csv.precision(17);
+    for (auto k : order)
+      csv << f.particles.x[k] * 1e6 << "," << f.particles.y[k] * 1e6 << "," << f.particles.z[k] * 1e6
+          << "," << f.particles.radius[k] * 1e6 << "\n";
+  }
+  std::ofstream(dir / "import.toml") << "[specimen]\nsource = \"csv\"\nshell = \"6 um\"\n"
+                                     << "[import]\nfile = \"packing.csv\"\nlength_unit = \"um\"\n";
+  const Result r = run("generate " + (dir / "import.toml").string() + " -o " + (dir / "imp").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto g = flexdem::io::read_state((dir / "imp" / "specimen.state").string());
+  ASSERT_EQ(g.particles.size(), f.particles.size());
+  // Same packing (shifted to its envelope's centre), same contact radii: the same bonds, with ids
+  // given by row order = the original id order.
+  ASSERT_EQ(g.bonds.size(), f.bonds.size());
+  for (std::size_t k = 0; k < g.bonds.size(); ++k) {
+    EXPECT_EQ(f.particles.id[order[static_cast<std::size_t>(g.bonds.id_i[k])]], f.bonds.id_i[k]);
+    EXPECT_EQ(f.particles.id[order[static_cast<std::size_t>(g.bonds.id_j[k])]], f.bonds.id_j[k]);
+  }
+  std::ofstream(dir / "bad.csv") << "1,2,3,4\n1,2,x,4\n";
+  std::ofstream(dir / "bad.toml") << "[specimen]\nsource = \"csv\"\n[import]\nfile = \"bad.csv\"\n";
+  const Result bad = run("generate " + (dir / "bad.toml").string() + " -o " + (dir / "bad").string());
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("bad.csv:2"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
 struct BadCase {
   const char* set;
   const char* message;
