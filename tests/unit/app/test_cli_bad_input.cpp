@@ -136,4 +136,13 @@ TEST(CliDocs, config_reference_in_docs_matches_the_schema) {
                               "`flexdem config-reference > docs/config.md`";
 }
 
+TEST(CliDocs, generator_config_reference_in_docs_matches_the_schema) {
+  const Result r = run("config-reference --generate");
+  ASSERT_EQ(r.status, 0);
+  std::ifstream in(std::string(FLEXDEM_SOURCE_DIR) + "/docs/generator-config.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(doc, r.output) << "docs/generator-config.md is stale: regenerate it with "
+                              "`flexdem config-reference --generate > docs/generator-config.md`";
+}
+
 }  // namespace
