@@ -20,6 +20,7 @@
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
 #include "scene/bonding.hpp"
+#include "scene/material_config.hpp"
 #include "specimen/compaction.hpp"
 #include "specimen/packing_density.hpp"
 #include "specimen/placement.hpp"
@@ -36,10 +37,7 @@ cfg::Schema generate_schema() {
                                      "bit-identical specimen.");
   s.integer("threads").def(0).ge(0).doc("OpenMP threads; 0 uses OMP_NUM_THREADS or all cores.");
 
-  s.table("material", "Particle material (spec §1). Default: alpha-alumina.");
-  s.real("material.density", Dim::density).def(3980.0).gt(0).doc("Density rho.");
-  s.real("material.shear_modulus", Dim::pressure).def(169e9).gt(0).doc("Shear modulus G.");
-  s.real("material.poisson", Dim::none).def(0.23).ge(0).lt(0.5).doc("Poisson ratio nu.");
+  add_material_keys(s, "Particle material (spec §1). Default: alpha-alumina.");
 
   s.table("psd", "Particle size distribution (spec §4.1).");
   s.string("psd.kind").def("lognormal").choices({"lognormal", "table"})
@@ -207,10 +205,7 @@ int generate_command(const GenerateOptions& opt) {
   const std::uint64_t seed = static_cast<std::uint64_t>(c.integer("seed"));
   std::mt19937_64 rng(seed);
   Model m;
-  Material mat;
-  mat.density_kg_m3 = c.real("material.density");
-  mat.shear_modulus_Pa = c.real("material.shear_modulus");
-  mat.poisson = c.real("material.poisson");
+  const Material mat = read_material(c);
   m.materials.push_back(mat);
   m.finalize_pairs(1.0, 0.0);
   State s;

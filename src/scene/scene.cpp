@@ -7,6 +7,7 @@
 
 #include "io/state_file.hpp"
 #include "scene/bonding.hpp"
+#include "scene/material_config.hpp"
 #include "scene/lattice.hpp"
 
 namespace flexdem {
@@ -19,10 +20,7 @@ cfg::Schema scene_schema() {
                                      "config, seed and thread count give bit-identical results.");
   s.integer("threads").def(0).ge(0).doc("OpenMP threads; 0 uses OMP_NUM_THREADS or all cores.");
 
-  s.table("material", "Particle and support material (spec §1). Default: alpha-alumina.");
-  s.real("material.density", Dim::density).def(3980.0).gt(0).doc("Density rho.");
-  s.real("material.shear_modulus", Dim::pressure).def(169e9).gt(0).doc("Shear modulus G.");
-  s.real("material.poisson", Dim::none).def(0.23).ge(0).lt(0.5).doc("Poisson ratio nu.");
+  add_material_keys(s, "Particle and support material (spec §1). Default: alpha-alumina.");
 
   s.table("contact", "Hertz–Mindlin contacts between unbonded particles (spec §2).");
   s.real("contact.restitution", Dim::none).def(0.9).gt(0).le(1)
@@ -135,10 +133,7 @@ Scene build_scene(const cfg::Config& c) {
   run.seed = static_cast<std::uint64_t>(c.integer("seed"));
   run.threads = static_cast<int>(c.integer("threads"));
 
-  Material mat;
-  mat.density_kg_m3 = c.real("material.density");
-  mat.shear_modulus_Pa = c.real("material.shear_modulus");
-  mat.poisson = c.real("material.poisson");
+  const Material mat = read_material(c);
   m.materials.push_back(mat);
 
   for (std::size_t k = 0; k < c.count("body"); ++k) {

@@ -10,28 +10,17 @@
 #include <sstream>
 #include <string>
 
-#include <sys/wait.h>
-
 #include "io/state_file.hpp"
+
+#include "support/cli.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int status;
-  std::string output;
-};
+using Result = flexdem::testing::CliResult;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(FLEXDEM_BINARY) + " " + args + " 2>&1";
-  std::FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+Result run(const std::string& args) { return flexdem::testing::run_flexdem(args); }
 
 std::string slurp(const fs::path& f) {
   std::ifstream in(f, std::ios::binary);
