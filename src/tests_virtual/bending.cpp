@@ -1,0 +1,158 @@
+#include "tests_virtual/bending.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "analysis/energy.hpp"
+#include "core/reduce.hpp"
+
+namespace flexdem::bending {
+
+namespace {
+
+/// z of a support's axis at which it first touches the particles from above (+1) or below (-1).
+double touch_height(const Particles& p, double xs, double R, double side) {
+  double best = side > 0 ? -std::numeric_limits<double>::infinity()
+                         : std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const double dx = p.x[k] - xs, reach = R + p.radius[k];
+    if (std::fabs(dx) >= reach) continue;
+    const double z = p.z[k] + side * std::sqrt(reach * reach - dx * dx);
+    best = side > 0 ? std::max(best, z) : std::min(best, z);
+  }
+  return best;
+}
+
+}  // namespace
+
+void add_supports(const Spec& spec, Model& m, State& s) {
+  const Particles& p = s.particles;
+  double ymin = 1e300, ymax = -1e300;
+  for (std::size_t k = 0; k < p.size(); ++k)
+    ymin = std::min(ymin, p.y[k] - p.radius[k]), ymax = std::max(ymax, p.y[k] + p.radius[k]);
+  const double len = spec.support_length_m > 0 ? spec.support_length_m : 1.5 * (ymax - ymin);
+  const double yc = 0.5 * (ymin + ymax);
+  auto add = [&](const char* name, double x, double side) {
+    BodyShape b;
+    b.name = name;
+    b.kind = BodyKind::cylinder;
+    b.radius_m = spec.r_load_m;
+    b.length_m = len;
+    m.bodies.push_back(b);
+    BodyState bs;
+    const double zt = touch_height(p, x, spec.r_load_m, side);
+    bs.position = Vec3{x, yc, zt + side * spec.approach_gap_m};
+    bs.velocity = Vec3{0, 0, -side * spec.v_approach_m_s};
+    s.bodies.push_back(bs);
+  };
+  add("lower_left", -0.5 * spec.span_m, -1.0);
+  add("lower_right", 0.5 * spec.span_m, -1.0);
+  if (spec.three_point()) {
+    add("upper", 0.0, +1.0);
+  } else {
+    add("upper_left", -(0.5 * spec.span_m - spec.a_m), +1.0);
+    add("upper_right", 0.5 * spec.span_m - spec.a_m, +1.0);
+  }
+}
+
+std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
+                 const std::function<void(const Record&)>& record) {
+  const std::size_t nb = s.bodies.size(), first_upper = 2;
+  Particles& p = s.particles;
+  auto remove_drift = [&] {
+    if (!spec.remove_drift) return;
+    const auto r = deterministic_sum<3>(p.size(), [&](std::size_t a, std::array<double, 3>& acc) {
+      if (p.motion[a] != Motion::free) return;
+      const double mass = 1.0 / p.inv_mass[a];
+      acc[0] += mass * p.vx[a], acc[1] += mass * p.vy[a], acc[2] += mass;
+    });
+    const double vx = r[0] / r[2], vy = r[1] / r[2];
+    for (std::size_t a = 0; a < p.size(); ++a)
+      if (p.motion[a] == Motion::free) p.vx[a] -= vx, p.vy[a] -= vy;
+  };
+  // Approach: each support moves until it first carries force, then stops.
+  std::int64_t approach = 0;
+  const std::int64_t max_approach =
+      static_cast<std::int64_t>(std::ceil(4.0 * spec.approach_gap_m /
+                                          (spec.v_approach_m_s * m.dt_s))) + 1000;
+  auto touching = [&](std::size_t k) { return std::fabs(s.bodies[k].force.z) > 0.0; };
+  for (;;) {
+    bool all = true;
+    for (std::size_t k = 0; k < nb; ++k) {
+      if (touching(k)) s.bodies[k].velocity = Vec3{};
+      all = all && touching(k);
+    }
+    if (all) break;
+    if (approach >= max_approach)
+      throw std::runtime_error("bending: the supports did not all touch the beam during the "
+                               "approach (check the span against the beam length)");
+    e.step();
+    remove_drift();
+    ++approach;
+  }
+  // Loading: lower supports fixed, upper ones down at v_load.
+  for (std::size_t k = 0; k < nb; ++k)
+    s.bodies[k].velocity = k >= first_upper ? Vec3{0, 0, -spec.v_load_m_s} : Vec3{};
+  std::vector<double> z0(nb);
+  for (std::size_t k = 0; k < nb; ++k) z0[k] = s.bodies[k].position.z;
+  const auto steps = static_cast<std::int64_t>(
+      std::ceil(spec.dz_max_m / (spec.v_load_m_s * m.dt_s) - 1e-9));
+  auto make_record = [&] {
+    update_energy(m, s);
+    Record r;
+    r.step = s.step;
+    r.time_s = s.time_s;
+    r.dz_m = z0[first_upper] - s.bodies[first_upper].position.z;
+    r.f_upper_N = 0;
+    for (std::size_t k = 0; k < nb; ++k) {
+      r.support_fz_N.push_back(s.bodies[k].force.z);
+      if (k >= first_upper) r.f_upper_N += s.bodies[k].force.z;
+    }
+    r.kinetic_J = s.energy.kinetic_translational + s.energy.kinetic_rotational;
+    r.elastic_J = s.energy.bond_elastic + s.energy.contact_elastic;
+    return r;
+  };
+  record(make_record());
+  for (std::int64_t k = 1; k <= steps; ++k) {
+    e.step();
+    remove_drift();
+    if (k % record_every == 0 || k == steps) record(make_record());
+  }
+  return approach;
+}
+
+double modulus_from_slope(const Spec& spec, double k, double w, double h) {
+  const double I = w * h * h * h / 12.0, L = spec.span_m, a = spec.a_m;
+  if (spec.three_point()) return L * L * L * k / (48.0 * I);
+  return L * a * a * k / (4.0 * I) * (1.0 - 4.0 * a / (3.0 * L));
+}
+
+Fit fit_line(const std::vector<double>& x, const std::vector<double>& y) {
+  Fit f;
+  f.n = x.size();
+  if (f.n < 3) return f;
+  const double n = static_cast<double>(f.n);
+  double mx = 0, my = 0;
+  for (std::size_t k = 0; k < f.n; ++k) mx += x[k], my += y[k];
+  mx /= n, my /= n;
+  double sxx = 0, sxy = 0, syy = 0;
+  for (std::size_t k = 0; k < f.n; ++k) {
+    sxx += (x[k] - mx) * (x[k] - mx);
+    sxy += (x[k] - mx) * (y[k] - my);
+    syy += (y[k] - my) * (y[k] - my);
+  }
+  f.slope = sxy / sxx;
+  f.intercept = my - f.slope * mx;
+  double sse = 0;
+  for (std::size_t k = 0; k < f.n; ++k) {
+    const double r = y[k] - (f.slope * x[k] + f.intercept);
+    sse += r * r;
+  }
+  f.r2 = syy > 0 ? 1.0 - sse / syy : 1.0;
+  f.slope_std_err = std::sqrt(sse / (n - 2) / sxx);
+  return f;
+}
+
+}  // namespace flexdem::bending

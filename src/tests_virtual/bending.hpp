@@ -1,0 +1,67 @@
+#pragma once
+// Virtual 3- and 4-point bending test (spec §5). Rigid cylindrical supports of radius r_load with
+// their axis along y: lower ones at x = +-L/2 under the beam, upper ones at x = +-(L/2 - a) on top
+// (a = L/2: one upper support at x = 0, 3-point bending). The supports start a small gap away
+// from the beam and approach it; each stops when it first carries force. Then the lower supports
+// stay fixed while the upper ones move down at v_load until the displacement dz_max.
+//
+// Rigid-body drift: frictionless supports do not hold the beam in x and y, so after every step the
+// mass-weighted mean x and y velocity of the particles is removed. This is a uniform shift of
+// velocities: it exerts no force that could stiffen the beam.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "step/engine.hpp"
+
+namespace flexdem::bending {
+
+struct Spec {
+  double span_m = 3.6e-3;           // L, distance of the lower supports
+  double a_m = 1.8e-3;              // lower to neighbouring upper support; L/2 = 3-point
+  double r_load_m = 100e-6;         // support radius
+  double v_load_m_s = 10e-3;        // loading speed of the upper support(s)
+  double v_approach_m_s = 10e-3;    // speed of the supports before they touch
+  double approach_gap_m = 10e-9;    // starting gap between each support and the beam
+  double dz_max_m = 5e-6;           // final displacement of the upper support(s)
+  bool remove_drift = true;
+  double support_length_m = 0;      // 0: 1.5 x the beam's extent in y
+  bool three_point() const { return a_m >= 0.5 * span_m * (1 - 1e-12); }
+};
+
+/// One record of the loading curve.
+struct Record {
+  std::int64_t step;
+  double time_s;
+  double dz_m;                      // displacement of the upper support(s) since loading began
+  std::vector<double> support_fz_N; // z-force of the particles on each support (lower..., upper...)
+  double f_upper_N;                 // total (positive) force on the upper support(s), F_tot
+  double kinetic_J, elastic_J;
+};
+
+/// Adds the supports to the model and state (names lower_left, lower_right, upper or
+/// upper_left/upper_right), placed `approach_gap` from the beam's particles. Call before the
+/// Engine is built.
+void add_supports(const Spec& spec, Model& m, State& s);
+
+/// Runs approach and loading. `record` is called after every `record_every` loading steps (and at
+/// the end) with the current record. Returns the number of approach steps.
+std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
+                 const std::function<void(const Record&)>& record);
+
+/// Euler–Bernoulli modulus from the slope dF/dz (spec §5): 3-point E = L^3 k / (48 I),
+/// 4-point E = L a^2 k / (4 I) (1 - 4a/(3L)), I = w h^3 / 12.
+double modulus_from_slope(const Spec& spec, double slope_N_m, double w_m, double h_m);
+
+/// Least-squares line y = slope x + b; r2 and the standard error of the slope.
+struct Fit {
+  double slope = 0, intercept = 0, r2 = 0, slope_std_err = 0;
+  std::size_t n = 0;
+};
+Fit fit_line(const std::vector<double>& x, const std::vector<double>& y);
+
+}  // namespace flexdem::bending

@@ -1,0 +1,97 @@
+// Exact beam (spec §6): a bonded simple-cubic lattice beam (no Hertz contact engaged between bonded
+// spheres) in 3- and 4-point bending gives the lattice modulus E = kn A / l once the Timoshenko
+// shear term with G = kt A / (2 l) is accounted for.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+#include "integrate/time_step.hpp"
+#include "scene/bonding.hpp"
+#include "scene/lattice.hpp"
+#include "step/engine.hpp"
+#include "support/scenes.hpp"
+#include "tests_virtual/bending.hpp"
+
+namespace flexdem {
+namespace {
+
+constexpr double kL = 32e-6, kR = 15e-6, kKn = 1e15, kRatio = 1.16, kRb = 11e-6;
+constexpr int kNx = 121, kNw = 8;  // 121 x 8 x 8 spheres: span 112 l, L/h = 14
+
+struct Outcome {
+  double E_measured, E_apparent_theory, r2, ke_max;
+};
+
+// Runs the test and returns the Euler–Bernoulli modulus of the fitted slope against the modulus a
+// Timoshenko beam of the lattice's E and G would show in the same formula.
+Outcome bend(double a_over_L) {
+  Model m = testing::alumina_model(0.0, 0.9, 0.0, 2e-6);
+  State s;
+  LatticeSpec ls;
+  ls.n = {kNx, kNw, kNw};
+  ls.spacing_m = kL;
+  ls.radius_m = kR;
+  add_lattice(ls, s.particles);
+  BondSpec bs;
+  bs.kn_N_m3 = kKn, bs.kt_N_m3 = kKn / kRatio, bs.radius_m = kRb, bs.rule = "gap";
+  bs.max_gap_m = 3e-6;
+  create_bonds(m, s, bs);
+  bending::Spec spec;
+  spec.span_m = 112 * kL;
+  spec.a_m = a_over_L * spec.span_m;
+  spec.v_load_m_s = 10e-3;
+  spec.v_approach_m_s = 10e-3;
+  spec.dz_max_m = 1e-6;
+  bending::add_supports(spec, m, s);
+  m.finalize_pairs(0.9, 0.0);
+  // Damping removes the beam's ringing; at constant loading speed its force is constant and
+  // shifts the force-displacement line without changing its slope.
+  // gamma = 1.5e5 1/s is about half the critical value of the beam's first bending mode
+  // (period ~40 us), so the start-up transient dies out within about one period.
+  m.viscous_damping_per_s = 1.5e5;
+  Engine e(m, s);
+  m.dt_s = estimate_time_step(m, s, 0.5, 0.01).dt_s;
+  std::vector<double> dz, f;
+  double ke_max = 0;
+  bending::run(spec, m, s, e, 50, [&](const bending::Record& r) {
+    if (r.dz_m < 0.3 * spec.dz_max_m) return;  // fit window 30-100 % (spec §5 default)
+    dz.push_back(r.dz_m), f.push_back(r.f_upper_N);
+    ke_max = std::max(ke_max, r.kinetic_J / r.elastic_J);
+  });
+  const bending::Fit fit = bending::fit_line(dz, f);
+  const double w = kNw * kL, h = kNw * kL;
+  const double E = kKn * std::numbers::pi * kRb * kRb / kL;
+  const double G = kKn / kRatio * std::numbers::pi * kRb * kRb / (2 * kL);
+  const double I = w * h * h * h / 12, A = w * h, kappa = 5.0 / 6.0, L = spec.span_m;
+  const double a = spec.a_m;
+  // Load-point compliance of a Timoshenko beam (bending + shear).
+  const double compliance = spec.three_point()
+                                ? L * L * L / (48 * E * I) + L / (4 * kappa * G * A)
+                                : a * a * (3 * L - 4 * a) / (12 * E * I) + a / (2 * kappa * G * A);
+  return {bending::modulus_from_slope(spec, fit.slope, w, h),
+          bending::modulus_from_slope(spec, 1.0 / compliance, w, h), fit.r2, ke_max};
+}
+
+TEST(BendingExactBeam, three_point_modulus_matches_lattice_theory_with_shear) {
+  const Outcome o = bend(0.5);
+  EXPECT_GT(o.r2, 0.99);
+  std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n", o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
+  EXPECT_NEAR(o.E_measured / o.E_apparent_theory, 1.0, 0.03)
+      << "E = " << o.E_measured << " Pa, Timoshenko lattice " << o.E_apparent_theory
+      << " Pa, kinetic/elastic max " << o.ke_max;
+}
+
+TEST(BendingExactBeam, four_point_modulus_matches_lattice_theory_with_shear) {
+  const Outcome o = bend(0.25);
+  EXPECT_GT(o.r2, 0.99);
+  std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n", o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
+  EXPECT_NEAR(o.E_measured / o.E_apparent_theory, 1.0, 0.03)
+      << "E = " << o.E_measured << " Pa, Timoshenko lattice " << o.E_apparent_theory
+      << " Pa, kinetic/elastic max " << o.ke_max;
+}
+
+}  // namespace
+}  // namespace flexdem
