@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "app/bend_command.hpp"
 #include "app/generate_command.hpp"
 #include "app/run_command.hpp"
 #include "core/errors.hpp"
@@ -72,6 +73,17 @@ int main(int argc, char** argv) {
   gen->add_flag("--force", gen_opt.force, "Write into an existing non-empty output directory");
   gen->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
 
+  app::BendOptions bend_opt;
+  CLI::App* bend = app.add_subcommand("bend", "Virtual 3- and 4-point bending test (spec §5)");
+  bend->add_option("config", bend_opt.config_path, "Bending config (TOML)")->required();
+  bend->add_option("-o,--output", bend_opt.out_dir, "Output directory")->required();
+  bend->add_option("--set", bend_opt.overrides, "Override a config key, e.g. --set run.dt=auto")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->take_all();
+  bend->add_flag("--force", bend_opt.force, "Write into an existing non-empty output directory");
+  bend->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
+
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print figures");
   bench->require_subcommand(1);
   bench::EngineBenchOptions bopt;
@@ -99,7 +111,9 @@ int main(int argc, char** argv) {
     omp_set_num_threads(threads);
     run_opt.overrides.push_back(fmt::format("threads={}", threads));
     gen_opt.overrides.push_back(fmt::format("threads={}", threads));
+    bend_opt.overrides.push_back(fmt::format("threads={}", threads));
   }
+  bend_opt.command_line = run_opt.command_line;
   gen_opt.command_line = run_opt.command_line;
 
   try {
@@ -115,6 +129,7 @@ int main(int argc, char** argv) {
       return app::run_command(run_opt);
     }
     if (*gen) return app::generate_command(gen_opt);
+    if (*bend) return app::bend_command(bend_opt);
     if (*bench_engine) return bench::run_engine_bench(bopt);
     if (*cref) {
       if (cref_generate)

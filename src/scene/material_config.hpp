@@ -1,10 +1,13 @@
 #pragma once
-// The [material] table shared by every config that builds particles (run, generate): one place
-// for its keys, defaults (alpha-alumina, spec §1) and ranges.
+// Tables shared by several configs (run, generate, bend): one place for their keys, defaults
+// (alpha-alumina, spec §1) and ranges.
 #include <string>
+
+#include <cstdint>
 
 #include "core/material.hpp"
 #include "io/config.hpp"
+#include "scene/lattice.hpp"
 
 namespace flexdem {
 
@@ -12,5 +15,11 @@ namespace flexdem {
 void add_material_keys(cfg::Schema& s, const std::string& doc);
 /// Reads [material] from a validated config.
 Material read_material(const cfg::Config& c);
+
+/// Declares [lattice] (a regular packing for tests, demos and benchmarks) with the default count
+/// `n_default` of cells along x, y, z.
+void add_lattice_keys(cfg::Schema& s, std::array<std::int64_t, 3> n_default);
+/// Reads [lattice]; shell, density and seed are the caller's.
+LatticeSpec read_lattice(const cfg::Config& c);
 
 }  // namespace flexdem

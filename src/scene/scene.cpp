@@ -49,18 +49,7 @@ cfg::Schema scene_schema() {
   s.real("particles.shell", Dim::length).def(0.0).ge(0)
       .doc("Contact shell thickness s: contact radius = radius + s (spec §1). Lattice only.");
 
-  s.table("lattice", "A regular packing (tests, demos, benchmarks).");
-  s.string("lattice.type").def("simple_cubic").choices({"simple_cubic", "bcc", "fcc"})
-      .doc("Lattice type.");
-  s.int3("lattice.n").def({40, 6, 6}).doc("Number of cells along x, y, z (simple cubic: spheres).");
-  s.real("lattice.spacing", Dim::length).def(32e-6).gt(0).doc("Cubic cell edge (simple cubic: "
-                                                              "centre distance).");
-  s.real("lattice.radius", Dim::length).def(15e-6).gt(0).doc("Particle radius.");
-  s.real("lattice.radius_spread", Dim::none).def(0.0).ge(0).lt(0.3)
-      .doc("Relative standard deviation of the radii (normal, cut at 3 sd).");
-  s.real("lattice.jitter", Dim::none).def(0.0).ge(0).lt(0.5)
-      .doc("Uniform random displacement per axis, as a fraction of the spacing.");
-  s.vec3("lattice.center", Dim::length).def({0, 0, 0}).doc("Centre of the lattice.");
+  add_lattice_keys(s, {40, 6, 6});
 
   s.table("body[]", "Rigid bodies (supports, walls): analytic cylinders with their axis along y, "
                     "and planes. Each moves at a prescribed velocity; its force and torque are "
@@ -165,19 +154,7 @@ Scene build_scene(const cfg::Config& c) {
 
   const std::string source = c.string("particles.source");
   if (source == "lattice") {
-    LatticeSpec ls;
-    ls.type = c.string("lattice.type");
-    ls.n = c.int3("lattice.n");
-    for (int d = 0; d < 3; ++d)
-      if (ls.n[d] < 1)
-        throw cfg::ConfigError(fmt::format("{}: key 'lattice.n' = [{}, {}, {}] must have every "
-                                           "entry >= 1",
-                                           src, ls.n[0], ls.n[1], ls.n[2]));
-    ls.spacing_m = c.real("lattice.spacing");
-    ls.radius_m = c.real("lattice.radius");
-    ls.radius_spread = c.real("lattice.radius_spread");
-    ls.jitter = c.real("lattice.jitter");
-    ls.center = v3(c.vec3("lattice.center"));
+    LatticeSpec ls = read_lattice(c);
     ls.shell_m = c.real("particles.shell");
     ls.density_kg_m3 = mat.density_kg_m3;
     ls.seed = run.seed;

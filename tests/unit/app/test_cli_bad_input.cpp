@@ -135,3 +135,54 @@ TEST(CliDocs, generator_config_reference_in_docs_matches_the_schema) {
 }
 
 }  // namespace
+
+namespace {
+
+// `flexdem bend` input checks (spec §5 geometry), all before any work. A 41-sphere lattice beam
+// (1.28 mm long) keeps them quick.
+class BendBadInput : public CliBadInput {
+ protected:
+  Result bend(const std::string& test_table) {
+    const fs::path cfgp = dir / "bend.toml";
+    std::ofstream(cfgp) << "[specimen]\nsource = \"lattice\"\n[lattice]\nn = [41, 4, 4]\n"
+                        << "[test]\n" << test_table;
+    return run("bend " + cfgp.string() + " -o " + (dir / "out").string());
+  }
+};
+
+TEST_F(BendBadInput, a_beyond_half_the_span_is_rejected) {
+  const Result r = bend("span = \"1 mm\"\na = \"0.6 mm\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("0 < a <= L/2"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(BendBadInput, overlapping_upper_cylinders_are_rejected) {
+  const Result r = bend("span = \"1 mm\"\na = \"0.45 mm\"\nr_load = \"100 um\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("upper cylinders"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(BendBadInput, span_longer_than_the_beam_is_rejected) {
+  const Result r = bend("span = \"3.6 mm\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("longer than the beam"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(BendBadInput, non_positive_loading_speed_is_rejected) {
+  const Result r = bend("span = \"1 mm\"\nv_load = 0\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'test.v_load' = 0"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+TEST_F(BendBadInput, fit_window_outside_the_recorded_curve_is_rejected) {
+  const Result r = bend("span = \"1 mm\"\nfit_window = [0.5, 1.5]\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("test.fit_window"), std::string::npos) << r.output;
+  EXPECT_FALSE(output_exists());
+}
+
+}  // namespace
