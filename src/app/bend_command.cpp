@@ -181,8 +181,16 @@ int bend_command(const BendOptions& opt) {
   for (double r : s.particles.radius) rmin = std::min(rmin, r);
   m.neighbor_skin_m = 0.1 * rmin;
   Engine e(m, s);
-  m.dt_s = c.is_auto("run.dt") ? estimate_time_step(m, s, c.real("run.dt_safety"), 0.01).dt_s
-                               : c.real("run.dt");
+  if (c.is_auto("run.dt")) {
+    const TimeStepEstimate est = estimate_time_step(m, s, c.real("run.dt_safety"), 0.01);
+    m.dt_s = est.dt_s;
+    fmt::print("time step: auto, dt = {:.4g} s = {} x {:.4g} s critical (limited by {}; bonds: "
+               "translation {:.3g} s, rotation {:.3g} s; contacts {:.3g} s; supports {:.3g} s)\n",
+               m.dt_s, est.safety, est.critical_s, est.limiting, est.bond_translational_s,
+               est.bond_rotational_s, est.contact_s, est.body_s);
+  } else {
+    m.dt_s = c.real("run.dt");
+  }
   const auto steps =
       static_cast<std::int64_t>(std::ceil(spec.dz_max_m / (spec.v_load_m_s * m.dt_s)));
   prepare_output_dir(opt.out_dir, opt.force);
