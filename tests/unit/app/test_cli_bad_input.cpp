@@ -125,6 +125,15 @@ TEST(CliDocs, config_reference_in_docs_matches_the_schema) {
                               "`flexdem config-reference > docs/config.md`";
 }
 
+TEST(CliDocs, bend_config_reference_in_docs_matches_the_schema) {
+  const Result r = run("config-reference --bend");
+  ASSERT_EQ(r.status, 0);
+  std::ifstream in(std::string(FLEXDEM_SOURCE_DIR) + "/docs/bend-config.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(doc, r.output) << "docs/bend-config.md is stale: regenerate it with "
+                              "`flexdem config-reference --bend > docs/bend-config.md`";
+}
+
 TEST(CliDocs, generator_config_reference_in_docs_matches_the_schema) {
   const Result r = run("config-reference --generate");
   ASSERT_EQ(r.status, 0);
