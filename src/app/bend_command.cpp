@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "analysis/voigt.hpp"
 #include "app/output_dir.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
@@ -130,7 +131,7 @@ int bend_command(const BendOptions& opt) {
       s.bonds.kn[k] = kn, s.bonds.kt[k] = kt, s.bonds.rb[k] = rb;
   }
   if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
-  if (!(box[1] > 0 && box[2] > 0))
+  if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
     throw InputError(fmt::format("{}: the nominal specimen size is unknown: give specimen.box "
                                  "[L, w, h]",
                                  src));
@@ -174,6 +175,9 @@ int bend_command(const BendOptions& opt) {
   for (std::size_t k = 0; k < s.particles.size(); ++k)
     s.particles.inv_mass[k] /= ds, s.particles.inv_inertia[k] /= ds;
 
+  // Affine upper bound from the specimen's own bond list, before the supports touch it.
+  m.bond_hertz = true;
+  const double E_voigt = voigt_bound(m, s, box[0] * box[1] * box[2]).E_x_Pa;
   bending::add_supports(spec, m, s);
   m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
   m.viscous_damping_per_s = c.real("damping.viscous_rate");
@@ -261,7 +265,7 @@ int bend_command(const BendOptions& opt) {
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const std::string result = fmt::format(
-      "{{\n  \"E_Pa\": {:.10g},\n  \"E_std_err_Pa\": {:.6g},\n  \"fit_window_m\": [{:.10g}, "
+      "{{\n  \"E_Pa\": {:.10g},\n  \"E_std_err_Pa\": {:.6g},\n  \"E_voigt_Pa\": {:.10g},\n  \"fit_window_m\": [{:.10g}, "
       "{:.10g}],\n  \"fit_r2\": {:.8g},\n  \"slope_N_per_m\": {:.10g},\n"
       "  \"kinetic_to_elastic_max\": {:.6g},\n  \"quasi_static\": {},\n  \"a_m\": {:.10g},\n"
       "  \"span_m\": {:.10g},\n  \"test\": \"{}-point\",\n  \"v_load_m_per_s\": {:.10g},\n"
@@ -269,10 +273,11 @@ int bend_command(const BendOptions& opt) {
       "  \"w_m\": {:.10g},\n  \"h_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n"
       "  \"steps\": {},\n  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n"
       "  \"wall_time_s\": {:.3f}\n}}\n",
-      E, E_err, win[0] * spec.dz_max_m, win[1] * spec.dz_max_m, fit.r2, fit.slope, ke_max,
+      E, E_err, E_voigt, win[0] * spec.dz_max_m, win[1] * spec.dz_max_m, fit.r2, fit.slope, ke_max,
       ke_max < 0.01 ? "true" : "false", a, L, spec.three_point() ? 3 : 4, spec.v_load_m_s, kn, kt,
       rb, w, h, ds, m.dt_s, s.step, version(), git_commit(), wall);
   write_text_atomic(dir + "/result.json", result);
+  fmt::print("E_voigt (affine upper bound) = {:.4g} GPa\n", E_voigt * 1e-9);
   fmt::print("E = {:.4g} GPa (+- {:.2g}), slope {:.4g} N/m, r2 = {:.6f}, kinetic/elastic max "
              "{:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
              E * 1e-9, E_err * 1e-9, fit.slope, fit.r2, ke_max, ke_max < 0.01 ? "" : "NOT ",

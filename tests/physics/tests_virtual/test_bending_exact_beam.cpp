@@ -8,6 +8,7 @@
 #include <numbers>
 #include <vector>
 
+#include "analysis/voigt.hpp"
 #include "integrate/time_step.hpp"
 #include "scene/bonding.hpp"
 #include "scene/lattice.hpp"
@@ -22,7 +23,7 @@ constexpr double kL = 32e-6, kR = 15e-6, kKn = 1e15, kRatio = 1.16, kRb = 11e-6;
 constexpr int kNx = 121, kNw = 8;  // 121 x 8 x 8 spheres: span 112 l, L/h = 14
 
 struct Outcome {
-  double E_measured, E_apparent_theory, r2, ke_max;
+  double E_measured, E_apparent_theory, r2, ke_max, E_voigt;
 };
 
 // Runs the test and returns the Euler–Bernoulli modulus of the fitted slope against the modulus a
@@ -45,6 +46,7 @@ Outcome bend(double a_over_L) {
   spec.v_load_m_s = 10e-3;
   spec.v_approach_m_s = 10e-3;
   spec.dz_max_m = 1e-6;
+  const double E_voigt = voigt_bound(m, s, kNx * kL * kNw * kL * kNw * kL).E_x_Pa;
   bending::add_supports(spec, m, s);
   m.finalize_pairs(0.9, 0.0);
   // Damping removes the beam's ringing; at constant loading speed its force is constant and
@@ -72,13 +74,14 @@ Outcome bend(double a_over_L) {
                                 ? L * L * L / (48 * E * I) + L / (4 * kappa * G * A)
                                 : a * a * (3 * L - 4 * a) / (12 * E * I) + a / (2 * kappa * G * A);
   return {bending::modulus_from_slope(spec, fit.slope, w, h),
-          bending::modulus_from_slope(spec, 1.0 / compliance, w, h), fit.r2, ke_max};
+          bending::modulus_from_slope(spec, 1.0 / compliance, w, h), fit.r2, ke_max, E_voigt};
 }
 
 TEST(BendingExactBeam, three_point_modulus_matches_lattice_theory_with_shear) {
   const Outcome o = bend(0.5);
   EXPECT_GT(o.r2, 0.99);
   std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n", o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
+  EXPECT_LT(o.E_measured, o.E_voigt);  // the affine bound lies above the measured modulus
   EXPECT_NEAR(o.E_measured / o.E_apparent_theory, 1.0, 0.03)
       << "E = " << o.E_measured << " Pa, Timoshenko lattice " << o.E_apparent_theory
       << " Pa, kinetic/elastic max " << o.ke_max;
@@ -88,6 +91,7 @@ TEST(BendingExactBeam, four_point_modulus_matches_lattice_theory_with_shear) {
   const Outcome o = bend(0.25);
   EXPECT_GT(o.r2, 0.99);
   std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n", o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
+  EXPECT_LT(o.E_measured, o.E_voigt);  // the affine bound lies above the measured modulus
   EXPECT_NEAR(o.E_measured / o.E_apparent_theory, 1.0, 0.03)
       << "E = " << o.E_measured << " Pa, Timoshenko lattice " << o.E_apparent_theory
       << " Pa, kinetic/elastic max " << o.ke_max;
