@@ -1,6 +1,8 @@
 // flexdem command line: parses arguments and dispatches to the library. No physics here.
 #include <omp.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -9,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "analysis/voigt.hpp"
 #include "app/bend_command.hpp"
 #include "app/generate_command.hpp"
 #include "app/run_command.hpp"
@@ -102,7 +105,8 @@ int main(int argc, char** argv) {
                  "The generator's config (flexdem generate) instead of the run config");
   cref->add_flag("--bend", cref_bend, "The bending test's config (flexdem bend)");
 
-  CLI::App* info = app.add_subcommand("info", "Print statistics of a state file");
+  CLI::App* info = app.add_subcommand(
+      "info", "Print statistics of a state file or specimen, with its Voigt bound");
   std::string info_path;
   info->add_option("file", info_path, "State file")->required();
 
@@ -154,17 +158,38 @@ int main(int argc, char** argv) {
     }
     if (*info) {
       const io::StateFile f = io::read_state(info_path);
+      const double np = static_cast<double>(f.particles.size());
+      const double nb = static_cast<double>(f.bonds.size());
       fmt::print("{}: {} particles, {} bonds ({:.3f} per particle, coordination {:.3f}), time "
                  "{:.6g} s, step {}\n",
-                 info_path, f.particles.size(), f.bonds.size(),
-                 f.particles.size() ? static_cast<double>(f.bonds.size()) /
-                                          static_cast<double>(f.particles.size())
-                                    : 0.0,
-                 f.particles.size() ? 2.0 * static_cast<double>(f.bonds.size()) /
-                                          static_cast<double>(f.particles.size())
-                                    : 0.0,
-                 f.time_s, f.step);
+                 info_path, f.particles.size(), f.bonds.size(), np > 0 ? nb / np : 0.0,
+                 np > 0 ? 2 * nb / np : 0.0, f.time_s, f.step);
+      double rmin = 1e300, rmax = 0, vs = 0;
+      for (double r : f.particles.radius)
+        rmin = std::min(rmin, r), rmax = std::max(rmax, r), vs += 4.0 / 3.0 * 3.141592653589793 * r * r * r;
+      if (np > 0)
+        fmt::print("  diameters {:.4g} .. {:.4g} um, solid volume {:.6g} mm^3\n", 2e6 * rmin,
+                   2e6 * rmax, vs * 1e9);
       for (const auto& [k, v] : f.meta) fmt::print("  {} = {}\n", k, v);
+      const auto it = f.meta.find("box_m");
+      std::array<double, 3> box{0, 0, 0};
+      if (it != f.meta.end() &&
+          std::sscanf(it->second.c_str(), "%lf,%lf,%lf", &box[0], &box[1], &box[2]) == 3 &&
+          f.bonds.size() > 0) {
+        Model m;
+        m.materials.push_back(Material{});
+        m.finalize_pairs(1.0, 0.0);
+        State s;
+        s.particles = f.particles;
+        s.bonds = f.bonds;
+        const double V = box[0] * box[1] * box[2];
+        fmt::print("  solid fraction {:.4f} of the box {:.4g} x {:.4g} x {:.4g} mm\n", vs / V,
+                   box[0] * 1e3, box[1] * 1e3, box[2] * 1e3);
+        fmt::print("  Voigt (affine) bound along x with the stored bond parameters (kn = {:.4g} "
+                   "N/m^3, kt = {:.4g} N/m^3, rb = {:.4g} um): E_voigt = {:.4g} GPa\n",
+                   f.bonds.kn[0], f.bonds.kt[0], f.bonds.rb[0] * 1e6,
+                   voigt_bound(m, s, V).E_x_Pa * 1e-9);
+      }
       return 0;
     }
   } catch (const cfg::ConfigError& e) {

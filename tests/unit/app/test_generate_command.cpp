@@ -141,6 +141,15 @@ TEST_F(Generate, imported_csv_packing_is_measured_and_bonded_like_a_generated_on
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 
+TEST_F(Generate, info_prints_the_specimen_statistics_and_its_voigt_bound) {
+  ASSERT_EQ(first.status, 0) << first.output;
+  const Result r = run("info " + (dir / "a" / "specimen.state").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("300 particles"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("E_voigt = "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("solid fraction"), std::string::npos) << r.output;
+}
+
 struct BadCase {
   const char* set;
   const char* message;
