@@ -8,6 +8,7 @@
 #include <numbers>
 #include <vector>
 
+#include "analysis/force_network.hpp"
 #include "analysis/voigt.hpp"
 #include "integrate/time_step.hpp"
 #include "scene/bonding.hpp"
@@ -20,10 +21,14 @@ namespace flexdem {
 namespace {
 
 constexpr double kL = 32e-6, kR = 15e-6, kKn = 1e15, kRatio = 1.16, kRb = 11e-6;
-constexpr int kNx = 121, kNw = 8;  // 121 x 8 x 8 spheres: span 112 l, L/h = 14
+// 135 x 8 x 8 spheres: span 112 l, L/h = 14; 135 = 3 x 45 puts three sphere columns into each
+// force-network cell, so the lattice does not alias against the 45 cells.
+constexpr int kNx = 135, kNw = 8;
 
 struct Outcome {
   double E_measured, E_apparent_theory, r2, ke_max, E_voigt;
+  ForceNetwork network;  // at the final displacement
+  double a_m;
 };
 
 // Runs the test and returns the Euler–Bernoulli modulus of the fitted slope against the modulus a
@@ -74,27 +79,54 @@ Outcome bend(double a_over_L) {
                                 ? L * L * L / (48 * E * I) + L / (4 * kappa * G * A)
                                 : a * a * (3 * L - 4 * a) / (12 * E * I) + a / (2 * kappa * G * A);
   return {bending::modulus_from_slope(spec, fit.slope, w, h),
-          bending::modulus_from_slope(spec, 1.0 / compliance, w, h), fit.r2, ke_max, E_voigt};
+          bending::modulus_from_slope(spec, 1.0 / compliance, w, h), fit.r2, ke_max, E_voigt,
+          force_network(m, s, {kNx * kL, w, h}), spec.a_m};
 }
 
 TEST(BendingExactBeam, three_point_modulus_matches_lattice_theory_with_shear) {
   const Outcome o = bend(0.5);
   EXPECT_GT(o.r2, 0.99);
-  std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n", o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
+  std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n",
+              o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
   EXPECT_LT(o.E_measured, o.E_voigt);  // the affine bound lies above the measured modulus
   EXPECT_NEAR(o.E_measured / o.E_apparent_theory, 1.0, 0.03)
       << "E = " << o.E_measured << " Pa, Timoshenko lattice " << o.E_apparent_theory
       << " Pa, kinetic/elastic max " << o.ke_max;
 }
 
-TEST(BendingExactBeam, four_point_modulus_matches_lattice_theory_with_shear) {
+// One 4-point run (a/L = 0.25) checks both the modulus and the force network.
+TEST(BendingExactBeam, four_point_gives_lattice_modulus_and_a_constant_moment_force_network) {
   const Outcome o = bend(0.25);
   EXPECT_GT(o.r2, 0.99);
-  std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n", o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
+  std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n",
+              o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
   EXPECT_LT(o.E_measured, o.E_voigt);  // the affine bound lies above the measured modulus
   EXPECT_NEAR(o.E_measured / o.E_apparent_theory, 1.0, 0.03)
       << "E = " << o.E_measured << " Pa, Timoshenko lattice " << o.E_apparent_theory
       << " Pa, kinetic/elastic max " << o.ke_max;
+
+  // Spec §5: in 4-point bending the moment, and so the force network, is constant between the
+  // upper supports; the top zone is compressed, the bottom one stretched, about symmetrically.
+  const ForceNetwork& fn = o.network;
+  const double x_in = 0.5 * 112 * kL - o.a_m;  // upper supports at +-x_in
+  std::vector<double> top, bottom;
+  for (int ix = 0; ix < fn.nx; ++ix) {
+    // Cells wholly between the upper supports, one cell clear of each (their contact spreads).
+    const double half = 0.5 * fn.box_m[0] / fn.nx;
+    if (std::fabs(fn.x_centre(ix)) + half > x_in - 2 * half) continue;
+    top.push_back(fn.at(2, ix)), bottom.push_back(fn.at(0, ix));
+  }
+  ASSERT_GE(top.size(), 8u);
+  double mt = 0, mb = 0;
+  for (std::size_t k = 0; k < top.size(); ++k) mt += top[k], mb += bottom[k];
+  mt /= static_cast<double>(top.size()), mb /= static_cast<double>(bottom.size());
+  EXPECT_GT(mt, 0.0);  // compression on top
+  EXPECT_LT(mb, 0.0);  // tension at the bottom
+  for (std::size_t k = 0; k < top.size(); ++k) {
+    EXPECT_NEAR(top[k], mt, 0.10 * std::fabs(mt)) << "top cell " << k;
+    EXPECT_NEAR(bottom[k], mb, 0.10 * std::fabs(mb)) << "bottom cell " << k;
+  }
+  EXPECT_NEAR(-mb / mt, 1.0, 0.15);
 }
 
 }  // namespace
