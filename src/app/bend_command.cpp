@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,8 @@
 
 #include <fmt/format.h>
 
+#include "analysis/force_network.hpp"
+#include "analysis/particle_loads.hpp"
 #include "analysis/voigt.hpp"
 #include "app/output_dir.hpp"
 #include "core/errors.hpp"
@@ -18,6 +21,7 @@
 #include "integrate/time_step.hpp"
 #include "io/csv_series.hpp"
 #include "io/state_file.hpp"
+#include "io/vtk.hpp"
 #include "scene/bonding.hpp"
 #include "scene/material_config.hpp"
 #include "step/engine.hpp"
@@ -68,6 +72,9 @@ cfg::Schema bend_schema() {
   s.boolean("test.remove_drift").def(true)
       .doc("Remove the mean x and y velocity of the particles every step (frictionless supports "
            "do not hold the beam in x and y).");
+  s.real_list("test.snapshots", Dim::none).def(std::vector<double>{0.5, 1.0})
+      .doc("Displacements, as fractions of test.dz_max, at which the force network and VTK "
+           "snapshots are written (the first recorded point at or beyond each).");
   s.real("test.density_scale", Dim::none).def(1.0).gt(0)
       .doc("Multiplies every particle's mass and inertia (density scaling for quasi-static "
            "runs); the result records it.");
@@ -216,6 +223,45 @@ int bend_command(const BendOptions& opt) {
   io::CsvSeries csv(dir + "/force_displacement.csv", cols);
   const double w = box[1], h = box[2];
   std::vector<double> fit_dz, fit_f;
+  // Force network and VTK snapshots at the requested displacements (spec §5).
+  std::vector<double> snaps = c.real_list("test.snapshots");
+  for (double f : snaps)
+    if (!(f >= 0 && f <= 1))
+      throw InputError(fmt::format("{}: key 'test.snapshots' holds {:g}: entries are fractions "
+                                   "of test.dz_max between 0 and 1",
+                                   src, f));
+  std::sort(snaps.begin(), snaps.end());
+  std::size_t next_snap = 0;
+  std::FILE* net = std::fopen((dir + "/force_network.csv").c_str(), "w");
+  if (!net) throw std::runtime_error("cannot write " + dir + "/force_network.csv");
+  std::fprintf(net, "dz_m,cell,x_centre_m,lower_N,middle_N,upper_N\n");
+  std::vector<io::PvdEntry> pvd_p, pvd_b;
+  std::vector<double> ux0(s.particles.size()), uz0(s.particles.size());
+  for (std::size_t k = 0; k < s.particles.size(); ++k)
+    ux0[k] = s.particles.x[k], uz0[k] = s.particles.z[k];
+  auto snapshot = [&](double dz) {
+    const ForceNetwork fnw = force_network(m, s, box);
+    for (int ix = 0; ix < fnw.nx; ++ix)
+      std::fprintf(net, "%.10g,%d,%.10g,%.10g,%.10g,%.10g\n", dz, ix, fnw.x_centre(ix),
+                   fnw.at(0, ix), fnw.at(1, ix), fnw.at(2, ix));
+    std::fflush(net);
+    const std::size_t n = s.particles.size();
+    std::vector<double> disp(3 * n);
+    for (std::size_t k = 0; k < n; ++k) {
+      disp[3 * k] = s.particles.x[k] - ux0[k];
+      disp[3 * k + 1] = 0.0;
+      disp[3 * k + 2] = s.particles.z[k] - uz0[k];
+    }
+    const std::string tag = fmt::format("{:07.0f}nm", dz * 1e9);
+    io::write_particles_vtp(dir + "/particles_" + tag + ".vtp", s.particles,
+                            {{"compressive_force_N", 1, compressive_force(m, s)},
+                             {"displacement_xz_m", 3, disp}});
+    io::write_bonds_vtp(dir + "/bonds_" + tag + ".vtp", s.particles, s.bonds);
+    pvd_p.push_back({s.time_s, "particles_" + tag + ".vtp"});
+    pvd_b.push_back({s.time_s, "bonds_" + tag + ".vtp"});
+    io::write_pvd(dir + "/particles.pvd", pvd_p);
+    io::write_pvd(dir + "/bonds.pvd", pvd_b);
+  };
   double ke_max = 0;
   std::int64_t done = 0;
   const std::int64_t every = c.integer("run.record_every");
@@ -234,6 +280,11 @@ int bend_command(const BendOptions& opt) {
     for (double f : r.support_fz_N) row.push_back(f);
     for (double q : {r.f_upper_N, sigma, eps, r.kinetic_J, r.elastic_J}) row.push_back(q);
     csv.row(row);
+    if (next_snap < snaps.size() && r.dz_m >= snaps[next_snap] * spec.dz_max_m * (1 - 1e-9)) {
+      snapshot(r.dz_m);
+      while (next_snap < snaps.size() && r.dz_m >= snaps[next_snap] * spec.dz_max_m * (1 - 1e-9))
+        ++next_snap;
+    }
     if (r.dz_m >= win[0] * spec.dz_max_m * (1 - 1e-9) &&
         r.dz_m <= win[1] * spec.dz_max_m * (1 + 1e-9)) {
       fit_dz.push_back(r.dz_m), fit_f.push_back(r.f_upper_N);
@@ -255,6 +306,7 @@ int bend_command(const BendOptions& opt) {
   });
   if (tty) fmt::print("\n");
   csv.close();
+  std::fclose(net);
   const bending::Fit fit = bending::fit_line(fit_dz, fit_f);
   if (fit.n < 3)
     throw InputError(fmt::format("{}: the fit window holds {} recorded points; record more "
@@ -282,7 +334,9 @@ int bend_command(const BendOptions& opt) {
              "{:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
              E * 1e-9, E_err * 1e-9, fit.slope, fit.r2, ke_max, ke_max < 0.01 ? "" : "NOT ",
              s.step, wall);
-  fmt::print("outputs in {}/: result.json, force_displacement.csv, config.resolved.toml\n", dir);
+  fmt::print("outputs in {}/: result.json, force_displacement.csv, force_network.csv, "
+             "particles.pvd, bonds.pvd, config.resolved.toml\n",
+             dir);
   return 0;
 }
 

@@ -159,6 +159,21 @@ class BendBadInput : public CliBadInput {
   }
 };
 
+TEST_F(BendBadInput, small_lattice_bend_writes_every_output) {
+  const Result r = bend("span = \"1.152 mm\"\ndz_max = \"0.05 um\"\n");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const char* f : {"result.json", "force_displacement.csv", "force_network.csv",
+                        "particles.pvd", "bonds.pvd", "config.resolved.toml"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+  std::ifstream in(dir / "out" / "result.json");
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  for (const char* k : {"\"E_Pa\"", "\"E_std_err_Pa\"", "\"E_voigt_Pa\"", "\"fit_window_m\"",
+                        "\"fit_r2\"", "\"slope_N_per_m\"", "\"kinetic_to_elastic_max\"",
+                        "\"a_m\"", "\"span_m\"", "\"v_load_m_per_s\"", "\"kn_N_per_m3\"",
+                        "\"kt_N_per_m3\"", "\"rb_m\"", "\"dt_s\"", "\"steps\"", "\"wall_time_s\""})
+    EXPECT_NE(text.find(k), std::string::npos) << k;
+}
+
 TEST_F(BendBadInput, a_beyond_half_the_span_is_rejected) {
   const Result r = bend("span = \"1 mm\"\na = \"0.6 mm\"\n");
   EXPECT_EQ(r.status, 2) << r.output;
