@@ -122,13 +122,7 @@ int bend_command(const BendOptions& opt) {
     bs.max_gap_m = c.real("bond.lattice_max_gap");
     create_bonds(m, s, bs);
   } else {
-    std::string path = c.string("specimen.file");
-    if (path.empty())
-      throw InputError(fmt::format("{}: key 'specimen.file' is required when specimen.source = "
-                                   "\"file\"",
-                                   src));
-    const auto slash = src.find_last_of('/');
-    if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
+    const std::string path = required_path(c, "specimen.file", "specimen.source = \"file\"");
     io::StateFile f = io::read_state(path);
     s.particles = std::move(f.particles);
     s.bonds = std::move(f.bonds);

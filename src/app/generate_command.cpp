@@ -211,13 +211,7 @@ int generate_command(const GenerateOptions& opt) {
   State s;
   std::vector<double> d;
   if (import_csv) {
-    std::string path = c.string("import.file");
-    if (path.empty())
-      throw InputError(fmt::format("{}: key 'import.file' is required when specimen.source = "
-                                   "\"csv\"",
-                                   src));
-    const auto slash = src.find_last_of('/');
-    if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
+    const std::string path = required_path(c, "import.file", "specimen.source = \"csv\"");
     const std::string u = c.string("import.length_unit");
     read_packing_csv(path, u == "mm" ? 1e-3 : u == "um" ? 1e-6 : 1.0, shell, mat.density_kg_m3,
                      s.particles);

@@ -20,6 +20,17 @@ Material read_material(const cfg::Config& c) {
   return m;
 }
 
+std::string required_path(const cfg::Config& c, std::string_view key, std::string_view when) {
+  std::string path = c.string(key);
+  if (path.empty())
+    throw cfg::ConfigError(
+        fmt::format("{}: key '{}' is required when {}", c.source_name(), key, when));
+  const std::string& src = c.source_name();
+  const auto slash = src.find_last_of('/');
+  if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
+  return path;
+}
+
 void add_lattice_keys(cfg::Schema& s, std::array<std::int64_t, 3> n_default) {
   using cfg::Dim;
   s.table("lattice", "A regular packing (tests, demos, benchmarks).");

@@ -164,13 +164,7 @@ Scene build_scene(const cfg::Config& c) {
           src, ls.shell_m, ls.radius_m * (1 - 3 * ls.radius_spread)));
     add_lattice(ls, s.particles);
   } else {
-    std::string path = c.string("particles.file");
-    if (path.empty())
-      throw cfg::ConfigError(fmt::format("{}: key 'particles.file' is required when "
-                                         "particles.source = \"file\"",
-                                         src));
-    const auto slash = src.find_last_of('/');
-    if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
+    const std::string path = required_path(c, "particles.file", "particles.source = \"file\"");
     io::StateFile f = io::read_state(path);
     s.particles = std::move(f.particles);
     s.bonds = std::move(f.bonds);

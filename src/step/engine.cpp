@@ -24,7 +24,9 @@ Engine::Engine(const Model& model, State& state) : model_(model), state_(state) 
 void Engine::refresh() {
   ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
                                      state_.particles.id);
-  state_.contacts.builds = 0;  // force a neighbour rebuild (bond exclusions may have changed)
+  // Force a neighbour rebuild (bond exclusions may have changed) and new contact partner lists.
+  state_.contacts.builds = 0;
+  ws_.contact_builds_seen = -1;
   compute_forces(0.0);
 }
 
