@@ -1,15 +1,44 @@
 #include "analysis/voigt.hpp"
 
 #include <cmath>
+#include <limits>
+#include <utility>
 #include <numbers>
-
-#include <Eigen/Dense>
 
 #include "neighbor/verlet_list.hpp"
 
 namespace flexdem {
 
 namespace {
+
+/// First entry of M^-1 e_0, i.e. (M^-1)_00, by Gaussian elimination with partial pivoting (a
+/// 6 x 6 solve needs no library).
+double inverse_00(double (&M)[6][6]) {
+  double A[6][7];
+  for (int r = 0; r < 6; ++r) {
+    for (int q = 0; q < 6; ++q) A[r][q] = M[r][q];
+    A[r][6] = r == 0 ? 1.0 : 0.0;
+  }
+  for (int col = 0; col < 6; ++col) {
+    int piv = col;
+    for (int r = col + 1; r < 6; ++r)
+      if (std::fabs(A[r][col]) > std::fabs(A[piv][col])) piv = r;
+    if (A[piv][col] == 0.0) return std::numeric_limits<double>::infinity();  // singular
+    if (piv != col)
+      for (int q = 0; q < 7; ++q) std::swap(A[piv][q], A[col][q]);
+    for (int r = col + 1; r < 6; ++r) {
+      const double f = A[r][col] / A[col][col];
+      for (int q = col; q < 7; ++q) A[r][q] -= f * A[col][q];
+    }
+  }
+  double x[6];
+  for (int r = 5; r >= 0; --r) {
+    double acc = A[r][6];
+    for (int q = r + 1; q < 6; ++q) acc -= A[r][q] * x[q];
+    x[r] = acc / A[r][r];
+  }
+  return x[0];
+}
 
 constexpr int kPair[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
 
@@ -61,16 +90,15 @@ VoigtBound voigt_bound(const Model& m, const State& s, double V) {
     add_pair(2.0 * m.pp(p.material[i], p.material[j]).E_star_Pa * std::sqrt(Rs * ov), 0.0, L, n, C);
   }
   VoigtBound out;
-  Eigen::Matrix<double, 6, 6> M;
+  double M[6][6];
   // In Voigt form with engineering shear strains (e = xx, yy, zz, 2yz, 2xz, 2xy) the stiffness
   // matrix entries are the tensor components C_ijkl themselves, and S = M^-1 has S_11 = 1/E_x.
   for (int r = 0; r < 6; ++r)
     for (int q = 0; q < 6; ++q) {
-      M(r, q) = C[r][q] / V;
+      M[r][q] = C[r][q] / V;
       out.C[static_cast<std::size_t>(r)][static_cast<std::size_t>(q)] = C[r][q] / V;
     }
-  const Eigen::Matrix<double, 6, 6> S = M.fullPivLu().inverse();
-  out.E_x_Pa = 1.0 / S(0, 0);
+  out.E_x_Pa = 1.0 / inverse_00(M);
   return out;
 }
 
