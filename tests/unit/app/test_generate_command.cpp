@@ -108,6 +108,13 @@ TEST_F(Generate, same_seed_gives_a_bit_identical_specimen_and_another_seed_a_dif
   EXPECT_NE(slurp(dir / "a" / "specimen.state"), slurp(dir / "c" / "specimen.state"));
 }
 
+TEST_F(Generate, specimen_is_bit_identical_on_one_and_two_threads) {
+  ASSERT_EQ(first.status, 0) << first.output;  // threads = 1 in the config
+  const Result two = generate("--set threads=2", "two_threads");
+  ASSERT_EQ(two.status, 0) << two.output;
+  EXPECT_EQ(slurp(dir / "a" / "specimen.state"), slurp(dir / "two_threads" / "specimen.state"));
+}
+
 TEST_F(Generate, imported_csv_packing_is_measured_and_bonded_like_a_generated_one) {
   ASSERT_EQ(first.status, 0) << first.output;
   const auto f = flexdem::io::read_state((dir / "a" / "specimen.state").string());
