@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -172,6 +173,15 @@ TEST_F(BendBadInput, small_lattice_bend_writes_every_output) {
                         "\"a_m\"", "\"span_m\"", "\"v_load_m_per_s\"", "\"kn_N_per_m3\"",
                         "\"kt_N_per_m3\"", "\"rb_m\"", "\"dt_s\"", "\"steps\"", "\"wall_time_s\""})
     EXPECT_NE(text.find(k), std::string::npos) << k;
+  // The plot script turns the outputs into the four figures of docs/bending.md.
+  const std::string cmd = "/usr/bin/python3 " + std::string(FLEXDEM_SOURCE_DIR) +
+                          "/scripts/plot_bending.py " + (dir / "out").string() + " > /dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  for (const char* f : {"force_displacement.png", "stress_strain.png", "force_network.png",
+                        "positions_xz.png"}) {
+    ASSERT_TRUE(fs::exists(dir / "out" / f)) << f;
+    EXPECT_GT(fs::file_size(dir / "out" / f), 1000u) << f;
+  }
 }
 
 TEST_F(BendBadInput, a_beyond_half_the_span_is_rejected) {

@@ -1,0 +1,138 @@
+#!/usr/bin/python3
+"""Plots of a `flexdem bend` run (docs/bending.md).
+
+Usage: /usr/bin/python3 scripts/plot_bending.py DIR [--magnify M]
+
+Reads DIR/result.json, DIR/force_displacement.csv, DIR/force_network.csv and the last particle
+snapshot of DIR/particles.pvd, and writes into DIR:
+  force_displacement.png  F_tot against dz with the fitted line and its window
+  stress_strain.png       flexural stress against flexural strain
+  force_network.png       compressive force per cell along x for the three zones
+  positions_xz.png        particle centres in the x-z plane before and during loading, the
+                          displacement magnified M times (default: so the largest is 2 diameters)
+"""
+import argparse
+import json
+import os
+import sys
+import xml.etree.ElementTree as ET
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def fail(msg):
+    print(f"plot_bending.py: error: {msg}", file=sys.stderr)
+    sys.exit(1)
+
+
+def read_csv(path):
+    if not os.path.exists(path):
+        fail(f"missing {path}")
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    if data.size == 0:
+        fail(f"{path} holds no rows")
+    return np.atleast_1d(data)
+
+
+def style(ax, xlabel, ylabel, title):
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir")
+    ap.add_argument("--magnify", type=float, default=0.0)
+    args = ap.parse_args()
+    d = args.dir
+    rpath = os.path.join(d, "result.json")
+    if not os.path.exists(rpath):
+        fail(f"missing {rpath} (is this a flexdem bend output directory?)")
+    with open(rpath) as f:
+        res = json.load(f)
+    plt.rcParams.update({"font.size": 11, "figure.dpi": 200})
+
+    fd = read_csv(os.path.join(d, "force_displacement.csv"))
+    dz = fd["dz_m"] * 1e6
+    F = fd["F_upper_N"]
+    lo, hi = (v * 1e6 for v in res["fit_window_m"])
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(dz, F * 1e3, lw=1.2, label="simulation")
+    # The same least-squares line as flexdem's fit, over the same window.
+    win = (dz >= lo * (1 - 1e-9)) & (dz <= hi * (1 + 1e-9))
+    slope, intercept = np.polyfit(dz[win], F[win], 1) if win.sum() >= 2 else (0.0, 0.0)
+    xs = np.array([lo, hi])
+    ax.plot(xs, (slope * xs + intercept) * 1e3, "r--", lw=1.5,
+            label=f"fit: E = {res['E_Pa'] * 1e-9:.3g} GPa, r$^2$ = {res['fit_r2']:.4f}")
+    ax.axvspan(lo, hi, color="0.9", zorder=0, label="fit window")
+    style(ax, r"displacement $dz$ [µm]", r"force $F_\mathrm{tot}$ [mN]",
+          f"{res['test']} bending, v = {res['v_load_m_per_s'] * 1e3:g} mm/s")
+    ax.legend(fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(d, "force_displacement.png"))
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    ax.plot(fd["flexural_strain"] * 1e3, fd["flexural_stress_Pa"] * 1e-6, lw=1.2)
+    style(ax, r"flexural strain $\varepsilon$ [‰]", r"flexural stress $\sigma$ [MPa]",
+          "flexural stress against strain")
+    fig.tight_layout()
+    fig.savefig(os.path.join(d, "stress_strain.png"))
+    plt.close(fig)
+
+    net = read_csv(os.path.join(d, "force_network.csv"))
+    last = net["dz_m"].max()
+    sel = net[net["dz_m"] == last]
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for zone, colour in (("upper", "tab:red"), ("middle", "tab:gray"), ("lower", "tab:blue")):
+        ax.plot(sel["x_centre_m"] * 1e3, sel[f"{zone}_N"] * 1e3, "o-", ms=3, color=colour,
+                label=f"{zone} zone")
+    ax.axhline(0, color="k", lw=0.6)
+    style(ax, "x [mm]", "compressive force per cell [mN]",
+          f"force network at dz = {last * 1e6:.3g} µm (compression > 0)")
+    ax.legend(fontsize=9)
+    fig.tight_layout()
+    fig.savefig(os.path.join(d, "force_network.png"))
+    plt.close(fig)
+
+    pvd = os.path.join(d, "particles.pvd")
+    if os.path.exists(pvd):
+        try:
+            import vtk
+            from vtk.util.numpy_support import vtk_to_numpy
+        except ImportError:
+            fail("python3-vtk9 is needed for positions_xz.png (scripts/install-deps installs it)")
+        files = [e.get("file") for e in ET.parse(pvd).getroot().iter("DataSet")]
+        reader = vtk.vtkXMLPolyDataReader()
+        reader.SetFileName(os.path.join(d, files[-1]))
+        reader.Update()
+        poly = reader.GetOutput()
+        pts = vtk_to_numpy(poly.GetPoints().GetData())
+        disp = vtk_to_numpy(poly.GetPointData().GetArray("displacement_xz_m"))
+        rad = vtk_to_numpy(poly.GetPointData().GetArray("radius"))
+        before = pts - disp
+        umax = np.abs(disp).max()
+        mag = args.magnify if args.magnify > 0 else (4 * rad.mean() / umax if umax > 0 else 1.0)
+        during = before + mag * disp
+        fig, ax = plt.subplots(figsize=(8, 3))
+        ax.scatter(before[:, 0] * 1e3, before[:, 2] * 1e3, s=0.5, color="0.7", label="before")
+        ax.scatter(during[:, 0] * 1e3, during[:, 2] * 1e3, s=0.5, color="tab:blue",
+                   label=f"during, displacement x {mag:.3g}")
+        ax.set_aspect("equal")
+        style(ax, "x [mm]", "z [mm]", "particle centres in the x-z plane")
+        ax.legend(fontsize=8, markerscale=10, loc="upper right")
+        fig.tight_layout()
+        fig.savefig(os.path.join(d, "positions_xz.png"))
+        plt.close(fig)
+    print(f"plot_bending.py: wrote force_displacement.png, stress_strain.png, force_network.png"
+          f"{', positions_xz.png' if os.path.exists(pvd) else ''} in {d}")
+
+
+if __name__ == "__main__":
+    main()
