@@ -83,8 +83,8 @@ Outcome bend(double a_over_L) {
           force_network(m, s, {kNx * kL, w, h}), spec.a_m};
 }
 
-TEST(BendingExactBeam, three_point_modulus_matches_lattice_theory_with_shear) {
-  const Outcome o = bend(0.5);
+// The checks on the modulus shared by the 3- and 4-point runs.
+void expect_lattice_modulus(const Outcome& o) {
   EXPECT_GT(o.r2, 0.99);
   std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n",
               o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
@@ -94,16 +94,15 @@ TEST(BendingExactBeam, three_point_modulus_matches_lattice_theory_with_shear) {
       << " Pa, kinetic/elastic max " << o.ke_max;
 }
 
+TEST(BendingExactBeam, three_point_modulus_matches_lattice_theory_with_shear) {
+  const Outcome o = bend(0.5);
+  expect_lattice_modulus(o);
+}
+
 // One 4-point run (a/L = 0.25) checks both the modulus and the force network.
 TEST(BendingExactBeam, four_point_gives_lattice_modulus_and_a_constant_moment_force_network) {
   const Outcome o = bend(0.25);
-  EXPECT_GT(o.r2, 0.99);
-  std::printf("E/E_theory = %.4f, r2 = %.5f, kinetic/elastic max %.3g\n",
-              o.E_measured / o.E_apparent_theory, o.r2, o.ke_max);
-  EXPECT_LT(o.E_measured, o.E_voigt);  // the affine bound lies above the measured modulus
-  EXPECT_NEAR(o.E_measured / o.E_apparent_theory, 1.0, 0.03)
-      << "E = " << o.E_measured << " Pa, Timoshenko lattice " << o.E_apparent_theory
-      << " Pa, kinetic/elastic max " << o.ke_max;
+  expect_lattice_modulus(o);
 
   // Spec §5: in 4-point bending the moment, and so the force network, is constant between the
   // upper supports; the top zone is compressed, the bottom one stretched, about symmetrically.
