@@ -23,10 +23,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+import plot_common  # noqa: E402  (scripts/plot_common.py)
+
 
 def fail(msg):
-    print(f"plot_bending.py: error: {msg}", file=sys.stderr)
-    sys.exit(1)
+    plot_common.fail("plot_bending.py", msg)
 
 
 def read_csv(path):
@@ -38,11 +39,7 @@ def read_csv(path):
     return np.atleast_1d(data)
 
 
-def style(ax, xlabel, ylabel, title):
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
+style = plot_common.style
 
 
 def main():

@@ -13,8 +13,10 @@
 
 #include "analysis/voigt.hpp"
 #include "app/bend_command.hpp"
+#include "app/demo_command.hpp"
 #include "app/generate_command.hpp"
 #include "app/run_command.hpp"
+#include "app/sweep_command.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
 #include "engine_bench.hpp"
@@ -56,13 +58,21 @@ int main(int argc, char** argv) {
   run->add_option("-o,--output", run_opt.out_dir, "Output directory")->required();
   add_common(run);
 
+  app::DemoOptions demo_opt;
   CLI::App* demo = app.add_subcommand(
-      "demo", "Run the built-in demo: a bonded lattice beam in 3-point bending");
-  demo->add_option("-o,--output", run_opt.out_dir, "Output directory")
+      "demo", "The main job on a built-in default: generate a small bonded beam and run the "
+              "3-point bending test on it (about 1.5 min on 2 cores)");
+  demo->add_option("-o,--output", demo_opt.out_dir, "Output directory")
       ->default_val("flexdem-demo");
   bool print_demo = false;
-  demo->add_flag("--print-config", print_demo, "Print the demo's config and exit");
-  add_common(demo);
+  demo->add_flag("--print-config", print_demo, "Print the demo's two configs and exit");
+  demo->add_option("--set", demo_opt.overrides,
+                   "Override a key of the demo's bending config, e.g. --set test.dz_max=1um")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->take_all();
+  demo->add_flag("--force", demo_opt.force, "Write into an existing non-empty output directory");
+  demo->add_option("--threads", threads, "OpenMP threads");
 
   app::GenerateOptions gen_opt;
   CLI::App* gen = app.add_subcommand(
@@ -86,6 +96,20 @@ int main(int argc, char** argv) {
       ->take_all();
   bend->add_flag("--force", bend_opt.force, "Write into an existing non-empty output directory");
   bend->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
+
+  app::SweepOptions sweep_opt;
+  CLI::App* sweep = app.add_subcommand(
+      "sweep", "Bending tests over the cartesian product of listed config values (docs/sweep.md)");
+  sweep->add_option("config", sweep_opt.config_path, "Sweep file (TOML)")->required();
+  sweep->add_option("-o,--output", sweep_opt.out_dir, "Output directory")->required();
+  sweep->add_option("--set", sweep_opt.overrides,
+                    "Override a bending-config key in every case, e.g. --set run.dt=3e-10")
+      ->type_name("KEY=VALUE")
+      ->expected(1)
+      ->take_all();
+  sweep->add_flag("--force", sweep_opt.force, "Write into an existing non-empty output directory");
+  sweep->add_flag("--dry-run", sweep_opt.dry_run, "Check every case's config and list the cases");
+  sweep->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
 
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print figures");
   bench->require_subcommand(1);
@@ -117,7 +141,11 @@ int main(int argc, char** argv) {
     run_opt.overrides.push_back(fmt::format("threads={}", threads));
     gen_opt.overrides.push_back(fmt::format("threads={}", threads));
     bend_opt.overrides.push_back(fmt::format("threads={}", threads));
+    sweep_opt.overrides.push_back(fmt::format("threads={}", threads));
+    demo_opt.overrides.push_back(fmt::format("threads={}", threads));
   }
+  sweep_opt.command_line = run_opt.command_line;
+  demo_opt.command_line = run_opt.command_line;
   bend_opt.command_line = run_opt.command_line;
   gen_opt.command_line = run_opt.command_line;
 
@@ -125,16 +153,16 @@ int main(int argc, char** argv) {
     if (*run) return app::run_command(run_opt);
     if (*demo) {
       if (print_demo) {
-        fmt::print("{}", demo_config_toml());
+        fmt::print("# ---- generator config (flexdem generate) ----\n{}\n"
+                   "# ---- bending config (flexdem bend) ----\n{}",
+                   app::demo_generator_toml(), app::demo_bend_toml());
         return 0;
       }
-      run_opt.config_text = demo_config_toml();
-      run_opt.config_name = "built-in demo config";
-      run_opt.demo_report = true;
-      return app::run_command(run_opt);
+      return app::demo_command(demo_opt);
     }
     if (*gen) return app::generate_command(gen_opt);
     if (*bend) return app::bend_command(bend_opt);
+    if (*sweep) return app::sweep_command(sweep_opt);
     if (*bench_engine) return bench::run_engine_bench(bopt);
     if (*cref) {
       if (cref_bend)

@@ -15,7 +15,9 @@
 #include "analysis/force_network.hpp"
 #include "analysis/particle_loads.hpp"
 #include "analysis/voigt.hpp"
+#include "app/generate_command.hpp"
 #include "app/output_dir.hpp"
+#include "app/plots.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
 #include "integrate/time_step.hpp"
@@ -39,13 +41,23 @@ cfg::Schema bend_schema() {
   s.real("contact.restitution", Dim::none).def(0.9).gt(0).le(1).doc("Coefficient of restitution.");
   s.real("contact.friction", Dim::none).def(0.5).ge(0)
       .doc("Friction between particles during loading (spec §2 default 0.5).");
+  s.boolean("contact.bonded_hertz").def(true)
+      .doc("Elastic Hertz normal force between bonded particles whose physical radii overlap "
+           "(spec §2); false leaves the bonds alone, for checks of the bond model.");
 
   s.table("specimen", "The beam.");
-  s.string("specimen.source").def("file").choices({"file", "lattice"})
-      .doc("\"file\": a specimen written by flexdem generate; \"lattice\": a bonded lattice beam "
-           "from [lattice] (the exact-beam check of spec §6).");
+  s.string("specimen.source").def("file").choices({"file", "generate", "lattice"})
+      .doc("\"file\": a specimen written by flexdem generate; \"generate\": generate one first "
+           "from the generator config specimen.generator (into DIR/specimen); \"lattice\": a "
+           "bonded lattice beam from [lattice] (the exact-beam check of spec §6).");
   s.string("specimen.file").def("").doc("Specimen file (specimen.source = \"file\"); relative "
                                         "paths are relative to the config file.");
+  s.string("specimen.generator").def("")
+      .doc("Generator config, as for flexdem generate (specimen.source = \"generate\"); "
+           "relative paths are relative to this config file.");
+  s.string_list("specimen.generator_set").def(cfg::Value(std::vector<std::string>{}))
+      .doc("Overrides for the generator config, as its --set would take them, e.g. "
+           "[\"seed=2\", \"specimen.n=3000\"].");
   s.vec3("specimen.box", Dim::length).def({0, 0, 0})
       .doc("Nominal size [L, w, h] used in the formulas for E; [0, 0, 0]: the specimen's own "
            "(box_m of the file; n x spacing for a lattice).");
@@ -69,6 +81,10 @@ cfg::Schema bend_schema() {
       .doc("Starting gap between each support and the beam; supports close it at test.v_load.");
   s.real_list("test.fit_window", Dim::none).def(std::vector<double>{0.3, 1.0})
       .doc("Fit window [start, end] as fractions of test.dz_max (default 30 % to 100 %).");
+  s.real("test.ramp", Dim::none).def(0.0).ge(0).lt(1)
+      .doc("Fraction of test.dz_max over which the loading speed rises smoothly (half cosine) "
+           "from 0 to test.v_load; 0 (the study's procedure) starts at full speed. A ramp of 0.1 "
+           "to 0.2 keeps the beam from ringing (docs/bending.md).");
   s.boolean("test.remove_drift").def(true)
       .doc("Remove the mean x and y velocity of the particles every step (frictionless supports "
            "do not hold the beam in x and y).");
@@ -83,6 +99,10 @@ cfg::Schema bend_schema() {
   s.real_or_auto("run.dt", Dim::time).def("auto").gt(0).doc("Time step, or \"auto\".");
   s.real("run.dt_safety", Dim::none).def(0.3).gt(0).le(1).doc("Safety factor of dt = \"auto\".");
   s.integer("run.record_every").def(100).ge(1).doc("Loading steps between recorded points.");
+  s.table("output", "What is written besides result.json and the CSV files.");
+  s.boolean("output.plots").def(true)
+      .doc("Write the PNG plots (scripts/plot_bending.py, needs /usr/bin/python3 with numpy and "
+           "matplotlib) at the end of the run.");
   s.table("damping", "Optional global viscous damping.");
   s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
   return s;
@@ -98,11 +118,71 @@ std::array<double, 3> parse_box_meta(const std::string& v) {
 
 }  // namespace
 
-int bend_command(const BendOptions& opt) {
+cfg::Config load_bend_config(const BendOptions& opt) {
+  if (!opt.config_text.empty())
+    return cfg::Config::from_string(opt.config_text, opt.config_name, bend_schema(),
+                                    opt.overrides);
+  return cfg::Config::from_file(opt.config_path, bend_schema(), opt.overrides);
+}
+
+std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
+                                  const std::string& command_line) {
+  GenerateOptions g;
+  g.config_path = required_path(c, "specimen.generator", "specimen.source = \"generate\"");
+  g.out_dir = dir;
+  g.overrides = c.string_list("specimen.generator_set");
+  g.force = true;
+  g.command_line = command_line + " (specimen generation)";
+  const int rc = generate_command(g);
+  if (rc != 0)
+    throw InputError(fmt::format("{}: the specimen generated from '{}' into {} does not meet the "
+                                 "generator's bounds (see its summary.json); no bending test was "
+                                 "run on it",
+                                 c.source_name(), g.config_path, dir));
+  return dir + "/specimen.state";
+}
+
+BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
+                    const std::string& command_line) {
   const auto wall0 = std::chrono::steady_clock::now();
-  const cfg::Config c = cfg::Config::from_file(opt.config_path, bend_schema(), opt.overrides);
   const std::string& src = c.source_name();
   if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
+
+  // ---- the test's own keys, checked before any work ----
+  bending::Spec spec;
+  spec.span_m = c.real("test.span");
+  spec.a_m = c.is_auto("test.a") ? 0.5 * spec.span_m : c.real("test.a");
+  spec.r_load_m = c.real("test.r_load");
+  spec.v_load_m_s = spec.v_approach_m_s = c.real("test.v_load");
+  spec.dz_max_m = c.real("test.dz_max");
+  spec.approach_gap_m = c.real("test.approach_gap");
+  spec.remove_drift = c.boolean("test.remove_drift");
+  spec.ramp = c.real("test.ramp");
+  const double L = spec.span_m, a = spec.a_m;
+  if (!(a > 0) || a > 0.5 * L * (1 + 1e-12))
+    throw InputError(fmt::format("{}: key 'test.a' = {:g} m must satisfy 0 < a <= L/2 = {:g} m",
+                                 src, a, 0.5 * L));
+  if (!spec.three_point() && a > 0.5 * L - spec.r_load_m)
+    throw InputError(fmt::format("{}: key 'test.a' = {:g} m puts the two upper cylinders (radius "
+                                 "{:g} m) into each other: 4-point bending needs a <= L/2 - r_load "
+                                 "= {:g} m (or a = L/2 for 3-point)",
+                                 src, a, spec.r_load_m, 0.5 * L - spec.r_load_m));
+  const std::vector<double> win = c.real_list("test.fit_window");
+  if (win.size() != 2 || !(win[0] >= 0 && win[0] < win[1] && win[1] <= 1))
+    throw InputError(fmt::format("{}: key 'test.fit_window' must be [start, end] with 0 <= start "
+                                 "< end <= 1 (fractions of test.dz_max): it lies outside the "
+                                 "recorded curve otherwise",
+                                 src));
+  if (!spec.three_point() && a < 0.25 * L)
+    fmt::print(stderr, "flexdem bend: warning: a/L = {:.3g} is below 0.25, outside the usual "
+                       "range of the bending standards\n",
+               a / L);
+  std::vector<double> snaps = c.real_list("test.snapshots");
+  for (double f : snaps)
+    if (!(f >= 0 && f <= 1))
+      throw InputError(fmt::format("{}: key 'test.snapshots' holds {:g}: entries are fractions "
+                                   "of test.dz_max between 0 and 1",
+                                   src, f));
 
   Model m;
   m.materials.push_back(read_material(c));
@@ -122,7 +202,13 @@ int bend_command(const BendOptions& opt) {
     bs.max_gap_m = c.real("bond.lattice_max_gap");
     create_bonds(m, s, bs);
   } else {
-    const std::string path = required_path(c, "specimen.file", "specimen.source = \"file\"");
+    std::string path;
+    if (c.string("specimen.source") == "generate") {
+      prepare_output_dir(dir, force);
+      path = generate_specimen_for(c, dir + "/specimen", command_line);
+    } else {
+      path = required_path(c, "specimen.file", "specimen.source = \"file\"");
+    }
     io::StateFile f = io::read_state(path);
     s.particles = std::move(f.particles);
     s.bonds = std::move(f.bonds);
@@ -138,23 +224,6 @@ int bend_command(const BendOptions& opt) {
                                  src));
   s.use_contact_radius = false;
 
-  bending::Spec spec;
-  spec.span_m = c.real("test.span");
-  spec.a_m = c.is_auto("test.a") ? 0.5 * spec.span_m : c.real("test.a");
-  spec.r_load_m = c.real("test.r_load");
-  spec.v_load_m_s = spec.v_approach_m_s = c.real("test.v_load");
-  spec.dz_max_m = c.real("test.dz_max");
-  spec.approach_gap_m = c.real("test.approach_gap");
-  spec.remove_drift = c.boolean("test.remove_drift");
-  const double L = spec.span_m, a = spec.a_m;
-  if (!(a > 0) || a > 0.5 * L * (1 + 1e-12))
-    throw InputError(fmt::format("{}: key 'test.a' = {:g} m must satisfy 0 < a <= L/2 = {:g} m",
-                                 src, a, 0.5 * L));
-  if (!spec.three_point() && a > 0.5 * L - spec.r_load_m)
-    throw InputError(fmt::format("{}: key 'test.a' = {:g} m puts the two upper cylinders (radius "
-                                 "{:g} m) into each other: 4-point bending needs a <= L/2 - r_load "
-                                 "= {:g} m (or a = L/2 for 3-point)",
-                                 src, a, spec.r_load_m, 0.5 * L - spec.r_load_m));
   double xmin = 1e300, xmax = -1e300;
   for (std::size_t k = 0; k < s.particles.size(); ++k)
     xmin = std::min(xmin, s.particles.x[k]), xmax = std::max(xmax, s.particles.x[k]);
@@ -162,22 +231,12 @@ int bend_command(const BendOptions& opt) {
     throw InputError(fmt::format("{}: key 'test.span' = {:g} m is longer than the beam (particle "
                                  "centres span x = {:g} .. {:g} m)",
                                  src, L, xmin, xmax));
-  const std::vector<double> win = c.real_list("test.fit_window");
-  if (win.size() != 2 || !(win[0] >= 0 && win[0] < win[1] && win[1] <= 1))
-    throw InputError(fmt::format("{}: key 'test.fit_window' must be [start, end] with 0 <= start "
-                                 "< end <= 1 (fractions of test.dz_max): it lies outside the "
-                                 "recorded curve otherwise",
-                                 src));
-  if (!spec.three_point() && a < 0.25 * L)
-    fmt::print(stderr, "flexdem bend: warning: a/L = {:.3g} is below 0.25, outside the usual "
-                       "range of the bending standards\n",
-               a / L);
   const double ds = c.real("test.density_scale");
   for (std::size_t k = 0; k < s.particles.size(); ++k)
     s.particles.inv_mass[k] /= ds, s.particles.inv_inertia[k] /= ds;
 
   // Affine upper bound from the specimen's own bond list, before the supports touch it.
-  m.bond_hertz = true;
+  m.bond_hertz = c.boolean("contact.bonded_hertz");
   const double E_voigt = voigt_bound(m, s, box[0] * box[1] * box[2]).E_x_Pa;
   bending::add_supports(spec, m, s);
   m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
@@ -196,13 +255,12 @@ int bend_command(const BendOptions& opt) {
   } else {
     m.dt_s = c.real("run.dt");
   }
-  const auto steps =
-      static_cast<std::int64_t>(std::ceil(spec.dz_max_m / (spec.v_load_m_s * m.dt_s)));
-  prepare_output_dir(opt.out_dir, opt.force);
-  const std::string dir = opt.out_dir;
+  const auto steps = static_cast<std::int64_t>(
+      std::ceil((1.0 + spec.ramp) * spec.dz_max_m / (spec.v_load_m_s * m.dt_s)));
+  if (c.string("specimen.source") != "generate") prepare_output_dir(dir, force);
   write_text_atomic(dir + "/config.resolved.toml",
                     c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
-                                     "command: " + opt.command_line,
+                                     "command: " + command_line,
                                      fmt::format("dt_s resolved: {:.17g}", m.dt_s)}));
   fmt::print("flexdem bend: {} particles, {} bonds; {}-point bending, L = {:.4g} mm, a = {:.4g} "
              "mm, v = {:.3g} mm/s to {:.3g} um; dt = {:.4g} s ({} loading steps) on {} thread(s)\n",
@@ -218,12 +276,6 @@ int bend_command(const BendOptions& opt) {
   const double w = box[1], h = box[2];
   std::vector<double> fit_dz, fit_f;
   // Force network and VTK snapshots at the requested displacements (spec §5).
-  std::vector<double> snaps = c.real_list("test.snapshots");
-  for (double f : snaps)
-    if (!(f >= 0 && f <= 1))
-      throw InputError(fmt::format("{}: key 'test.snapshots' holds {:g}: entries are fractions "
-                                   "of test.dz_max between 0 and 1",
-                                   src, f));
   std::sort(snaps.begin(), snaps.end());
   std::size_t next_snap = 0;
   std::FILE* net = std::fopen((dir + "/force_network.csv").c_str(), "w");
@@ -328,9 +380,30 @@ int bend_command(const BendOptions& opt) {
              "{:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
              E * 1e-9, E_err * 1e-9, fit.slope, fit.r2, ke_max, ke_max < 0.01 ? "" : "NOT ",
              s.step, wall);
+  const bool plotted = c.boolean("output.plots") && run_plot_script("plot_bending.py", {dir});
   fmt::print("outputs in {}/: result.json, force_displacement.csv, force_network.csv, "
              "particles.pvd, bonds.pvd, config.resolved.toml\n",
              dir);
+  if (plotted)
+    fmt::print("plots in {}/: force_displacement.png, stress_strain.png, force_network.png, "
+               "positions_xz.png\n",
+               dir);
+  else
+    fmt::print("plots: {}\n", plot_command("plot_bending.py", {dir}));
+  BendResult res;
+  res.E_Pa = E, res.E_std_err_Pa = E_err, res.E_voigt_Pa = E_voigt, res.fit_r2 = fit.r2;
+  res.slope_N_per_m = fit.slope, res.kinetic_to_elastic_max = ke_max;
+  res.quasi_static = ke_max < 0.01;
+  res.a_m = a, res.span_m = L, res.v_load_m_per_s = spec.v_load_m_s;
+  res.kn_N_per_m3 = kn, res.kt_N_per_m3 = kt, res.rb_m = rb, res.dt_s = m.dt_s;
+  res.density_scale = ds, res.wall_time_s = wall, res.steps = s.step;
+  res.three_point = spec.three_point();
+  return res;
+}
+
+int bend_command(const BendOptions& opt) {
+  const cfg::Config c = load_bend_config(opt);
+  run_bend(c, opt.out_dir, opt.force, opt.command_line);
   return 0;
 }
 

@@ -1,6 +1,8 @@
 #pragma once
 // `flexdem bend`: the virtual 3- and 4-point bending test (spec §5) on a specimen from
-// `flexdem generate` or on a lattice beam.
+// `flexdem generate` (read from a file, or generated from a generator config first) or on a
+// lattice beam.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -10,13 +12,42 @@ namespace flexdem::app {
 
 struct BendOptions {
   std::string config_path;
+  std::string config_text;  // when not empty: the config itself (config_path is then unused)
+  std::string config_name;  // name used in messages for config_text
   std::string out_dir;
   std::vector<std::string> overrides;
   bool force = false;
   std::string command_line;
 };
 
+/// What one bending run found; result.json holds the same values (and more).
+struct BendResult {
+  double E_Pa = 0, E_std_err_Pa = 0, E_voigt_Pa = 0, fit_r2 = 0, slope_N_per_m = 0;
+  double kinetic_to_elastic_max = 0;
+  bool quasi_static = false;
+  double a_m = 0, span_m = 0, v_load_m_per_s = 0, kn_N_per_m3 = 0, kt_N_per_m3 = 0, rb_m = 0;
+  double dt_s = 0, density_scale = 1, wall_time_s = 0;
+  std::int64_t steps = 0;
+  bool three_point = true;
+};
+
 cfg::Schema bend_schema();
+
+/// Loads the bending config of `opt` (file or text, plus overrides). Throws cfg::ConfigError.
+cfg::Config load_bend_config(const BendOptions& opt);
+
+/// Runs the test described by `c` into the directory `dir`, which it prepares after the input
+/// checks (prepare_output_dir: an existing non-empty `dir` needs `force`). Throws InputError / cfg::ConfigError on bad input, NumericalError on a
+/// blow-up.
+BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
+                    const std::string& command_line);
+
+/// Generates the specimen of a config with specimen.source = "generate" into `dir` (as
+/// `flexdem generate` would) and returns the path of its specimen file. Throws InputError when the
+/// specimen misses the generator's bounds.
+std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
+                                  const std::string& command_line);
+
 int bend_command(const BendOptions& opt);
 
 }  // namespace flexdem::app

@@ -179,7 +179,10 @@ void read_packing_csv(const std::string& path, double unit, double shell, double
 int generate_command(const GenerateOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
   const cfg::Schema schema = generate_schema();
-  const cfg::Config c = cfg::Config::from_file(opt.config_path, schema, opt.overrides);
+  const cfg::Config c =
+      opt.config_text.empty()
+          ? cfg::Config::from_file(opt.config_path, schema, opt.overrides)
+          : cfg::Config::from_string(opt.config_text, opt.config_name, schema, opt.overrides);
   const std::string& src = c.source_name();
   if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
 

@@ -10,6 +10,8 @@ namespace flexdem::app {
 
 struct GenerateOptions {
   std::string config_path;
+  std::string config_text;  // when not empty: the config itself (config_path is then unused)
+  std::string config_name;  // name used in messages for config_text
   std::string out_dir;
   std::vector<std::string> overrides;
   bool force = false;

@@ -71,15 +71,6 @@ struct Snapshots {
   }
 };
 
-/// Least-squares slope of y against x.
-double slope(const std::vector<double>& x, const std::vector<double>& y) {
-  const double n = static_cast<double>(x.size());
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  for (std::size_t k = 0; k < x.size(); ++k)
-    sx += x[k], sy += y[k], sxx += x[k] * x[k], sxy += x[k] * y[k];
-  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
-}
-
 }  // namespace
 
 int run_command(const RunOptions& opt) {
@@ -130,8 +121,6 @@ int run_command(const RunOptions& opt) {
   series.row(series_row(s));
   snaps.write(m, s);
 
-  std::vector<double> demo_dz, demo_fz;  // upper support displacement and force (demo report)
-  const double z0_upper = s.bodies.empty() ? 0.0 : s.bodies.back().position.z;
   const std::int64_t report_every = std::max<std::int64_t>(1, steps / 10);
   for (std::int64_t k = 1; k <= steps; ++k) {
     if (s.use_contact_radius && s.time_s >= sc.run.radius_switch_time_s)
@@ -140,10 +129,6 @@ int run_command(const RunOptions& opt) {
     if (s.step % sc.run.series_every == 0 || k == steps) {
       update_energy(m, s);
       series.row(series_row(s));
-      if (opt.demo_report && !s.bodies.empty()) {
-        demo_dz.push_back(z0_upper - s.bodies.back().position.z);
-        demo_fz.push_back(s.bodies.back().force.z);
-      }
     }
     if (sc.run.vtk_every > 0 && s.step % sc.run.vtk_every == 0 && k != steps) snaps.write(m, s);
     if (k % report_every == 0)
@@ -180,32 +165,6 @@ int run_command(const RunOptions& opt) {
   fmt::print("done: {} steps in {:.2f} s wall ({:.3g} steps/s); state hash {}\n", s.step, wall,
              static_cast<double>(steps) / wall, hash);
 
-  if (opt.demo_report && demo_dz.size() > 4) {
-    // Fit over the second half of the loading (after the start-up transient).
-    const std::size_t h = demo_dz.size() / 2;
-    const std::vector<double> dz(demo_dz.begin() + static_cast<std::ptrdiff_t>(h), demo_dz.end());
-    const std::vector<double> fz(demo_fz.begin() + static_cast<std::ptrdiff_t>(h), demo_fz.end());
-    const double k = slope(dz, fz);
-    const double span = s.bodies[1].position.x - s.bodies[0].position.x;
-    const auto n = c.int3("lattice.n");
-    const double l = c.real("lattice.spacing");
-    const double w = static_cast<double>(n[1]) * l, hh = static_cast<double>(n[2]) * l;
-    const double I = w * hh * hh * hh / 12.0;
-    const double rb = c.real("bond.radius"), A = std::numbers::pi * rb * rb;
-    const double E_lat = c.real("bond.kn") * A / l;
-    const double G_lat = c.real("bond.kn") / c.real("bond.kn_kt_ratio") * A / (2 * l);
-    const double k_pred =
-        1.0 / (span * span * span / (48 * E_lat * I) + span / (4 * (5.0 / 6.0) * G_lat * w * hh));
-    fmt::print("\ndemo: 3-point bending of a bonded simple-cubic beam (span {:.3g} mm, w = h = {:.3g} um)\n",
-               span * 1e3, w * 1e6);
-    fmt::print("  measured stiffness dF/dz = {:.4g} N/m over the second half of the loading\n", k);
-    fmt::print("  Euler-Bernoulli modulus from it: E = L^3 k / (48 I) = {:.4g} GPa\n",
-               span * span * span * k / (48 * I) * 1e-9);
-    fmt::print("  lattice theory (spec §6): E = kn A / l = {:.4g} GPa; with the Timoshenko shear\n"
-               "  term the predicted stiffness is {:.4g} N/m ({:+.1f}% from the measurement; the\n"
-               "  demo loads fast and briefly, so it is only roughly quasi-static)\n",
-               E_lat * 1e-9, k_pred, 100.0 * (k / k_pred - 1.0));
-  }
   fmt::print("outputs in {}/: series.csv, particles.pvd, bonds.pvd, final.state, summary.json, "
              "config.resolved.toml\n",
              dir);

@@ -1,5 +1,5 @@
 #pragma once
-// `flexdem run` and `flexdem demo`: build a scene from a config, run it, write the outputs.
+// `flexdem run`: build a scene from a config, run it, write the outputs.
 #include <string>
 #include <vector>
 
@@ -7,12 +7,11 @@ namespace flexdem::app {
 
 struct RunOptions {
   std::string config_path;             // config file; empty with config_text set
-  std::string config_text;             // built-in config (demo)
+  std::string config_text;             // the config itself (tests)
   std::string config_name = "config";  // name used in messages for config_text
   std::string out_dir;
   std::vector<std::string> overrides;  // --set key=value
   bool force = false;                  // allow writing into an existing non-empty directory
-  bool demo_report = false;            // print the 3-point-bending stiffness report of the demo
   std::string command_line;            // recorded in the resolved config
 };
 

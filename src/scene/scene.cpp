@@ -206,55 +206,5 @@ Scene build_scene(const cfg::Config& c) {
   return sc;
 }
 
-std::string demo_config_toml() {
-  return R"(# flexdem built-in demo: a bonded simple-cubic beam in 3-point bending.
-# 41 x 6 x 6 spheres of radius 15 um at 32 um spacing (2 um gaps: no Hertz contact engages), each
-# bonded to its six neighbours with kn = 1e15 N/m^3, kn/kt = 1.16, rb = 11 um. Lower supports
-# (cylinders, r = 100 um) at x = +-0.544 mm, under sphere columns, touching the beam; the upper
-# one at x = 0 starts touching and moves down at 20 mm/s.
-# For this lattice the modulus is E = kn A / l (spec §6); the demo compares its 3-point estimate.
-seed = 1
-
-[lattice]
-type = "simple_cubic"
-n = [41, 6, 6]
-spacing = "32 um"
-radius = "15 um"
-
-[bond]
-kn = 1e15
-kn_kt_ratio = 1.16
-radius = "11 um"
-create = "gap"
-max_gap = "3 um"
-
-[[body]]
-name = "lower_left"
-position = ["-0.544 mm", 0, "-195 um"]
-radius = "100 um"
-
-[[body]]
-name = "lower_right"
-position = ["0.544 mm", 0, "-195 um"]
-radius = "100 um"
-
-[[body]]
-name = "upper"
-position = [0, 0, "195 um"]
-radius = "100 um"
-velocity = [0, 0, "-20 mm/s"]
-
-[damping]
-viscous_rate = "2e5 1/s"
-
-[run]
-dt = "auto"
-duration = "60 us"
-
-[output]
-series_every = 200
-vtk_every = 5000
-)";
-}
 
 }  // namespace flexdem

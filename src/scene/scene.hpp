@@ -38,7 +38,5 @@ cfg::Schema scene_schema();
 /// schema cannot see (e.g. a cylinder without radius), naming the file and key.
 Scene build_scene(const cfg::Config& c);
 
-/// The built-in demo config (a bonded simple-cubic beam in 3-point bending).
-std::string demo_config_toml();
 
 }  // namespace flexdem

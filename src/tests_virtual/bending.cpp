@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 
 #include "analysis/energy.hpp"
@@ -63,14 +64,30 @@ std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t r
   Particles& p = s.particles;
   auto remove_drift = [&] {
     if (!spec.remove_drift) return;
-    const auto r = deterministic_sum<3>(p.size(), [&](std::size_t a, std::array<double, 3>& acc) {
+    // Rigid-body modes the frictionless cylinders leave free: translation in x and y, and the
+    // rotation about z (yaw). Under a prescribed deflection yaw is even unstable: a yawed beam
+    // spans the supports obliquely, is more compliant and stores less energy, so a tiny yaw
+    // grows exponentially. The mass-weighted mean velocity in x and y and the rigid yaw rate
+    // w = L_z / I_zz (about the centre of mass, particle spins included) are removed: a rigid
+    // velocity field, which changes no distance between particles and exerts no force.
+    const auto r = deterministic_sum<7>(p.size(), [&](std::size_t a, std::array<double, 7>& acc) {
       if (p.motion[a] != Motion::free) return;
-      const double mass = 1.0 / p.inv_mass[a];
-      acc[0] += mass * p.vx[a], acc[1] += mass * p.vy[a], acc[2] += mass;
+      const double mass = 1.0 / p.inv_mass[a], inertia = 1.0 / p.inv_inertia[a];
+      acc[0] += mass;
+      acc[1] += mass * p.x[a], acc[2] += mass * p.y[a];
+      acc[3] += mass * p.vx[a], acc[4] += mass * p.vy[a];
+      acc[5] += mass * (p.x[a] * p.vy[a] - p.y[a] * p.vx[a]) + inertia * p.wz[a];
+      acc[6] += mass * (p.x[a] * p.x[a] + p.y[a] * p.y[a]) + inertia;
     });
-    const double vx = r[0] / r[2], vy = r[1] / r[2];
+    const double M = r[0], X = r[1] / M, Y = r[2] / M, vx = r[3] / M, vy = r[4] / M;
+    const double Lz = r[5] - M * (X * vy - Y * vx), Izz = r[6] - M * (X * X + Y * Y);
+    const double w = Izz > 0 ? Lz / Izz : 0.0;
     for (std::size_t a = 0; a < p.size(); ++a)
-      if (p.motion[a] == Motion::free) p.vx[a] -= vx, p.vy[a] -= vy;
+      if (p.motion[a] == Motion::free) {
+        p.vx[a] -= vx - w * (p.y[a] - Y);
+        p.vy[a] -= vy + w * (p.x[a] - X);
+        p.wz[a] -= w;
+      }
   };
   // Approach: each support moves until it first carries force, then stops.
   std::int64_t approach = 0;
@@ -92,13 +109,26 @@ std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t r
     remove_drift();
     ++approach;
   }
-  // Loading: lower supports fixed, upper ones down at v_load.
-  for (std::size_t k = 0; k < nb; ++k)
-    s.bodies[k].velocity = k >= first_upper ? Vec3{0, 0, -spec.v_load_m_s} : Vec3{};
+  // Loading: lower supports fixed, upper ones down at v_load. With a ramp the speed rises as
+  // v(t) = v_load (1 - cos(pi t / tau)) / 2 over tau = 2 ramp dz_max / v_load, which covers
+  // ramp * dz_max; a smooth start excites far less ringing of the beam than a step in speed.
+  for (std::size_t k = 0; k < nb; ++k) s.bodies[k].velocity = Vec3{};
   std::vector<double> z0(nb);
   for (std::size_t k = 0; k < nb; ++k) z0[k] = s.bodies[k].position.z;
-  const auto steps = static_cast<std::int64_t>(
-      std::ceil(spec.dz_max_m / (spec.v_load_m_s * m.dt_s) - 1e-9));
+  const double tau = 2.0 * spec.ramp * spec.dz_max_m / spec.v_load_m_s;
+  const auto ramp_steps = static_cast<std::int64_t>(std::ceil(tau / m.dt_s - 1e-9));
+  const auto steps =
+      ramp_steps + static_cast<std::int64_t>(std::ceil(
+                       (1.0 - spec.ramp) * spec.dz_max_m / (spec.v_load_m_s * m.dt_s) - 1e-9));
+  auto set_speed = [&](std::int64_t k) {
+    // Speed over step k (1-based): the ramp's value at the step's midpoint.
+    double v = spec.v_load_m_s;
+    if (k <= ramp_steps && tau > 0) {
+      const double t = std::min((static_cast<double>(k) - 0.5) * m.dt_s, tau);
+      v *= 0.5 * (1.0 - std::cos(std::numbers::pi * t / tau));
+    }
+    for (std::size_t b = first_upper; b < nb; ++b) s.bodies[b].velocity = Vec3{0, 0, -v};
+  };
   auto make_record = [&] {
     update_energy(m, s);
     Record r;
@@ -116,6 +146,7 @@ std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t r
   };
   record(make_record());
   for (std::int64_t k = 1; k <= steps; ++k) {
+    set_speed(k);
     e.step();
     remove_drift();
     if (k % record_every == 0 || k == steps) record(make_record());

@@ -28,6 +28,8 @@ struct Spec {
   double v_approach_m_s = 10e-3;    // speed of the supports before they touch
   double approach_gap_m = 10e-9;    // starting gap between each support and the beam
   double dz_max_m = 5e-6;           // final displacement of the upper support(s)
+  double ramp = 0;                  // fraction of dz_max over which the loading speed rises
+                                    // smoothly (half cosine) from 0 to v_load; 0: a step
   bool remove_drift = true;
   double support_length_m = 0;      // 0: 1.5 x the beam's extent in y
   bool three_point() const { return a_m >= 0.5 * span_m * (1 - 1e-12); }

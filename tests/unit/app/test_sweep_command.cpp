@@ -1,0 +1,164 @@
+// `flexdem sweep`: the sweep file is checked before any case runs, the cases are the cartesian
+// product of the listed values, and the tables and plots are written (docs/sweep.md).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "app/sweep_command.hpp"
+#include "core/errors.hpp"
+#include "support/cli.hpp"
+#include "support/sweep_csv.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using flexdem::testing::run_flexdem;
+
+// A lattice beam small enough that each case takes a fraction of a second; the physics of the
+// test does not matter here, only the bookkeeping.
+constexpr const char* kBase = R"(
+[specimen]
+source = "lattice"
+[lattice]
+n = [41, 4, 4]
+[test]
+span = "1.1 mm"
+dz_max = "0.2 um"
+v_load = "20 mm/s"
+density_scale = 100
+[run]
+record_every = 20
+)";
+
+fs::path make_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("flexdem-sweep-test-" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  std::ofstream(d / "base.toml") << kBase;
+  return d;
+}
+
+std::string write_sweep(const fs::path& d, const std::string& text) {
+  std::ofstream(d / "sweep.toml") << text;
+  return (d / "sweep.toml").string();
+}
+
+TEST(SweepFile, cases_are_the_cartesian_product_with_the_last_key_fastest) {
+  const fs::path d = make_dir("product");
+  const auto spec = flexdem::app::read_sweep(write_sweep(d, R"(
+base = "base.toml"
+[[param]]
+key = "bond.kn"
+values = [1e14, 5e14, 1e15]
+[[param]]
+key = "test.a"
+values = ["0.3 mm", "auto"]
+)"));
+  ASSERT_EQ(spec.params.size(), 2u);
+  EXPECT_EQ(spec.params[0].values[0], "1e14");  // short exponent form, not 100000000000000
+  EXPECT_EQ(spec.params[1].values[0], "0.3 mm");
+  const auto cases = flexdem::app::sweep_cases(spec);
+  ASSERT_EQ(cases.size(), 6u);
+  EXPECT_EQ(cases[0], (std::vector<std::size_t>{0, 0}));
+  EXPECT_EQ(cases[1], (std::vector<std::size_t>{0, 1}));
+  EXPECT_EQ(cases[5], (std::vector<std::size_t>{2, 1}));
+}
+
+TEST(SweepFile, bad_files_get_messages_naming_the_problem) {
+  const fs::path d = make_dir("bad");
+  auto message = [&](const std::string& text) {
+    try {
+      flexdem::app::read_sweep(write_sweep(d, text));
+    } catch (const flexdem::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n").find("required key 'base'"),
+            std::string::npos);
+  EXPECT_NE(message("base = \"nope.toml\"\n[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n")
+                .find("no such file"),
+            std::string::npos);
+  EXPECT_NE(message("base = \"base.toml\"\n").find("no [[param]] table"), std::string::npos);
+  EXPECT_NE(message("base = \"base.toml\"\nbsae = 1\n[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n")
+                .find("unknown key 'bsae'"),
+            std::string::npos);
+  EXPECT_NE(message("base = \"base.toml\"\n[[param]]\nkey = \"bond.kn\"\nvalues = []\n")
+                .find("non-empty list"),
+            std::string::npos);
+  EXPECT_NE(message("base = \"base.toml\"\n[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n"
+                    "[[param]]\nkey = \"bond.kn\"\nvalues = [2]\n")
+                .find("swept twice"),
+            std::string::npos);
+}
+
+TEST(SweepCommand, a_bad_key_or_value_in_any_case_stops_the_sweep_before_it_runs) {
+  const fs::path d = make_dir("badcase");
+  const std::string f = write_sweep(d, R"(
+base = "base.toml"
+[[param]]
+key = "bond.kn"
+values = [1e15, -1]
+)");
+  const auto r = run_flexdem("sweep " + f + " -o " + (d / "out").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("case 2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("bond.kn"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d / "out"));
+  const std::string g = write_sweep(d, R"(
+base = "base.toml"
+[[param]]
+key = "bond.kkn"
+values = [1e15]
+)");
+  const auto r2 = run_flexdem("sweep " + g + " -o " + (d / "out").string());
+  EXPECT_EQ(r2.status, 2);
+  EXPECT_NE(r2.output.find("unknown key 'bond.kkn'"), std::string::npos) << r2.output;
+}
+
+TEST(SweepCommand, writes_a_row_per_case_the_markdown_table_and_the_plots) {
+  const fs::path d = make_dir("run");
+  const std::string f = write_sweep(d, R"(
+base = "base.toml"
+set = ["output.plots=false"]
+[[param]]
+key = "bond.kn"
+values = [5e14, 1e15]
+[[param]]
+key = "test.a"
+values = ["0.35 mm", "auto"]
+)");
+  const auto dry = run_flexdem("sweep " + f + " -o " + (d / "out").string() + " --dry-run");
+  EXPECT_EQ(dry.status, 0) << dry.output;
+  EXPECT_NE(dry.output.find("case04_kn-1e15_a-auto"), std::string::npos) << dry.output;
+  EXPECT_FALSE(fs::exists(d / "out"));
+
+  const auto r = run_flexdem("sweep " + f + " -o " + (d / "out").string() + " --threads 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto rows = flexdem::testing::read_sweep_csv((d / "out" / "sweep.csv").string());
+  ASSERT_EQ(rows.size(), 4u);
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("status"), "ok");
+    EXPECT_TRUE(fs::exists(d / "out" / row.at("dir") / "result.json"));
+    EXPECT_TRUE(std::isfinite(std::stod(row.at("E_Pa"))));  // too brief to be quasi-static
+  }
+  EXPECT_EQ(rows[1].at("test.a"), "auto");
+  EXPECT_EQ(rows[1].at("test"), "3-point");
+  EXPECT_EQ(rows[0].at("test"), "4-point");
+  EXPECT_DOUBLE_EQ(std::stod(rows[2].at("bond.kn_SI")), 1e15);
+  std::ifstream md(d / "out" / "sweep.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| case | bond.kn | test.a | E (GPa)"), std::string::npos) << text;
+  EXPECT_TRUE(fs::exists(d / "out" / "force_displacement_all.png"));
+  EXPECT_TRUE(fs::exists(d / "out" / "E_vs_bond_kn.png"));
+  EXPECT_TRUE(fs::exists(d / "out" / "E_vs_test_a.png"));
+  // An existing output directory is not overwritten without --force.
+  const auto again = run_flexdem("sweep " + f + " -o " + (d / "out").string());
+  EXPECT_NE(again.status, 0);
+  EXPECT_NE(again.output.find("--force"), std::string::npos) << again.output;
+}
+
+}  // namespace
