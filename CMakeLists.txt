@@ -14,6 +14,7 @@ option(FLEXDEM_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 option(FLEXDEM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FLEXDEM_TESTS "Build the tests" ON)
 option(FLEXDEM_BENCH "Build the benchmarks" ON)
+option(FLEXDEM_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; preset fuzz)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
@@ -43,6 +44,19 @@ if(FLEXDEM_SANITIZE)
   target_link_options(flexdem_options INTERFACE -fsanitize=address,undefined)
 endif()
 
+if(FLEXDEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FLEXDEM_FUZZ needs clang (cmake --preset fuzz)")
+  endif()
+  # Coverage instrumentation for libFuzzer plus the sanitizers on everything linked in; the
+  # checkpoint reader skips its checksums (FUZZING_BUILD_MODE_...) so the fuzzer can reach the
+  # parsing behind them.
+  target_compile_options(flexdem_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+    -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    -DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION)
+  target_link_options(flexdem_options INTERFACE -fsanitize=address,undefined)
+endif()
+
 # Version and git commit, regenerated at every build so a run always records the commit it ran.
 add_custom_target(flexdem_version_gen
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/generated/version.cpp
@@ -69,4 +83,7 @@ target_link_libraries(flexdem PRIVATE flexdem_lib)
 if(FLEXDEM_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(FLEXDEM_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -8,7 +8,7 @@ if(FLEXDEM_SOURCE_EXCLUDE)
 endif()
 add_executable(flexdem_tests ${FLEXDEM_TEST_SOURCES})
 target_link_libraries(flexdem_tests PRIVATE flexdem_lib GTest::gtest GTest::gtest_main)
-target_include_directories(flexdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(flexdem_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR})
 target_compile_definitions(flexdem_tests PRIVATE
   FLEXDEM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   FLEXDEM_BINARY="$<TARGET_FILE:flexdem>")

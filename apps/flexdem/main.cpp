@@ -15,11 +15,13 @@
 #include "app/bend_command.hpp"
 #include "app/demo_command.hpp"
 #include "app/generate_command.hpp"
+#include "app/interrupt.hpp"
 #include "app/run_command.hpp"
 #include "app/sweep_command.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
 #include "engine_bench.hpp"
+#include "io/checkpoint.hpp"
 #include "io/config.hpp"
 #include "io/state_file.hpp"
 #include "scene/scene.hpp"
@@ -97,6 +99,12 @@ int main(int argc, char** argv) {
   bend->add_flag("--force", bend_opt.force, "Write into an existing non-empty output directory");
   bend->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
 
+  app::ResumeOptions resume_opt;
+  CLI::App* resume = app.add_subcommand(
+      "resume", "Continue an interrupted run from its newest checkpoint (docs/checkpoints.md)");
+  resume->add_option("dir", resume_opt.dir, "Output directory of the run")->required();
+  resume->add_option("--threads", threads, "OpenMP threads (results do not depend on it)");
+
   app::SweepOptions sweep_opt;
   CLI::App* sweep = app.add_subcommand(
       "sweep", "Bending tests over the cartesian product of listed config values (docs/sweep.md)");
@@ -143,9 +151,11 @@ int main(int argc, char** argv) {
     bend_opt.overrides.push_back(fmt::format("threads={}", threads));
     sweep_opt.overrides.push_back(fmt::format("threads={}", threads));
     demo_opt.overrides.push_back(fmt::format("threads={}", threads));
+    resume_opt.overrides.push_back(fmt::format("threads={}", threads));
   }
   sweep_opt.command_line = run_opt.command_line;
   demo_opt.command_line = run_opt.command_line;
+  resume_opt.command_line = run_opt.command_line;
   bend_opt.command_line = run_opt.command_line;
   gen_opt.command_line = run_opt.command_line;
 
@@ -163,6 +173,7 @@ int main(int argc, char** argv) {
     if (*gen) return app::generate_command(gen_opt);
     if (*bend) return app::bend_command(bend_opt);
     if (*sweep) return app::sweep_command(sweep_opt);
+    if (*resume) return app::resume_command(resume_opt);
     if (*bench_engine) return bench::run_engine_bench(bopt);
     if (*cref) {
       if (cref_bend)
@@ -220,6 +231,12 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
+  } catch (const app::Interrupted& e) {
+    fmt::print(stderr, "\nflexdem: {}\n", e.what());
+    return e.exit_status();
+  } catch (const io::CheckpointError& e) {
+    fmt::print(stderr, "flexdem: error: {}\n", e.what());
+    return 2;
   } catch (const cfg::ConfigError& e) {
     fmt::print(stderr, "flexdem: error: {}\n", e.what());
     return 2;

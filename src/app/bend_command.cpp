@@ -6,7 +6,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <numbers>
+#include <optional>
 
 #include <unistd.h>
 
@@ -16,11 +20,15 @@
 #include "analysis/particle_loads.hpp"
 #include "analysis/voigt.hpp"
 #include "app/generate_command.hpp"
+#include "app/interrupt.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
+#include "app/sweep_command.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
 #include "integrate/time_step.hpp"
+#include "io/checkpoint.hpp"
+#include "io/checkpoint_state.hpp"
 #include "io/csv_series.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
@@ -97,12 +105,27 @@ cfg::Schema bend_schema() {
 
   s.table("run", "Time stepping and recording.");
   s.real_or_auto("run.dt", Dim::time).def("auto").gt(0).doc("Time step, or \"auto\".");
-  s.real("run.dt_safety", Dim::none).def(0.3).gt(0).le(1).doc("Safety factor of dt = \"auto\".");
+  s.real("run.dt_safety", Dim::none).def(0.7).gt(0).le(1)
+      .doc("Safety factor of dt = \"auto\" on the engine's critical-step bound, which is itself "
+           "1.5 to 2 times below the step where a bent beam goes unstable (docs/bending.md).");
   s.integer("run.record_every").def(100).ge(1).doc("Loading steps between recorded points.");
   s.table("output", "What is written besides result.json and the CSV files.");
   s.boolean("output.plots").def(true)
       .doc("Write the PNG plots (scripts/plot_bending.py, needs /usr/bin/python3 with numpy and "
            "matplotlib) at the end of the run.");
+  s.table("checkpoint", "Checkpoints for resuming the run exactly (flexdem resume DIR; "
+                        "docs/checkpoints.md).");
+  s.integer("checkpoint.every_steps").def(0).ge(0)
+      .doc("Write DIR/checkpoint.bin every this many steps; 0: not by steps.");
+  s.real("checkpoint.every_wall", Dim::time).def(600.0).ge(0)
+      .doc("Write DIR/checkpoint.bin after this much wall time since the last one; 0: not by "
+           "time.");
+  s.integer("checkpoint.stop_at_step").def(0).ge(0)
+      .doc("Checkpoint and stop at this step (exit status 75), e.g. to split a run into jobs; 0: "
+           "run to the end.");
+  s.real("checkpoint.stop_after_wall", Dim::time).def(0.0).ge(0)
+      .doc("Checkpoint and stop after this much wall time (exit status 75), e.g. inside a batch "
+           "job's time limit; 0: no limit.");
   s.table("damping", "Optional global viscous damping.");
   s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
   return s;
@@ -143,7 +166,7 @@ std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
 }
 
 BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
-                    const std::string& command_line) {
+                    const std::string& command_line, const io::CheckpointReader* resume) {
   const auto wall0 = std::chrono::steady_clock::now();
   const std::string& src = c.source_name();
   if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
@@ -188,103 +211,168 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   m.materials.push_back(read_material(c));
   State s;
   std::array<double, 3> box{0, 0, 0};
-  const auto boxc = c.vec3("specimen.box");
   const double kn = c.real("bond.kn"), kt = kn / c.real("bond.kn_kt_ratio");
   const double rb = c.real("bond.radius");
-  m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
-  if (c.string("specimen.source") == "lattice") {
-    LatticeSpec ls = read_lattice(c);
-    ls.density_kg_m3 = m.materials[0].density_kg_m3;
-    add_lattice(ls, s.particles);
-    for (int k = 0; k < 3; ++k) box[k] = static_cast<double>(ls.n[k]) * ls.spacing_m;
-    BondSpec bs;
-    bs.kn_N_m3 = kn, bs.kt_N_m3 = kt, bs.radius_m = rb, bs.rule = "gap";
-    bs.max_gap_m = c.real("bond.lattice_max_gap");
-    create_bonds(m, s, bs);
-  } else {
-    std::string path;
-    if (c.string("specimen.source") == "generate") {
-      prepare_output_dir(dir, force);
-      path = generate_specimen_for(c, dir + "/specimen", command_line);
-    } else {
-      path = required_path(c, "specimen.file", "specimen.source = \"file\"");
-    }
-    io::StateFile f = io::read_state(path);
-    s.particles = std::move(f.particles);
-    s.bonds = std::move(f.bonds);
-    if (f.meta.count("box_m")) box = parse_box_meta(f.meta["box_m"]);
-    // The bond parameters come from this config, so one specimen serves a sweep over kn.
-    for (std::size_t k = 0; k < s.bonds.size(); ++k)
-      s.bonds.kn[k] = kn, s.bonds.kt[k] = kt, s.bonds.rb[k] = rb;
-  }
-  if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
-  if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
-    throw InputError(fmt::format("{}: the nominal specimen size is unknown: give specimen.box "
-                                 "[L, w, h]",
-                                 src));
-  s.use_contact_radius = false;
-
-  double xmin = 1e300, xmax = -1e300;
-  for (std::size_t k = 0; k < s.particles.size(); ++k)
-    xmin = std::min(xmin, s.particles.x[k]), xmax = std::max(xmax, s.particles.x[k]);
-  if (-0.5 * L < xmin || 0.5 * L > xmax)
-    throw InputError(fmt::format("{}: key 'test.span' = {:g} m is longer than the beam (particle "
-                                 "centres span x = {:g} .. {:g} m)",
-                                 src, L, xmin, xmax));
   const double ds = c.real("test.density_scale");
-  for (std::size_t k = 0; k < s.particles.size(); ++k)
-    s.particles.inv_mass[k] /= ds, s.particles.inv_inertia[k] /= ds;
-
-  // Affine upper bound from the specimen's own bond list, before the supports touch it.
   m.bond_hertz = c.boolean("contact.bonded_hertz");
-  const double E_voigt = voigt_bound(m, s, box[0] * box[1] * box[2]).E_x_Pa;
-  bending::add_supports(spec, m, s);
+  double E_voigt = 0, support_length = 0;
+  std::vector<double> ux0, uz0;  // particle x and z at the start of the test (displacements)
+  bending::Progress progress;
+  // Observer data: the fit points, the quasi-static indicator, snapshots written so far.
+  std::vector<double> fit_dz, fit_f;
+  double ke_max = 0, wall_before = 0;
+  std::size_t next_snap = 0;
+  std::vector<io::PvdEntry> pvd_p, pvd_b;
+  std::int64_t csv_bytes = 0, net_bytes = 0;
+  if (resume) {
+    // Everything that depends on the specimen as it was at the start comes from the checkpoint.
+    const io::CheckpointReader& r = *resume;
+    io::load_state(r, s);
+    std::vector<double> v;
+    r.get("bend.box", v);
+    if (v.size() != 3) throw io::CheckpointError(r.name() + ": section 'bend.box' is malformed");
+    box = {v[0], v[1], v[2]};
+    E_voigt = r.scalar_f64("bend.E_voigt");
+    support_length = r.scalar_f64("bend.support_length");
+    m.dt_s = r.scalar_f64("bend.dt");
+    r.get("bend.ux0", ux0);
+    r.get("bend.uz0", uz0);
+    progress.phase = r.scalar_i64("bend.phase");
+    progress.approach_steps = r.scalar_i64("bend.approach_steps");
+    progress.load_steps = r.scalar_i64("bend.load_steps");
+    r.get("bend.z0", progress.z0);
+    r.get("bend.fit_dz", fit_dz);
+    r.get("bend.fit_f", fit_f);
+    ke_max = r.scalar_f64("bend.ke_max");
+    next_snap = static_cast<std::size_t>(r.scalar_i64("bend.next_snap"));
+    std::vector<double> times;
+    r.get("bend.pvd_times", times);
+    std::vector<std::string> tags;
+    for (std::string tx = r.text("bend.pvd_tags"); !tx.empty();) {
+      const auto nl = tx.find('\n');
+      tags.push_back(tx.substr(0, nl));
+      tx = nl == std::string::npos ? "" : tx.substr(nl + 1);
+    }
+    if (tags.size() != times.size() || ux0.size() != s.particles.size() ||
+        uz0.size() != s.particles.size() || fit_dz.size() != fit_f.size())
+      throw io::CheckpointError(r.name() + ": the bending sections disagree in size");
+    for (std::size_t k = 0; k < tags.size(); ++k) {
+      pvd_p.push_back({times[k], "particles_" + tags[k] + ".vtp"});
+      pvd_b.push_back({times[k], "bonds_" + tags[k] + ".vtp"});
+    }
+    csv_bytes = r.scalar_i64("bend.csv_bytes");
+    net_bytes = r.scalar_i64("bend.net_bytes");
+    wall_before = r.scalar_f64("bend.wall_s");
+    bending::add_support_shapes(spec, m, support_length);
+    if (m.bodies.size() != s.bodies.size())
+      throw io::CheckpointError(r.name() + ": the checkpoint's supports do not match test.a");
+  } else {
+    const auto boxc = c.vec3("specimen.box");
+    m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
+    if (c.string("specimen.source") == "lattice") {
+      LatticeSpec ls = read_lattice(c);
+      ls.density_kg_m3 = m.materials[0].density_kg_m3;
+      add_lattice(ls, s.particles);
+      for (int k = 0; k < 3; ++k) box[k] = static_cast<double>(ls.n[k]) * ls.spacing_m;
+      BondSpec bs;
+      bs.kn_N_m3 = kn, bs.kt_N_m3 = kt, bs.radius_m = rb, bs.rule = "gap";
+      bs.max_gap_m = c.real("bond.lattice_max_gap");
+      create_bonds(m, s, bs);
+    } else {
+      std::string path;
+      if (c.string("specimen.source") == "generate") {
+        prepare_output_dir(dir, force);
+        path = generate_specimen_for(c, dir + "/specimen", command_line);
+      } else {
+        path = required_path(c, "specimen.file", "specimen.source = \"file\"");
+      }
+      io::StateFile f = io::read_state(path);
+      s.particles = std::move(f.particles);
+      s.bonds = std::move(f.bonds);
+      if (f.meta.count("box_m")) box = parse_box_meta(f.meta["box_m"]);
+      // The bond parameters come from this config, so one specimen serves a sweep over kn.
+      for (std::size_t k = 0; k < s.bonds.size(); ++k)
+        s.bonds.kn[k] = kn, s.bonds.kt[k] = kt, s.bonds.rb[k] = rb;
+    }
+    if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
+    if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
+      throw InputError(fmt::format("{}: the nominal specimen size is unknown: give specimen.box "
+                                   "[L, w, h]",
+                                   src));
+    s.use_contact_radius = false;
+    double xmin = 1e300, xmax = -1e300;
+    for (std::size_t k = 0; k < s.particles.size(); ++k)
+      xmin = std::min(xmin, s.particles.x[k]), xmax = std::max(xmax, s.particles.x[k]);
+    if (-0.5 * L < xmin || 0.5 * L > xmax)
+      throw InputError(fmt::format("{}: key 'test.span' = {:g} m is longer than the beam (particle "
+                                   "centres span x = {:g} .. {:g} m)",
+                                   src, L, xmin, xmax));
+    for (std::size_t k = 0; k < s.particles.size(); ++k)
+      s.particles.inv_mass[k] /= ds, s.particles.inv_inertia[k] /= ds;
+    // Affine upper bound from the specimen's own bond list, before the supports touch it.
+    E_voigt = voigt_bound(m, s, box[0] * box[1] * box[2]).E_x_Pa;
+    support_length = bending::add_supports(spec, m, s);
+    ux0.resize(s.particles.size()), uz0.resize(s.particles.size());
+    for (std::size_t k = 0; k < s.particles.size(); ++k)
+      ux0[k] = s.particles.x[k], uz0[k] = s.particles.z[k];
+  }
   m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
   m.viscous_damping_per_s = c.real("damping.viscous_rate");
   double rmin = 1e300;
   for (double r : s.particles.radius) rmin = std::min(rmin, r);
   m.neighbor_skin_m = 0.1 * rmin;
-  Engine e(m, s);
-  if (c.is_auto("run.dt")) {
-    const TimeStepEstimate est = estimate_time_step(m, s, c.real("run.dt_safety"), 0.01);
-    m.dt_s = est.dt_s;
-    fmt::print("time step: auto, dt = {:.4g} s = {} x {:.4g} s critical (limited by {}; bonds: "
-               "translation {:.3g} s, rotation {:.3g} s; contacts {:.3g} s; supports {:.3g} s)\n",
-               m.dt_s, est.safety, est.critical_s, est.limiting, est.bond_translational_s,
-               est.bond_rotational_s, est.contact_s, est.body_s);
+  std::optional<Engine> engine;
+  if (resume) {
+    engine.emplace(m, s, Engine::Resume{});
   } else {
-    m.dt_s = c.real("run.dt");
+    engine.emplace(m, s);
+    if (c.is_auto("run.dt")) {
+      const TimeStepEstimate est = estimate_time_step(m, s, c.real("run.dt_safety"), 0.01);
+      m.dt_s = est.dt_s;
+      fmt::print("time step: auto, dt = {:.4g} s = {} x {:.4g} s critical (limited by {}; bonds: "
+                 "translation {:.3g} s, rotation {:.3g} s; contacts {:.3g} s; supports {:.3g} s)\n",
+                 m.dt_s, est.safety, est.critical_s, est.limiting, est.bond_translational_s,
+                 est.bond_rotational_s, est.contact_s, est.body_s);
+    } else {
+      m.dt_s = c.real("run.dt");
+    }
   }
-  const auto steps = static_cast<std::int64_t>(
-      std::ceil((1.0 + spec.ramp) * spec.dz_max_m / (spec.v_load_m_s * m.dt_s)));
-  if (c.string("specimen.source") != "generate") prepare_output_dir(dir, force);
-  write_text_atomic(dir + "/config.resolved.toml",
-                    c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
-                                     "command: " + command_line,
-                                     fmt::format("dt_s resolved: {:.17g}", m.dt_s)}));
+  Engine& e = *engine;
+  e.enable_timing(true);  // a clock read per stage: the result says where the time goes
+  const std::int64_t steps = bending::loading_steps(spec, m.dt_s);
+  if (!resume) {
+    if (c.string("specimen.source") != "generate") prepare_output_dir(dir, force);
+    write_text_atomic(dir + "/config.resolved.toml",
+                      c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
+                                       "command: " + command_line,
+                                       fmt::format("dt_s resolved: {:.17g}", m.dt_s)}));
+  }
   fmt::print("flexdem bend: {} particles, {} bonds; {}-point bending, L = {:.4g} mm, a = {:.4g} "
              "mm, v = {:.3g} mm/s to {:.3g} um; dt = {:.4g} s ({} loading steps) on {} thread(s)\n",
              s.particles.size(), s.bonds.size(), spec.three_point() ? 3 : 4, L * 1e3, a * 1e3,
              spec.v_load_m_s * 1e3, spec.dz_max_m * 1e6, m.dt_s, steps, omp_get_max_threads());
+  if (resume)
+    fmt::print("resuming at step {} ({}, {} of {} loading steps done) from {}\n", s.step,
+               progress.phase == bending::Progress::approach ? "approach" : "loading",
+               progress.load_steps, steps, resume->name());
 
   std::vector<std::string> cols = {"time_s", "dz_m"};
   for (const auto& b : m.bodies) cols.push_back(b.name + "_fz_N");
   for (const char* q : {"F_upper_N", "flexural_stress_Pa", "flexural_strain", "kinetic_J",
                         "elastic_J"})
     cols.push_back(q);
-  io::CsvSeries csv(dir + "/force_displacement.csv", cols);
+  std::optional<io::CsvSeries> csv_opt;
+  if (resume) csv_opt.emplace(dir + "/force_displacement.csv", cols.size(), csv_bytes);
+  else csv_opt.emplace(dir + "/force_displacement.csv", cols);
+  io::CsvSeries& csv = *csv_opt;
   const double w = box[1], h = box[2];
-  std::vector<double> fit_dz, fit_f;
   // Force network and VTK snapshots at the requested displacements (spec §5).
   std::sort(snaps.begin(), snaps.end());
-  std::size_t next_snap = 0;
-  std::FILE* net = std::fopen((dir + "/force_network.csv").c_str(), "w");
-  if (!net) throw std::runtime_error("cannot write " + dir + "/force_network.csv");
-  std::fprintf(net, "dz_m,cell,x_centre_m,lower_N,middle_N,upper_N\n");
-  std::vector<io::PvdEntry> pvd_p, pvd_b;
-  std::vector<double> ux0(s.particles.size()), uz0(s.particles.size());
-  for (std::size_t k = 0; k < s.particles.size(); ++k)
-    ux0[k] = s.particles.x[k], uz0[k] = s.particles.z[k];
+  const std::string net_path = dir + "/force_network.csv";
+  if (resume) io::truncate_file(net_path, net_bytes);
+  std::FILE* net = std::fopen(net_path.c_str(), resume ? "a" : "w");
+  if (!net) throw std::runtime_error("cannot write " + net_path);
+  if (!resume) std::fprintf(net, "dz_m,cell,x_centre_m,lower_N,middle_N,upper_N\n");
   auto snapshot = [&](double dz) {
     const ForceNetwork fnw = force_network(m, s, box);
     for (int ix = 0; ix < fnw.nx; ++ix)
@@ -308,13 +396,84 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     io::write_pvd(dir + "/particles.pvd", pvd_p);
     io::write_pvd(dir + "/bonds.pvd", pvd_b);
   };
-  double ke_max = 0;
-  std::int64_t done = 0;
   const std::int64_t every = c.integer("run.record_every");
   const auto t_load = std::chrono::steady_clock::now();
   auto last_print = t_load;
+  const std::int64_t load_steps_at_start = progress.load_steps, step_at_start = s.step;
   const bool tty = isatty(fileno(stdout));
+  // Checkpoints: every N steps and/or every so much wall time; the run can also be told to stop
+  // (with a checkpoint) at a step or after a wall time, and stops so on SIGINT / SIGTERM.
+  const std::int64_t ck_steps = c.integer("checkpoint.every_steps");
+  const double ck_wall = c.real("checkpoint.every_wall");
+  const std::int64_t stop_step = c.integer("checkpoint.stop_at_step");
+  const double stop_wall = c.real("checkpoint.stop_after_wall");
+  auto last_ck = t_load;
+  auto write_checkpoint = [&](const bending::Progress& pr) {
+    io::CheckpointWriter cw;
+    cw.put_text("run.kind", "bend");
+    cw.put_text("run.flexdem_version", version());
+    io::save_state(cw, s);
+    cw.put("bend.box", std::vector<double>{box[0], box[1], box[2]});
+    cw.put_scalar("bend.E_voigt", E_voigt);
+    cw.put_scalar("bend.support_length", support_length);
+    cw.put_scalar("bend.dt", m.dt_s);
+    cw.put("bend.ux0", ux0);
+    cw.put("bend.uz0", uz0);
+    cw.put_scalar("bend.phase", pr.phase);
+    cw.put_scalar("bend.approach_steps", pr.approach_steps);
+    cw.put_scalar("bend.load_steps", pr.load_steps);
+    cw.put("bend.z0", pr.z0);
+    cw.put("bend.fit_dz", fit_dz);
+    cw.put("bend.fit_f", fit_f);
+    cw.put_scalar("bend.ke_max", ke_max);
+    cw.put_scalar("bend.next_snap", static_cast<std::int64_t>(next_snap));
+    std::vector<double> times;
+    std::string tags;
+    for (const auto& pe : pvd_p) {
+      times.push_back(pe.time_s);
+      // "particles_<tag>.vtp" -> tag
+      if (!tags.empty()) tags += '\n';
+      tags += pe.file.substr(10, pe.file.size() - 14);
+    }
+    cw.put("bend.pvd_times", times);
+    cw.put_text("bend.pvd_tags", tags);
+    cw.put_scalar("bend.csv_bytes", csv.sync());
+    if (std::fflush(net) != 0) throw std::runtime_error("cannot write " + net_path);
+    cw.put_scalar("bend.net_bytes", static_cast<std::int64_t>(std::ftell(net)));
+    cw.put_scalar("bend.wall_s",
+                  wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                              wall0).count());
+    cw.write_atomic(dir + "/checkpoint.bin");
+  };
+  int stopped_by = 0;  // signal number, or -1 for a requested stop
+  auto after_step = [&](const bending::Progress& pr) {
+    if (pr.phase == bending::Progress::done) return true;
+    const auto now = std::chrono::steady_clock::now();
+    const int sig = interrupt_signal();
+    // stop_at_step fires when the step is reached, not after: a resumed run (whose resolved
+    // config still holds the key) goes on.
+    const bool stop = sig != 0 || (stop_step > 0 && s.step == stop_step) ||
+                      (stop_wall > 0 &&
+                       std::chrono::duration<double>(now - wall0).count() >= stop_wall);
+    if (stop || (ck_steps > 0 && s.step % ck_steps == 0) ||
+        (ck_wall > 0 && std::chrono::duration<double>(now - last_ck).count() >= ck_wall)) {
+      write_checkpoint(pr);
+      last_ck = now;
+    }
+    if (stop) stopped_by = sig != 0 ? sig : -1;
+    return !stop;
+  };
   bending::run(spec, m, s, e, every, [&](const bending::Record& r) {
+    // Energy guard: without sources the kinetic energy cannot exceed the work the supports did
+    // on the beam (plus what it held at the start, ~0 for a relaxed specimen). Twice that means
+    // the integration is unstable; stop before the numbers become NaN.
+    if (r.kinetic_J > 2.0 * std::max(0.0, s.energy.body_work) + 1e-15)
+      throw NumericalError(fmt::format(
+          "step {}: the kinetic energy {:.3g} J exceeds twice the work the supports have done "
+          "({:.3g} J): the run is unstable; likely cause: time step too large for the stiffness "
+          "(run.dt = {:.3g} s; try run.dt = \"auto\" or a smaller run.dt_safety), or overlapping "
+          "input. The last checkpoint, if any, is kept",
+          r.step, r.kinetic_J, s.energy.body_work, m.dt_s));
     // Flexural stress and strain as materials testers report them: 3-point sigma = 3FL/(2wh^2),
     // eps = 6 h dz / L^2; 4-point (loads at a from the supports) sigma = 3Fa/(wh^2),
     // eps = 12 h dz / (a (3L - 4a)) (the outer-fibre strain at the load-point deflection).
@@ -336,21 +495,26 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       fit_dz.push_back(r.dz_m), fit_f.push_back(r.f_upper_N);
       if (r.elastic_J > 0) ke_max = std::max(ke_max, r.kinetic_J / r.elastic_J);
     }
-    done += every;
     const auto now = std::chrono::steady_clock::now();
     const double since = std::chrono::duration<double>(now - last_print).count();
     if (since >= (tty ? 1.0 : 30.0)) {
       const double el = std::chrono::duration<double>(now - t_load).count();
-      const double rate = static_cast<double>(std::min(done, steps)) / el;
+      const std::int64_t done = progress.load_steps - load_steps_at_start;
+      const double rate = static_cast<double>(done) / el;
       fmt::print("{}step {:>9d}  t = {:.4g} s  dz = {:.4g} um  F = {:.4g} N  {:.3g} steps/s  ETA "
                  "{:.0f} s{}",
                  tty ? "\r" : "", r.step, r.time_s, r.dz_m * 1e6, r.f_upper_N, rate,
-                 static_cast<double>(steps - std::min(done, steps)) / rate, tty ? "" : "\n");
+                 static_cast<double>(steps - progress.load_steps) / rate, tty ? "" : "\n");
       std::fflush(stdout);
       last_print = now;
     }
-  });
+  }, progress, after_step);
   if (tty) fmt::print("\n");
+  if (stopped_by != 0) {
+    csv.close();
+    std::fclose(net);
+    throw Interrupted(stopped_by, dir, s.step);
+  }
   csv.close();
   std::fclose(net);
   const bending::Fit fit = bending::fit_line(fit_dz, fit_f);
@@ -360,9 +524,18 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                                  src, fit.n));
   const double E = bending::modulus_from_slope(spec, fit.slope, w, h);
   const double E_err = bending::modulus_from_slope(spec, fit.slope_std_err, w, h);
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  const std::string result = fmt::format(
+  const auto t_end = std::chrono::steady_clock::now();
+  const double wall = wall_before + std::chrono::duration<double>(t_end - wall0).count();
+  const double wall_steps = std::chrono::duration<double>(t_end - t_load).count();
+  const StageTimes& st = e.stage_times();
+  const double other = std::max(0.0, wall_steps - st.total());
+  const std::int64_t steps_here = std::max<std::int64_t>(1, s.step - step_at_start);
+  const double per_step_us = 1e6 * wall_steps / static_cast<double>(steps_here);
+  const std::string stage_json = fmt::format(
+      "{{\"integrate\": {:.3f}, \"neighbors\": {:.3f}, \"contacts\": {:.3f}, \"bonds\": {:.3f}, "
+      "\"gather\": {:.3f}, \"supports\": {:.3f}, \"drift_records_other\": {:.3f}}}",
+      st.integrate, st.neighbors, st.contacts, st.bonds, st.gather, st.supports, other);
+  std::string result = fmt::format(
       "{{\n  \"E_Pa\": {:.10g},\n  \"E_std_err_Pa\": {:.6g},\n  \"E_voigt_Pa\": {:.10g},\n  \"fit_window_m\": [{:.10g}, "
       "{:.10g}],\n  \"fit_r2\": {:.8g},\n  \"slope_N_per_m\": {:.10g},\n"
       "  \"kinetic_to_elastic_max\": {:.6g},\n  \"quasi_static\": {},\n  \"a_m\": {:.10g},\n"
@@ -374,12 +547,25 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       E, E_err, E_voigt, win[0] * spec.dz_max_m, win[1] * spec.dz_max_m, fit.r2, fit.slope, ke_max,
       ke_max < 0.01 ? "true" : "false", a, L, spec.three_point() ? 3 : 4, spec.v_load_m_s, kn, kt,
       rb, w, h, ds, m.dt_s, s.step, version(), git_commit(), wall);
+  // Where the time went (approach and loading steps), before the closing brace.
+  result.insert(result.rfind("\n}"),
+                fmt::format(",\n  \"state_hash\": \"{:016x}\",\n  \"steps_wall_time_s\": {:.3f},\n"
+                            "  \"steps_per_s\": {:.1f},\n  \"threads\": {},\n  \"stage_seconds\": {}",
+                            io::state_bits_hash(s), wall_steps, static_cast<double>(steps_here) / wall_steps,
+                            omp_get_max_threads(), stage_json));
   write_text_atomic(dir + "/result.json", result);
   fmt::print("E_voigt (affine upper bound) = {:.4g} GPa\n", E_voigt * 1e-9);
   fmt::print("E = {:.4g} GPa (+- {:.2g}), slope {:.4g} N/m, r2 = {:.6f}, kinetic/elastic max "
              "{:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
              E * 1e-9, E_err * 1e-9, fit.slope, fit.r2, ke_max, ke_max < 0.01 ? "" : "NOT ",
              s.step, wall);
+  fmt::print("time per step {:.1f} us on {} thread(s): integrate {:.0f} %, neighbours {:.0f} %, "
+             "contacts {:.0f} %, bonds {:.0f} %, gather {:.0f} %, supports and damping {:.0f} %, "
+             "drift removal, records and other {:.0f} %\n",
+             per_step_us, omp_get_max_threads(), 100 * st.integrate / wall_steps,
+             100 * st.neighbors / wall_steps, 100 * st.contacts / wall_steps,
+             100 * st.bonds / wall_steps, 100 * st.gather / wall_steps,
+             100 * st.supports / wall_steps, 100 * other / wall_steps);
   const bool plotted = c.boolean("output.plots") && run_plot_script("plot_bending.py", {dir});
   fmt::print("outputs in {}/: result.json, force_displacement.csv, force_network.csv, "
              "particles.pvd, bonds.pvd, config.resolved.toml\n",
@@ -403,7 +589,70 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
 
 int bend_command(const BendOptions& opt) {
   const cfg::Config c = load_bend_config(opt);
+  install_interrupt_handlers();
   run_bend(c, opt.out_dir, opt.force, opt.command_line);
+  return 0;
+}
+
+BendResult read_bend_result(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string j = ss.str();
+  auto num = [&](const char* key) {
+    const std::string k = std::string("\"") + key + "\": ";
+    const auto p = j.find(k);
+    if (p == std::string::npos)
+      throw InputError(fmt::format("{}: no key '{}' (not a flexdem bend result?)", path, key));
+    return std::strtod(j.c_str() + p + k.size(), nullptr);
+  };
+  BendResult r;
+  r.E_Pa = num("E_Pa"), r.E_std_err_Pa = num("E_std_err_Pa"), r.E_voigt_Pa = num("E_voigt_Pa");
+  r.fit_r2 = num("fit_r2"), r.slope_N_per_m = num("slope_N_per_m");
+  r.kinetic_to_elastic_max = num("kinetic_to_elastic_max");
+  r.quasi_static = j.find("\"quasi_static\": true") != std::string::npos;
+  r.a_m = num("a_m"), r.span_m = num("span_m"), r.v_load_m_per_s = num("v_load_m_per_s");
+  r.kn_N_per_m3 = num("kn_N_per_m3"), r.kt_N_per_m3 = num("kt_N_per_m3"), r.rb_m = num("rb_m");
+  r.dt_s = num("dt_s"), r.density_scale = num("density_scale"), r.wall_time_s = num("wall_time_s");
+  r.steps = static_cast<std::int64_t>(num("steps"));
+  r.three_point = j.find("\"test\": \"3-point\"") != std::string::npos;
+  return r;
+}
+
+int resume_command(const ResumeOptions& opt) {
+  if (std::filesystem::exists(opt.dir + "/sweep.resume")) {
+    // A sweep: continue it from its own directory (finished cases are kept).
+    std::ifstream in(opt.dir + "/sweep.resume");
+    SweepOptions so;
+    std::getline(in, so.config_path);
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) so.overrides.push_back(line);
+    so.overrides.insert(so.overrides.end(), opt.overrides.begin(), opt.overrides.end());
+    so.out_dir = opt.dir;
+    so.resume = true;
+    so.command_line = opt.command_line;
+    return sweep_command(so);
+  }
+  const std::string ck = opt.dir + "/checkpoint.bin";
+  if (!std::filesystem::exists(ck))
+    throw InputError(fmt::format("{}: no checkpoint here ({} is missing); a run writes one every "
+                                 "checkpoint.every_wall (default 10 min) and when interrupted",
+                                 opt.dir, ck));
+  const io::CheckpointReader r = io::CheckpointReader::read(ck);
+  const std::string kind = r.text("run.kind");
+  if (r.text("run.flexdem_version") != version())
+    throw io::CheckpointError(fmt::format("{}: written by flexdem {}, this is flexdem {}; resume "
+                                          "it with the version that wrote it",
+                                          ck, r.text("run.flexdem_version"), version()));
+  if (kind != "bend")
+    throw io::CheckpointError(fmt::format("{}: a checkpoint of a '{}' run, which flexdem resume "
+                                          "cannot continue yet",
+                                          ck, kind));
+  std::vector<std::string> ov = opt.overrides;
+  const cfg::Config c =
+      cfg::Config::from_file(opt.dir + "/config.resolved.toml", bend_schema(), ov);
+  install_interrupt_handlers();
+  run_bend(c, opt.dir, true, opt.command_line, &r);
   return 0;
 }
 

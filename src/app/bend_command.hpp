@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "io/checkpoint.hpp"
 #include "io/config.hpp"
 
 namespace flexdem::app {
@@ -39,8 +40,12 @@ cfg::Config load_bend_config(const BendOptions& opt);
 /// Runs the test described by `c` into the directory `dir`, which it prepares after the input
 /// checks (prepare_output_dir: an existing non-empty `dir` needs `force`). Throws InputError / cfg::ConfigError on bad input, NumericalError on a
 /// blow-up.
+/// With `resume` (a checkpoint of this run, read from dir/checkpoint.bin) the run continues
+/// from it bit for bit and appends to the outputs in `dir`. A run that is interrupted (SIGINT,
+/// SIGTERM, checkpoint.stop_*) writes a checkpoint and throws app::Interrupted.
 BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
-                    const std::string& command_line);
+                    const std::string& command_line,
+                    const io::CheckpointReader* resume = nullptr);
 
 /// Generates the specimen of a config with specimen.source = "generate" into `dir` (as
 /// `flexdem generate` would) and returns the path of its specimen file. Throws InputError when the
@@ -49,5 +54,19 @@ std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
                                   const std::string& command_line);
 
 int bend_command(const BendOptions& opt);
+
+/// The values of a result.json written by run_bend (a finished case of a resumed sweep).
+BendResult read_bend_result(const std::string& path);
+
+struct ResumeOptions {
+  std::string dir;
+  std::vector<std::string> overrides;  // e.g. threads=2 (results do not depend on it)
+  std::string command_line;
+};
+
+/// `flexdem resume DIR`: continues the run in DIR from DIR/checkpoint.bin, or the sweep in DIR
+/// (DIR/sweep.resume): its finished cases are kept, an interrupted one resumes from its
+/// checkpoint, the rest run.
+int resume_command(const ResumeOptions& opt);
 
 }  // namespace flexdem::app

@@ -15,10 +15,12 @@
 #include <toml++/toml.h>
 
 #include "app/bend_command.hpp"
+#include "app/interrupt.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
+#include "io/checkpoint.hpp"
 #include "io/config.hpp"
 #include "scene/material_config.hpp"
 
@@ -266,6 +268,7 @@ std::vector<std::vector<std::size_t>> sweep_cases(const SweepSpec& spec) {
 }
 
 int sweep_command(const SweepOptions& opt) {
+  install_interrupt_handlers();
   const SweepSpec spec = read_sweep(opt.config_path);
   const auto cases = sweep_cases(spec);
   // Every case's config is loaded (and so checked) before any case runs.
@@ -306,8 +309,14 @@ int sweep_command(const SweepOptions& opt) {
     fmt::print("  {:2d}  {}  ->  {}/\n", i + 1, desc, rows[i].dir);
   }
   if (opt.dry_run) return 0;
-  prepare_output_dir(opt.out_dir, opt.force);
   const std::string out = opt.out_dir;
+  if (!opt.resume) {
+    prepare_output_dir(opt.out_dir, opt.force);
+    // What `flexdem resume DIR` needs to continue the sweep: the sweep file and the --set list.
+    std::string how = std::filesystem::absolute(opt.config_path).string() + "\n";
+    for (const auto& o : opt.overrides) how += o + "\n";
+    write_text_atomic(out + "/sweep.resume", how);
+  }
   write_tables(out, spec, opt.config_path, rows);
 
   // Specimens: cases whose generator config and generator overrides agree share one specimen.
@@ -328,18 +337,39 @@ int sweep_command(const SweepOptions& opt) {
         auto it = specimens.find(sig);
         if (it == specimens.end()) {
           const std::string sdir = fmt::format("{}/specimen{:02d}", out, specimens.size() + 1);
-          fmt::print("generating the specimen for this and every case that shares it: {}/\n", sdir);
-          it = specimens.emplace(sig, std::filesystem::absolute(
-                                          generate_specimen_for(c, sdir, opt.command_line))
-                                          .string()).first;
+          const std::string file = sdir + "/specimen.state";
+          if (opt.resume && std::filesystem::exists(file)) {
+            it = specimens.emplace(sig, std::filesystem::absolute(file).string()).first;
+          } else {
+            fmt::print("generating the specimen for this and every case that shares it: {}/\n",
+                       sdir);
+            it = specimens.emplace(sig, std::filesystem::absolute(
+                                            generate_specimen_for(c, sdir, opt.command_line))
+                                            .string()).first;
+          }
         }
         bo.overrides.push_back("specimen.source=file");
         bo.overrides.push_back("specimen.file=" + it->second);
         c = load_bend_config(bo);
       }
-      rows[i].r = run_bend(c, out + "/" + rows[i].dir, true,
-                           opt.command_line + fmt::format(" (case {})", i + 1));
+      const std::string cdir = out + "/" + rows[i].dir;
+      if (opt.resume && std::filesystem::exists(cdir + "/result.json")) {
+        rows[i].r = read_bend_result(cdir + "/result.json");
+        fmt::print("finished before: E = {:.4g} GPa\n", rows[i].r.E_Pa * 1e-9);
+      } else if (opt.resume && std::filesystem::exists(cdir + "/checkpoint.bin")) {
+        const io::CheckpointReader r = io::CheckpointReader::read(cdir + "/checkpoint.bin");
+        const cfg::Config cc =
+            cfg::Config::from_file(cdir + "/config.resolved.toml", bend_schema(), opt.overrides);
+        rows[i].r = run_bend(cc, cdir, true, opt.command_line + fmt::format(" (case {})", i + 1),
+                             &r);
+      } else {
+        rows[i].r = run_bend(c, cdir, true, opt.command_line + fmt::format(" (case {})", i + 1));
+      }
       rows[i].status = "ok";
+    } catch (const Interrupted& e) {
+      // The case wrote its checkpoint; the sweep as a whole resumes from its own directory.
+      write_tables(out, spec, opt.config_path, rows);
+      throw Interrupted(e.signal, out, e.step);
     } catch (const NumericalError& e) {
       // A blow-up ends this case, not the sweep: the other cases are still worth having.
       rows[i].status = fmt::format("failed: {}", e.what());

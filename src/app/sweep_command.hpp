@@ -13,6 +13,8 @@ struct SweepOptions {
   std::vector<std::string> overrides;  // applied to every case, after the sweep file's `set`
   bool force = false;
   bool dry_run = false;                // list the cases and check every config, run nothing
+  bool resume = false;                 // continue in out_dir: finished cases are kept, an
+                                       // interrupted one resumes from its checkpoint
   std::string command_line;
 };
 

@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "core/spatial_order.hpp"
+
 namespace flexdem::specimen {
 
 void place_random(const std::vector<double>& d, double shell, const std::array<double, 3>& box,
@@ -61,10 +63,15 @@ void place_random(const std::vector<double>& d, double shell, const std::array<d
           "initial box is too full (raise specimen.initial_box_ratio)",
           q + 1, n, d[order[q]], max_tries));
   }
+  // Ids and storage follow a Morton curve over cells of one contact diameter, so that neighbours
+  // in space are neighbours in memory (and bonds, sorted by id, visit memory in order); the
+  // compression that follows is affine and keeps this order spatially coherent.
+  const std::vector<std::size_t> zorder = morton_order(pos, h);
   out.reserve(out.size() + n);
-  for (std::size_t q = 0; q < n; ++q) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t q = zorder[k];
     const double r = 0.5 * d[order[q]];
-    out.add(static_cast<std::int64_t>(q), pos[q], r, r + shell, density);
+    out.add(static_cast<std::int64_t>(k), pos[q], r, r + shell, density);
   }
 }
 

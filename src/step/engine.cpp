@@ -21,6 +21,18 @@ Engine::Engine(const Model& model, State& state) : model_(model), state_(state) 
   refresh();
 }
 
+Engine::Engine(const Model& model, State& state, Resume) : model_(model), state_(state) {
+  if (state_.bodies.size() != model_.bodies.size())
+    throw std::logic_error("State::bodies must match Model::bodies");
+  // Only derived topology: the partner lists follow from the bond list and the restored Verlet
+  // list (both ordered by partner id, so they are the ones the interrupted run had).
+  ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
+                                     state_.particles.id);
+  ws_.contact_partners = build_partners(state_.particles.size(), state_.contacts.i,
+                                        state_.contacts.j, state_.particles.id);
+  ws_.contact_builds_seen = state_.contacts.builds;
+}
+
 void Engine::refresh() {
   ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
                                      state_.particles.id);

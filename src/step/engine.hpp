@@ -20,6 +20,11 @@ class Engine {
   /// Prepares the workspace and evaluates the forces of the initial state (no history advance),
   /// so the first half-kick of velocity Verlet uses F(t0).
   Engine(const Model& model, State& state);
+  /// For a state restored from a checkpoint (io::load_state): its forces, Verlet list, reference
+  /// positions and history are used as they are; nothing is rebuilt or re-evaluated, so the next
+  /// step is bit-identical to the one the interrupted run would have taken.
+  struct Resume {};
+  Engine(const Model& model, State& state, Resume);
 
   /// One time step; the list of stages is in engine.cpp, Engine::step.
   void step();

@@ -28,38 +28,70 @@ double touch_height(const Particles& p, double xs, double R, double side) {
 
 }  // namespace
 
-void add_supports(const Spec& spec, Model& m, State& s) {
+namespace {
+
+void add_shape(Model& m, const char* name, double r_load, double len) {
+  BodyShape b;
+  b.name = name;
+  b.kind = BodyKind::cylinder;
+  b.radius_m = r_load;
+  b.length_m = len;
+  m.bodies.push_back(b);
+}
+
+// x position and side (+1 above the beam, -1 below) of each support, in body order.
+std::vector<std::pair<double, double>> support_layout(const Spec& spec) {
+  std::vector<std::pair<double, double>> v = {{-0.5 * spec.span_m, -1.0}, {0.5 * spec.span_m, -1.0}};
+  if (spec.three_point()) {
+    v.push_back({0.0, +1.0});
+  } else {
+    v.push_back({-(0.5 * spec.span_m - spec.a_m), +1.0});
+    v.push_back({0.5 * spec.span_m - spec.a_m, +1.0});
+  }
+  return v;
+}
+
+const char* support_name(const Spec& spec, std::size_t k) {
+  static const char* three[] = {"lower_left", "lower_right", "upper"};
+  static const char* four[] = {"lower_left", "lower_right", "upper_left", "upper_right"};
+  return spec.three_point() ? three[k] : four[k];
+}
+
+}  // namespace
+
+void add_support_shapes(const Spec& spec, Model& m, double len) {
+  const auto layout = support_layout(spec);
+  for (std::size_t k = 0; k < layout.size(); ++k) add_shape(m, support_name(spec, k), spec.r_load_m, len);
+}
+
+double add_supports(const Spec& spec, Model& m, State& s) {
   const Particles& p = s.particles;
   double ymin = 1e300, ymax = -1e300;
   for (std::size_t k = 0; k < p.size(); ++k)
     ymin = std::min(ymin, p.y[k] - p.radius[k]), ymax = std::max(ymax, p.y[k] + p.radius[k]);
   const double len = spec.support_length_m > 0 ? spec.support_length_m : 1.5 * (ymax - ymin);
   const double yc = 0.5 * (ymin + ymax);
-  auto add = [&](const char* name, double x, double side) {
-    BodyShape b;
-    b.name = name;
-    b.kind = BodyKind::cylinder;
-    b.radius_m = spec.r_load_m;
-    b.length_m = len;
-    m.bodies.push_back(b);
+  add_support_shapes(spec, m, len);
+  for (const auto& [x, side] : support_layout(spec)) {
     BodyState bs;
     const double zt = touch_height(p, x, spec.r_load_m, side);
     bs.position = Vec3{x, yc, zt + side * spec.approach_gap_m};
     bs.velocity = Vec3{0, 0, -side * spec.v_approach_m_s};
     s.bodies.push_back(bs);
-  };
-  add("lower_left", -0.5 * spec.span_m, -1.0);
-  add("lower_right", 0.5 * spec.span_m, -1.0);
-  if (spec.three_point()) {
-    add("upper", 0.0, +1.0);
-  } else {
-    add("upper_left", -(0.5 * spec.span_m - spec.a_m), +1.0);
-    add("upper_right", 0.5 * spec.span_m - spec.a_m, +1.0);
   }
+  return len;
 }
 
-std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
-                 const std::function<void(const Record&)>& record) {
+std::int64_t loading_steps(const Spec& spec, double dt_s) {
+  const double tau = 2.0 * spec.ramp * spec.dz_max_m / spec.v_load_m_s;
+  const auto ramp_steps = static_cast<std::int64_t>(std::ceil(tau / dt_s - 1e-9));
+  return ramp_steps + static_cast<std::int64_t>(std::ceil(
+                          (1.0 - spec.ramp) * spec.dz_max_m / (spec.v_load_m_s * dt_s) - 1e-9));
+}
+
+void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
+         const std::function<void(const Record&)>& record, Progress& pr,
+         const std::function<bool(const Progress&)>& after_step) {
   const std::size_t nb = s.bodies.size(), first_upper = 2;
   Particles& p = s.particles;
   auto remove_drift = [&] {
@@ -90,36 +122,38 @@ std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t r
       }
   };
   // Approach: each support moves until it first carries force, then stops.
-  std::int64_t approach = 0;
   const std::int64_t max_approach =
       static_cast<std::int64_t>(std::ceil(4.0 * spec.approach_gap_m /
                                           (spec.v_approach_m_s * m.dt_s))) + 1000;
   auto touching = [&](std::size_t k) { return std::fabs(s.bodies[k].force.z) > 0.0; };
-  for (;;) {
+  while (pr.phase == Progress::approach) {
     bool all = true;
     for (std::size_t k = 0; k < nb; ++k) {
       if (touching(k)) s.bodies[k].velocity = Vec3{};
       all = all && touching(k);
     }
-    if (all) break;
-    if (approach >= max_approach)
+    if (all) {
+      // Loading starts: lower supports fixed, upper ones down at v_load (after the ramp).
+      for (std::size_t k = 0; k < nb; ++k) s.bodies[k].velocity = Vec3{};
+      pr.z0.resize(nb);
+      for (std::size_t k = 0; k < nb; ++k) pr.z0[k] = s.bodies[k].position.z;
+      pr.phase = Progress::loading;
+      break;
+    }
+    if (pr.approach_steps >= max_approach)
       throw std::runtime_error("bending: the supports did not all touch the beam during the "
                                "approach (check the span against the beam length)");
     e.step();
     remove_drift();
-    ++approach;
+    ++pr.approach_steps;
+    if (after_step && !after_step(pr)) return;
   }
-  // Loading: lower supports fixed, upper ones down at v_load. With a ramp the speed rises as
-  // v(t) = v_load (1 - cos(pi t / tau)) / 2 over tau = 2 ramp dz_max / v_load, which covers
-  // ramp * dz_max; a smooth start excites far less ringing of the beam than a step in speed.
-  for (std::size_t k = 0; k < nb; ++k) s.bodies[k].velocity = Vec3{};
-  std::vector<double> z0(nb);
-  for (std::size_t k = 0; k < nb; ++k) z0[k] = s.bodies[k].position.z;
+  // Loading. With a ramp the speed rises as v(t) = v_load (1 - cos(pi t / tau)) / 2 over
+  // tau = 2 ramp dz_max / v_load, which covers ramp * dz_max; a smooth start excites far less
+  // ringing of the beam than a step in speed.
   const double tau = 2.0 * spec.ramp * spec.dz_max_m / spec.v_load_m_s;
   const auto ramp_steps = static_cast<std::int64_t>(std::ceil(tau / m.dt_s - 1e-9));
-  const auto steps =
-      ramp_steps + static_cast<std::int64_t>(std::ceil(
-                       (1.0 - spec.ramp) * spec.dz_max_m / (spec.v_load_m_s * m.dt_s) - 1e-9));
+  const std::int64_t steps = loading_steps(spec, m.dt_s);
   auto set_speed = [&](std::int64_t k) {
     // Speed over step k (1-based): the ramp's value at the step's midpoint.
     double v = spec.v_load_m_s;
@@ -129,6 +163,7 @@ std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t r
     }
     for (std::size_t b = first_upper; b < nb; ++b) s.bodies[b].velocity = Vec3{0, 0, -v};
   };
+  const std::vector<double>& z0 = pr.z0;
   auto make_record = [&] {
     update_energy(m, s);
     Record r;
@@ -144,14 +179,18 @@ std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t r
     r.elastic_J = s.energy.bond_elastic + s.energy.contact_elastic;
     return r;
   };
-  record(make_record());
-  for (std::int64_t k = 1; k <= steps; ++k) {
+  if (pr.phase != Progress::loading) return;
+  if (pr.load_steps == 0) record(make_record());
+  for (std::int64_t k = pr.load_steps + 1; k <= steps; ++k) {
     set_speed(k);
     e.step();
     remove_drift();
+    pr.load_steps = k;
     if (k % record_every == 0 || k == steps) record(make_record());
+    if (k == steps) pr.phase = Progress::done;
+    if (after_step && !after_step(pr)) return;
   }
-  return approach;
+  pr.phase = Progress::done;
 }
 
 double modulus_from_slope(const Spec& spec, double k, double w, double h) {

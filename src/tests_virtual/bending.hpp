@@ -47,13 +47,39 @@ struct Record {
 
 /// Adds the supports to the model and state (names lower_left, lower_right, upper or
 /// upper_left/upper_right), placed `approach_gap` from the beam's particles. Call before the
-/// Engine is built.
-void add_supports(const Spec& spec, Model& m, State& s);
+/// Engine is built. Returns the supports' length along y.
+double add_supports(const Spec& spec, Model& m, State& s);
 
-/// Runs approach and loading. `record` is called after every `record_every` loading steps (and at
-/// the end) with the current record. Returns the number of approach steps.
-std::int64_t run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
-                 const std::function<void(const Record&)>& record);
+/// Adds only the supports' shapes to the model (a run resumed from a checkpoint, whose State
+/// already holds the supports), with the length add_supports returned.
+void add_support_shapes(const Spec& spec, Model& m, double length_m);
+
+/// Where a bending run stands; with the engine State it is all a resumed run needs.
+struct Progress {
+  enum Phase : std::int64_t { approach = 0, loading = 1, done = 2 };
+  std::int64_t phase = approach;
+  std::int64_t approach_steps = 0;  // steps taken during the approach
+  std::int64_t load_steps = 0;      // loading steps taken
+  std::vector<double> z0;           // z of every support at the start of loading [m]
+};
+
+/// Runs approach and loading from `progress` (fresh: default-constructed). `record` is called at
+/// the start of loading, after every `record_every` loading steps and at the end. `after_step`
+/// (if set) is called after every step with the progress so far; when it returns false the run
+/// stops there (interruption, checkpoint-and-stop) with `progress` telling where.
+void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
+         const std::function<void(const Record&)>& record, Progress& progress,
+         const std::function<bool(const Progress&)>& after_step = {});
+
+/// A fresh run without interruption.
+inline void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
+                const std::function<void(const Record&)>& record) {
+  Progress p;
+  run(spec, m, s, e, record_every, record, p);
+}
+
+/// Loading steps of the whole test: the ramp (if any) plus the rest at full speed.
+std::int64_t loading_steps(const Spec& spec, double dt_s);
 
 /// Euler–Bernoulli modulus from the slope dF/dz (spec §5): 3-point E = L^3 k / (48 I),
 /// 4-point E = L a^2 k / (4 I) (1 - 4a/(3L)), I = w h^3 / 12.

@@ -161,4 +161,41 @@ values = ["0.35 mm", "auto"]
   EXPECT_NE(again.output.find("--force"), std::string::npos) << again.output;
 }
 
+// sweep.csv without the wall-time column (the last but one).
+std::string without_wall_time(const fs::path& csv) {
+  std::ifstream in(csv);
+  std::string out, line;
+  while (std::getline(in, line)) {
+    auto f = flexdem::testing::split_csv_line(line);
+    if (f.size() >= 2) f.erase(f.end() - 2);
+    for (const auto& x : f) out += x + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+TEST(SweepCommand, an_interrupted_sweep_resumes_where_it_stopped_and_ends_as_an_uninterrupted_one) {
+  const fs::path d = make_dir("resume");
+  const std::string f = write_sweep(d, R"(
+base = "base.toml"
+set = ["output.plots=false", "checkpoint.every_wall=0"]
+[[param]]
+key = "bond.kn"
+values = [5e14, 1e15]
+)");
+  const auto straight = run_flexdem("sweep " + f + " -o " + (d / "straight").string());
+  ASSERT_EQ(straight.status, 0) << straight.output;
+  // Every case stops (with a checkpoint) at step 60; two resumes finish the sweep.
+  const std::string out = (d / "split").string();
+  const auto first = run_flexdem("sweep " + f + " -o " + out + " --set checkpoint.stop_at_step=60");
+  ASSERT_EQ(first.status, 75) << first.output;
+  EXPECT_NE(first.output.find("flexdem resume " + out), std::string::npos) << first.output;
+  const auto second = run_flexdem("resume " + out);
+  ASSERT_EQ(second.status, 75) << second.output;  // case 1 done, case 2 stopped at step 60
+  const auto third = run_flexdem("resume " + out);
+  ASSERT_EQ(third.status, 0) << third.output;
+  EXPECT_NE(third.output.find("finished before"), std::string::npos) << third.output;
+  EXPECT_EQ(without_wall_time(d / "straight" / "sweep.csv"), without_wall_time(fs::path(out) / "sweep.csv"));
+}
+
 }  // namespace

@@ -1,0 +1,12 @@
+// libFuzzer entry point for flexdem::fuzz::state_file (fuzz/targets.hpp). Built by the "fuzz" preset
+// with clang; run by scripts/fuzz.
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+#include "targets.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  flexdem::fuzz::state_file(std::string_view(reinterpret_cast<const char*>(data), size));
+  return 0;
+}

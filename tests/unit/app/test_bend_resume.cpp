@@ -1,0 +1,296 @@
+// Checkpoint and exact restart of `flexdem bend` (issue "Runs that survive"): a run stopped half
+// way and resumed ends bit-identical to one that never stopped, on 1 and on 2 threads, and so do
+// all its output files apart from wall-clock fields; SIGINT checkpoints and says how to resume.
+#include <gtest/gtest.h>
+
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "app/interrupt.hpp"
+#include "io/checkpoint.hpp"
+#include "support/cli.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using flexdem::testing::run_flexdem;
+
+// A small lattice beam in 3-point bending with contacts (friction) and damping, so that every
+// kind of history (bond loads, tangential contact history, energy accumulators) is exercised.
+constexpr const char* kConfig = R"(
+[specimen]
+source = "lattice"
+[lattice]
+n = [41, 4, 4]
+jitter = 0.02
+[contact]
+friction = 0.5
+[test]
+span = "1.1 mm"
+dz_max = "0.3 um"
+v_load = "20 mm/s"
+ramp = 0.2
+density_scale = 100
+snapshots = [0.3, 0.6, 1.0]
+[damping]
+viscous_rate = 1e5
+[output]
+plots = false
+[checkpoint]
+every_wall = 0
+[run]
+record_every = 20
+)";
+
+std::string slurp(const fs::path& f) {
+  std::ifstream in(f, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// result.json without the fields that measure wall time.
+std::string result_without_wall_clock(const fs::path& dir) {
+  std::istringstream in(slurp(dir / "result.json"));
+  std::string out, line;
+  while (std::getline(in, line))
+    if (line.find("wall_time") == std::string::npos && line.find("steps_per_s") == std::string::npos &&
+        line.find("stage_seconds") == std::string::npos)
+      out += line + "\n";
+  return out;
+}
+
+fs::path setup(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("flexdem-resume-test-" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  std::ofstream(d / "bend.toml") << kConfig;
+  return d;
+}
+
+std::int64_t steps_of(const fs::path& dir) {
+  const std::string r = slurp(dir / "result.json");
+  const auto k = r.find("\"steps\": ");
+  return std::stoll(r.substr(k + 9));
+}
+
+void expect_same_outputs(const fs::path& a, const fs::path& b) {
+  EXPECT_EQ(result_without_wall_clock(a), result_without_wall_clock(b));
+  for (const auto& entry : fs::directory_iterator(a)) {
+    const std::string name = entry.path().filename().string();
+    if (name == "result.json" || name == "checkpoint.bin" || name == "config.resolved.toml")
+      continue;
+    ASSERT_TRUE(fs::exists(b / name)) << name;
+    EXPECT_TRUE(slurp(a / name) == slurp(b / name)) << name << " differs";
+  }
+}
+
+// Starts flexdem with `args` (no shell in between), output to `log`; returns its pid.
+pid_t spawn_flexdem(const std::vector<std::string>& args, const std::string& log) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  std::vector<std::string> all = {FLEXDEM_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, FLEXDEM_BINARY, &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+class BendResume : public ::testing::TestWithParam<int> {};
+
+TEST_P(BendResume, stopped_half_way_and_resumed_ends_bit_identical_to_an_uninterrupted_run) {
+  const int threads = GetParam();
+  const fs::path d = setup("half-" + std::to_string(threads));
+  const std::string cfg = (d / "bend.toml").string();
+  const std::string t = " --threads " + std::to_string(threads);
+  const auto straight = run_flexdem("bend " + cfg + " -o " + (d / "straight").string() + t);
+  ASSERT_EQ(straight.status, 0) << straight.output;
+  const std::int64_t n = steps_of(d / "straight");
+  ASSERT_GT(n, 100);
+  const auto first = run_flexdem("bend " + cfg + " -o " + (d / "split").string() + t +
+                                 " --set checkpoint.stop_at_step=" + std::to_string(n / 2));
+  ASSERT_EQ(first.status, 75) << first.output;
+  EXPECT_NE(first.output.find("flexdem resume " + (d / "split").string()), std::string::npos)
+      << first.output;
+  EXPECT_FALSE(fs::exists(d / "split" / "result.json"));
+  const auto second = run_flexdem("resume " + (d / "split").string() + t);
+  ASSERT_EQ(second.status, 0) << second.output;
+  EXPECT_NE(second.output.find("resuming at step " + std::to_string(n / 2)), std::string::npos)
+      << second.output;
+  expect_same_outputs(d / "straight", d / "split");
+}
+
+INSTANTIATE_TEST_SUITE_P(Threads, BendResume, ::testing::Values(1, 2));
+
+TEST(BendInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run_matches) {
+  const fs::path d = setup("sigint");
+  const std::string cfg = (d / "bend.toml").string();
+  // Long enough to be caught running: unscaled masses (a 10 times smaller dt) and 3x the
+  // displacement.
+  const std::string longer = " --threads 1 --set test.density_scale=1 --set test.dz_max=1um";
+  const auto straight = run_flexdem("bend " + cfg + " -o " + (d / "straight").string() + longer);
+  ASSERT_EQ(straight.status, 0) << straight.output;
+
+  const std::string out = (d / "split").string();
+  const std::string log = (d / "split.log").string();
+  const pid_t pid = spawn_flexdem({"bend", cfg, "-o", out, "--threads", "1", "--set",
+                                   "test.density_scale=1", "--set", "test.dz_max=1um"},
+                                  log);
+  ASSERT_GT(pid, 0);
+  // Wait until the loading has begun (the CSV exists), then interrupt.
+  for (int k = 0; k < 600 && !fs::exists(fs::path(out) / "force_displacement.csv"); ++k)
+    usleep(10000);
+  usleep(300000);
+  kill(pid, SIGINT);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st)) << slurp(log);
+  EXPECT_EQ(WEXITSTATUS(st), 130) << slurp(log);
+  EXPECT_NE(slurp(log).find("flexdem resume " + out), std::string::npos) << slurp(log);
+  ASSERT_TRUE(fs::exists(fs::path(out) / "checkpoint.bin"));
+  const auto resumed = run_flexdem("resume " + out + " --threads 1");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  expect_same_outputs(d / "straight", out);
+}
+
+// Checks that every output of an interrupted run is either absent or complete: the append-only
+// CSVs may end in a partial line, everything else is written atomically.
+void expect_outputs_complete_or_absent(const fs::path& dir) {
+  if (!fs::exists(dir)) return;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.find(".tmp.") != std::string::npos) continue;  // a temporary file, never renamed
+    const std::string text = slurp(e.path());
+    if (name == "result.json") {
+      EXPECT_TRUE(text.size() > 2 && text.substr(text.size() - 2) == "}\n") << name;
+    } else if (name.size() > 4 && (name.substr(name.size() - 4) == ".vtp" ||
+                                   name.substr(name.size() - 4) == ".pvd")) {
+      EXPECT_NE(text.find("</VTKFile>"), std::string::npos) << name << " is incomplete";
+    } else if (name == "checkpoint.bin") {
+      EXPECT_NO_THROW(flexdem::io::CheckpointReader::parse(text, name)) << name;
+    } else if (name == "config.resolved.toml") {
+      EXPECT_NE(text.find("[checkpoint]"), std::string::npos) << name << " is incomplete";
+    }
+  }
+}
+
+TEST(BendKill, twenty_sigkills_at_random_moments_and_resumes_end_like_an_uninterrupted_run) {
+  const fs::path d = setup("kill");
+  const std::string cfg = (d / "bend.toml").string();
+  // Checkpoints every 100 steps, so each kill loses little; unscaled masses and 10x the
+  // displacement give a run of several seconds, time to be killed 20 times.
+  const std::vector<std::string> set = {"--threads", "1", "--set", "test.density_scale=1",
+                                        "--set", "test.dz_max=3um", "--set",
+                                        "checkpoint.every_steps=100"};
+  std::vector<std::string> straight_args = {"bend", cfg, "-o", (d / "straight").string()};
+  straight_args.insert(straight_args.end(), set.begin(), set.end());
+  const pid_t sp = spawn_flexdem(straight_args, (d / "straight.log").string());
+  int st = 0;
+  waitpid(sp, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << slurp(d / "straight.log");
+
+  const std::string out = (d / "killed").string(), log = (d / "killed.log").string();
+  std::uint64_t rng = 12345;  // fixed seed: the same 20 moments every time
+  auto next_delay_us = [&] {
+    rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<useconds_t>(50000 + (rng >> 33) % 400000);  // 50 to 450 ms
+  };
+  int kills = 0, attempts = 0;
+  bool finished = false;
+  while (kills < 20 && attempts < 200) {
+    ++attempts;
+    std::vector<std::string> args;
+    if (fs::exists(fs::path(out) / "checkpoint.bin")) {
+      args = {"resume", out, "--threads", "1"};
+    } else {
+      args = {"bend", cfg, "-o", out, "--force"};
+      args.insert(args.end(), set.begin(), set.end());
+    }
+    const pid_t pid = spawn_flexdem(args, log);
+    ASSERT_GT(pid, 0);
+    usleep(next_delay_us());
+    const bool alive = waitpid(pid, &st, WNOHANG) == 0;
+    if (alive) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &st, 0);
+      ++kills;
+      expect_outputs_complete_or_absent(out);
+    } else {
+      ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << slurp(log);
+      finished = true;
+      break;
+    }
+  }
+  std::printf("%d SIGKILLs in %d starts\n", kills, attempts);
+  EXPECT_EQ(kills, 20);
+  if (!finished) {
+    const auto last = run_flexdem("resume " + out + " --threads 1");
+    ASSERT_EQ(last.status, 0) << last.output;
+  }
+  expect_same_outputs(d / "straight", out);
+}
+
+TEST(BendNumericalFault, a_time_step_too_large_stops_naming_step_and_cause_and_keeps_the_checkpoint) {
+  const fs::path d = setup("blowup");
+  // 2.7 times the automatic step of this beam: the integration diverges within some 30 steps.
+  const auto r = run_flexdem("bend " + (d / "bend.toml").string() + " -o " + (d / "out").string() +
+                             " --threads 1 --set run.dt=6e-8 --set checkpoint.every_steps=5");
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_NE(r.output.find("numerical failure: step "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("likely cause: time step too large"), std::string::npos) << r.output;
+  // The last checkpoint written before the fault is intact.
+  ASSERT_TRUE(fs::exists(d / "out" / "checkpoint.bin"));
+  EXPECT_NO_THROW(flexdem::io::CheckpointReader::read((d / "out" / "checkpoint.bin").string()));
+  EXPECT_FALSE(fs::exists(d / "out" / "result.json"));
+}
+
+TEST(BendInterrupt, a_second_sigint_aborts_at_once) {
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    flexdem::app::install_interrupt_handlers();
+    std::raise(SIGINT);  // first: only noted
+    if (flexdem::app::interrupt_signal() != SIGINT) _exit(3);
+    std::raise(SIGINT);  // second: default action, the process dies
+    _exit(4);
+  }
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFSIGNALED(st)) << "exit status " << (WIFEXITED(st) ? WEXITSTATUS(st) : -1);
+  EXPECT_EQ(WTERMSIG(st), SIGINT);
+}
+
+TEST(BendResumeErrors, missing_truncated_and_foreign_checkpoints_get_clear_messages) {
+  const fs::path d = setup("errors");
+  const auto none = run_flexdem("resume " + d.string());
+  EXPECT_EQ(none.status, 2);
+  EXPECT_NE(none.output.find("no checkpoint here"), std::string::npos) << none.output;
+  std::ofstream(d / "checkpoint.bin") << "flexdem-ckpt";  // cut inside the magic
+  const auto cut = run_flexdem("resume " + d.string());
+  EXPECT_EQ(cut.status, 2);
+  EXPECT_NE(cut.output.find("truncated checkpoint"), std::string::npos) << cut.output;
+  std::ofstream(d / "checkpoint.bin") << "something else entirely";
+  const auto other = run_flexdem("resume " + d.string());
+  EXPECT_EQ(other.status, 2);
+  EXPECT_NE(other.output.find("not a flexdem checkpoint"), std::string::npos) << other.output;
+}
+
+}  // namespace
