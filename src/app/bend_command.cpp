@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 
+#include "analysis/energy.hpp"
 #include "analysis/force_network.hpp"
 #include "analysis/particle_loads.hpp"
 #include "analysis/voigt.hpp"
@@ -338,6 +339,15 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     }
   }
   Engine& e = *engine;
+  // Energy the beam holds before the test (kinetic plus elastic, e.g. bonds balancing the
+  // Hertz force of overlapping bonded spheres, released when contact.bonded_hertz = false).
+  double energy0 = 0;
+  if (resume) {
+    energy0 = resume->scalar_f64("bend.energy0");
+  } else {
+    update_energy(m, s);
+    energy0 = s.energy.total();
+  }
   e.enable_timing(true);  // a clock read per stage: the result says where the time goes
   const std::int64_t steps = bending::loading_steps(spec, m.dt_s);
   if (!resume) {
@@ -415,6 +425,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     io::save_state(cw, s);
     cw.put("bend.box", std::vector<double>{box[0], box[1], box[2]});
     cw.put_scalar("bend.E_voigt", E_voigt);
+    cw.put_scalar("bend.energy0", energy0);
     cw.put_scalar("bend.support_length", support_length);
     cw.put_scalar("bend.dt", m.dt_s);
     cw.put("bend.ux0", ux0);
@@ -467,13 +478,14 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     // Energy guard: without sources the kinetic energy cannot exceed the work the supports did
     // on the beam (plus what it held at the start, ~0 for a relaxed specimen). Twice that means
     // the integration is unstable; stop before the numbers become NaN.
-    if (r.kinetic_J > 2.0 * std::max(0.0, s.energy.body_work) + 1e-15)
+    if (r.kinetic_J > 2.0 * (std::max(0.0, s.energy.body_work) + energy0) + 1e-15)
       throw NumericalError(fmt::format(
           "step {}: the kinetic energy {:.3g} J exceeds twice the work the supports have done "
-          "({:.3g} J): the run is unstable; likely cause: time step too large for the stiffness "
-          "(run.dt = {:.3g} s; try run.dt = \"auto\" or a smaller run.dt_safety), or overlapping "
-          "input. The last checkpoint, if any, is kept",
-          r.step, r.kinetic_J, s.energy.body_work, m.dt_s));
+          "({:.3g} J) plus the energy the beam held at the start ({:.3g} J): the run is unstable; "
+          "likely cause: time step too large for the stiffness (run.dt = {:.3g} s; try run.dt = "
+          "\"auto\" or a smaller run.dt_safety), or overlapping input. The last checkpoint, if "
+          "any, is kept",
+          r.step, r.kinetic_J, s.energy.body_work, energy0, m.dt_s));
     // Flexural stress and strain as materials testers report them: 3-point sigma = 3FL/(2wh^2),
     // eps = 6 h dz / L^2; 4-point (loads at a from the supports) sigma = 3Fa/(wh^2),
     // eps = 12 h dz / (a (3L - 4a)) (the outer-fibre strain at the load-point deflection).

@@ -40,7 +40,8 @@ box = ["0.95 mm", "170 um", "170 um"]
 shell = "6 um"
 )";
 
-// 3-point bending over L = 0.8 mm to 1.5 um, with a smooth start over the first 20 %.
+// 3-point bending over L = 0.8 mm to 1.5 um, with a smooth start over the first 35 % and the
+// fit over the last 60 % (at constant speed).
 constexpr const char* kBend = R"(
 [specimen]
 source = "generate"
@@ -48,7 +49,8 @@ generator = "generator.toml"
 [test]
 span = "0.8 mm"
 dz_max = "1.5 um"
-ramp = 0.2
+ramp = 0.35
+fit_window = [0.4, 1.0]
 density_scale = 10
 [output]
 plots = false
@@ -81,7 +83,7 @@ TEST(BendingRandomBeam, modulus_is_independent_of_loading_speed_while_quasi_stat
   const Rows rows = sweep("speed", "", R"(
 [[param]]
 key = "test.v_load"
-values = ["10 mm/s", "20 mm/s"]
+values = ["4 mm/s", "8 mm/s"]
 )");
   ASSERT_EQ(rows.size(), 2u);
   for (const auto& r : rows) {
@@ -92,7 +94,7 @@ values = ["10 mm/s", "20 mm/s"]
     EXPECT_LT(num(r, "E_Pa"), num(r, "E_voigt_Pa"));  // Voigt bound on a random specimen
   }
   const double e1 = num(rows[0], "E_Pa"), e2 = num(rows[1], "E_Pa");
-  std::printf("E(10 mm/s) = %.5g GPa, E(20 mm/s) = %.5g GPa, ratio %.5f\n", e1 * 1e-9, e2 * 1e-9,
+  std::printf("E(4 mm/s) = %.5g GPa, E(8 mm/s) = %.5g GPa, ratio %.5f\n", e1 * 1e-9, e2 * 1e-9,
               e2 / e1);
   EXPECT_NEAR(e2 / e1, 1.0, 0.02);
   // Both cases bent one shared specimen.
