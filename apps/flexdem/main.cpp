@@ -63,7 +63,7 @@ int main(int argc, char** argv) {
   app::DemoOptions demo_opt;
   CLI::App* demo = app.add_subcommand(
       "demo", "The main job on a built-in default: generate a small bonded beam and run the "
-              "3-point bending test on it (about 1.5 min on 2 cores)");
+              "3-point bending test on it (about 30 s on 2 cores)");
   demo->add_option("-o,--output", demo_opt.out_dir, "Output directory")
       ->default_val("flexdem-demo");
   bool print_demo = false;

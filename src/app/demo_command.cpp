@@ -76,7 +76,7 @@ int demo_command(const DemoOptions& opt) {
   (void)load_bend_config(bo);
   prepare_output_dir(opt.out_dir, opt.force);
   fmt::print("flexdem demo: generating a small bonded specimen, then bending it "
-             "(about 1.5 min on 2 cores)\n");
+             "(about 30 s on 2 cores)\n");
   GenerateOptions g;
   g.config_text = demo_generator_toml();
   g.config_name = "built-in demo generator config";

@@ -1,7 +1,7 @@
 #pragma once
 // `flexdem demo`: the README's main job. Generates a small random bonded beam (about 2,900
-// alumina spheres, the reference PSD) and runs the 3-point bending test on it, in about a minute
-// and a half on 2 cores; prints E and where the outputs and plots are.
+// alumina spheres, the reference PSD) and runs the 3-point bending test on it, in about 30 s on
+// 2 cores; prints E and where the outputs and plots are.
 #include <string>
 #include <vector>
 
