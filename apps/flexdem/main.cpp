@@ -45,20 +45,19 @@ int main(int argc, char** argv) {
 
   app::RunOptions run_opt;
   int threads = 0;
-  auto add_common = [&](CLI::App* sub) {
-    sub->add_option("--set", run_opt.overrides,
-                    "Override a config key, e.g. --set bond.kn=5e14 --set run.dt=auto")
-        ->type_name("KEY=VALUE")
-        ->expected(1)
-        ->take_all();
-    sub->add_flag("--force", run_opt.force, "Write into an existing non-empty output directory");
+  // --set, --force and --threads, the same on every command that runs something.
+  auto add_common = [&](CLI::App* sub, std::vector<std::string>& overrides, bool& force,
+                        const std::string& set_help) {
+    sub->add_option("--set", overrides, set_help)->type_name("KEY=VALUE")->expected(1)->take_all();
+    sub->add_flag("--force", force, "Write into an existing non-empty output directory");
     sub->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
   };
 
   CLI::App* run = app.add_subcommand("run", "Run a scene described by a TOML config");
   run->add_option("config", run_opt.config_path, "Config file (TOML)")->required();
   run->add_option("-o,--output", run_opt.out_dir, "Output directory")->required();
-  add_common(run);
+  add_common(run, run_opt.overrides, run_opt.force,
+             "Override a config key, e.g. --set bond.kn=5e14 --set run.dt=auto");
 
   app::DemoOptions demo_opt;
   CLI::App* demo = app.add_subcommand(
@@ -68,36 +67,23 @@ int main(int argc, char** argv) {
       ->default_val("flexdem-demo");
   bool print_demo = false;
   demo->add_flag("--print-config", print_demo, "Print the demo's two configs and exit");
-  demo->add_option("--set", demo_opt.overrides,
-                   "Override a key of the demo's bending config, e.g. --set test.dz_max=1um")
-      ->type_name("KEY=VALUE")
-      ->expected(1)
-      ->take_all();
-  demo->add_flag("--force", demo_opt.force, "Write into an existing non-empty output directory");
-  demo->add_option("--threads", threads, "OpenMP threads");
+  add_common(demo, demo_opt.overrides, demo_opt.force,
+             "Override a key of the demo's bending config, e.g. --set test.dz_max=1um");
 
   app::GenerateOptions gen_opt;
   CLI::App* gen = app.add_subcommand(
       "generate", "Generate a bonded specimen from a particle size distribution (spec §4)");
   gen->add_option("config", gen_opt.config_path, "Generator config (TOML)")->required();
   gen->add_option("-o,--output", gen_opt.out_dir, "Output directory")->required();
-  gen->add_option("--set", gen_opt.overrides, "Override a config key, e.g. --set specimen.n=500")
-      ->type_name("KEY=VALUE")
-      ->expected(1)
-      ->take_all();
-  gen->add_flag("--force", gen_opt.force, "Write into an existing non-empty output directory");
-  gen->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
+  add_common(gen, gen_opt.overrides, gen_opt.force,
+             "Override a config key, e.g. --set specimen.n=500");
 
   app::BendOptions bend_opt;
   CLI::App* bend = app.add_subcommand("bend", "Virtual 3- and 4-point bending test (spec §5)");
   bend->add_option("config", bend_opt.config_path, "Bending config (TOML)")->required();
   bend->add_option("-o,--output", bend_opt.out_dir, "Output directory")->required();
-  bend->add_option("--set", bend_opt.overrides, "Override a config key, e.g. --set run.dt=auto")
-      ->type_name("KEY=VALUE")
-      ->expected(1)
-      ->take_all();
-  bend->add_flag("--force", bend_opt.force, "Write into an existing non-empty output directory");
-  bend->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
+  add_common(bend, bend_opt.overrides, bend_opt.force,
+             "Override a config key, e.g. --set run.dt=auto");
 
   app::ResumeOptions resume_opt;
   CLI::App* resume = app.add_subcommand(
@@ -110,14 +96,9 @@ int main(int argc, char** argv) {
       "sweep", "Bending tests over the cartesian product of listed config values (docs/sweep.md)");
   sweep->add_option("config", sweep_opt.config_path, "Sweep file (TOML)")->required();
   sweep->add_option("-o,--output", sweep_opt.out_dir, "Output directory")->required();
-  sweep->add_option("--set", sweep_opt.overrides,
-                    "Override a bending-config key in every case, e.g. --set run.dt=3e-10")
-      ->type_name("KEY=VALUE")
-      ->expected(1)
-      ->take_all();
-  sweep->add_flag("--force", sweep_opt.force, "Write into an existing non-empty output directory");
+  add_common(sweep, sweep_opt.overrides, sweep_opt.force,
+             "Override a bending-config key in every case, e.g. --set run.dt=3e-10");
   sweep->add_flag("--dry-run", sweep_opt.dry_run, "Check every case's config and list the cases");
-  sweep->add_option("--threads", threads, "OpenMP threads (overrides the config's threads)");
 
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print figures");
   bench->require_subcommand(1);
