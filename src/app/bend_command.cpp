@@ -93,10 +93,11 @@ cfg::Schema bend_schema() {
   s.real("test.ramp", Dim::none).def(0.0).ge(0).lt(1)
       .doc("Fraction of test.dz_max over which the loading speed rises smoothly (half cosine) "
            "from 0 to test.v_load; 0 (the study's procedure) starts at full speed. A ramp of 0.1 "
-           "to 0.2 keeps the beam from ringing (docs/bending.md).");
+           "to 0.35 reduces the ringing of the beam (docs/bending.md).");
   s.boolean("test.remove_drift").def(true)
-      .doc("Remove the mean x and y velocity of the particles every step (frictionless supports "
-           "do not hold the beam in x and y).");
+      .doc("Remove the rigid drift every step: the mean x and y velocity of the particles and "
+           "the rigid rotation rate about z (frictionless supports hold none of them; "
+           "docs/bending.md).");
   s.real_list("test.snapshots", Dim::none).def(std::vector<double>{0.5, 1.0})
       .doc("Displacements, as fractions of test.dz_max, at which the force network and VTK "
            "snapshots are written (the first recorded point at or beyond each).");

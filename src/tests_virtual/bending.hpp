@@ -5,9 +5,10 @@
 // from the beam and approach it; each stops when it first carries force. Then the lower supports
 // stay fixed while the upper ones move down at v_load until the displacement dz_max.
 //
-// Rigid-body drift: frictionless supports do not hold the beam in x and y, so after every step the
-// mass-weighted mean x and y velocity of the particles is removed. This is a uniform shift of
-// velocities: it exerts no force that could stiffen the beam.
+// Rigid-body drift: frictionless supports hold the beam neither in x and y nor against a rotation
+// about z (yaw, which is even unstable under a prescribed deflection). After every step the
+// mass-weighted mean x and y velocity of the particles and the rigid yaw rate are removed: a rigid
+// velocity field, which changes no distance and exerts no force that could stiffen the beam.
 #include <array>
 #include <cstdint>
 #include <functional>
