@@ -16,6 +16,7 @@
 #include "app/demo_command.hpp"
 #include "app/generate_command.hpp"
 #include "app/interrupt.hpp"
+#include "app/resume_command.hpp"
 #include "app/run_command.hpp"
 #include "app/sweep_command.hpp"
 #include "core/errors.hpp"
@@ -90,6 +91,10 @@ int main(int argc, char** argv) {
       "resume", "Continue an interrupted run from its newest checkpoint (docs/checkpoints.md)");
   resume->add_option("dir", resume_opt.dir, "Output directory of the run")->required();
   resume->add_option("--threads", threads, "OpenMP threads (results do not depend on it)");
+  resume->add_option("--set", resume_opt.overrides,
+                     "Change a checkpoint key for the rest of the run, e.g. --set "
+                     "checkpoint.stop_at_step=200000 (other keys would break the exact "
+                     "continuation and are refused)");
 
   app::SweepOptions sweep_opt;
   CLI::App* sweep = app.add_subcommand(
@@ -213,24 +218,31 @@ int main(int argc, char** argv) {
       return 0;
     }
   } catch (const app::Interrupted& e) {
+    std::fflush(stdout);  // the message follows the output it refers to, also in a log
     fmt::print(stderr, "\nflexdem: {}\n", e.what());
     return e.exit_status();
   } catch (const io::CheckpointError& e) {
+    std::fflush(stdout);
     fmt::print(stderr, "flexdem: error: {}\n", e.what());
     return 2;
   } catch (const cfg::ConfigError& e) {
+    std::fflush(stdout);
     fmt::print(stderr, "flexdem: error: {}\n", e.what());
     return 2;
   } catch (const InputError& e) {
+    std::fflush(stdout);
     fmt::print(stderr, "flexdem: error: {}\n", e.what());
     return 2;
   } catch (const io::StateFileError& e) {
+    std::fflush(stdout);
     fmt::print(stderr, "flexdem: error: {}\n", e.what());
     return 2;
   } catch (const NumericalError& e) {
+    std::fflush(stdout);
     fmt::print(stderr, "flexdem: numerical failure: {}\n", e.what());
     return 3;
   } catch (const std::exception& e) {
+    std::fflush(stdout);
     fmt::print(stderr, "flexdem: error: {}\n", e.what());
     return 1;
   }

@@ -21,7 +21,9 @@
 #include "analysis/particle_loads.hpp"
 #include "analysis/voigt.hpp"
 #include "app/generate_command.hpp"
+#include "app/checkpoint_policy.hpp"
 #include "app/interrupt.hpp"
+#include "app/resume_command.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
 #include "app/sweep_command.hpp"
@@ -115,19 +117,7 @@ cfg::Schema bend_schema() {
   s.boolean("output.plots").def(true)
       .doc("Write the PNG plots (scripts/plot_bending.py, needs /usr/bin/python3 with numpy and "
            "matplotlib) at the end of the run.");
-  s.table("checkpoint", "Checkpoints for resuming the run exactly (flexdem resume DIR; "
-                        "docs/checkpoints.md).");
-  s.integer("checkpoint.every_steps").def(0).ge(0)
-      .doc("Write DIR/checkpoint.bin every this many steps; 0: not by steps.");
-  s.real("checkpoint.every_wall", Dim::time).def(600.0).ge(0)
-      .doc("Write DIR/checkpoint.bin after this much wall time since the last one; 0: not by "
-           "time.");
-  s.integer("checkpoint.stop_at_step").def(0).ge(0)
-      .doc("Checkpoint and stop at this step (exit status 75), e.g. to split a run into jobs; 0: "
-           "run to the end.");
-  s.real("checkpoint.stop_after_wall", Dim::time).def(0.0).ge(0)
-      .doc("Checkpoint and stop after this much wall time (exit status 75), e.g. inside a batch "
-           "job's time limit; 0: no limit.");
+  add_checkpoint_keys(s, "one time step of the approach or the loading");
   s.table("damping", "Optional global viscous damping.");
   s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
   return s;
@@ -151,27 +141,57 @@ cfg::Config load_bend_config(const BendOptions& opt) {
 }
 
 std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
-                                  const std::string& command_line) {
-  GenerateOptions g;
-  g.config_path = required_path(c, "specimen.generator", "specimen.source = \"generate\"");
-  g.out_dir = dir;
-  g.overrides = c.string_list("specimen.generator_set");
-  g.force = true;
-  g.command_line = command_line + " (specimen generation)";
-  const int rc = generate_command(g);
+                                  const std::string& command_line, bool resume) {
+  const std::string state = dir + "/specimen.state", ck = dir + "/checkpoint.bin";
+  int rc = 0;
+  std::string from;
+  if (resume && std::filesystem::exists(state)) return state;
+  if (resume && std::filesystem::exists(ck)) {
+    // Generation was interrupted: continue it from its checkpoint with its own resolved config.
+    const io::CheckpointReader r = read_run_checkpoint(ck, "generate");
+    const cfg::Config gc =
+        cfg::Config::from_file(dir + "/config.resolved.toml", generate_schema(), {});
+    from = gc.source_name();
+    rc = run_generate(gc, dir, true, command_line + " (specimen generation, resumed)", &r);
+  } else {
+    GenerateOptions g;
+    g.config_path = required_path(c, "specimen.generator", "specimen.source = \"generate\"");
+    g.out_dir = dir;
+    g.overrides = c.string_list("specimen.generator_set");
+    // The bending run's checkpoint policy covers its generation too (a step there is a FIRE
+    // iteration; checkpoint.stop_at_step counts bending steps only).
+    g.overrides.push_back(fmt::format("checkpoint.every_wall={:.17g}", c.real("checkpoint.every_wall")));
+    g.overrides.push_back(
+        fmt::format("checkpoint.stop_after_wall={:.17g}", c.real("checkpoint.stop_after_wall")));
+    g.force = true;
+    g.command_line = command_line + " (specimen generation)";
+    from = g.config_path;
+    rc = generate_command(g);
+  }
   if (rc != 0)
     throw InputError(fmt::format("{}: the specimen generated from '{}' into {} does not meet the "
                                  "generator's bounds (see its summary.json); no bending test was "
                                  "run on it",
-                                 c.source_name(), g.config_path, dir));
-  return dir + "/specimen.state";
+                                 c.source_name(), from, dir));
+  return state;
 }
 
 BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
-                    const std::string& command_line, const io::CheckpointReader* resume) {
+                    const std::string& command_line, const io::CheckpointReader* resume,
+                    bool resume_specimen) {
   const auto wall0 = std::chrono::steady_clock::now();
   const std::string& src = c.source_name();
   if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
+  std::error_code ec;
+  // The resolved config; a run that resumes its generation keeps the command that started it.
+  const std::string started_by =
+      resume_specimen ? resolved_command(dir + "/config.resolved.toml", command_line) : command_line;
+  auto resolved = [&](double dt) {
+    std::vector<std::string> head = {fmt::format("flexdem {} (commit {})", version(), git_commit()),
+                                     "command: " + started_by};
+    if (dt > 0) head.push_back(fmt::format("dt_s resolved: {:.17g}", dt));
+    return c.resolved_toml(head);
+  };
 
   // ---- the test's own keys, checked before any work ----
   bending::Spec spec;
@@ -283,8 +303,18 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     } else {
       std::string path;
       if (c.string("specimen.source") == "generate") {
-        prepare_output_dir(dir, force);
-        path = generate_specimen_for(c, dir + "/specimen", command_line);
+        if (!resume_specimen) {
+          prepare_output_dir(dir, force);
+          std::filesystem::remove(dir + "/checkpoint.bin", ec);  // an earlier run's
+          // Written again once dt is known; until then it tells `flexdem resume DIR` that an
+          // interrupted generation in DIR/specimen belongs to this bending run.
+          write_text_atomic(dir + "/config.resolved.toml", resolved(0));
+        }
+        try {
+          path = generate_specimen_for(c, dir + "/specimen", command_line, resume_specimen);
+        } catch (const Interrupted& e) {
+          throw Interrupted(e.signal, dir, e.step);  // resume the bending run, not its part
+        }
       } else {
         path = required_path(c, "specimen.file", "specimen.source = \"file\"");
       }
@@ -352,11 +382,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   e.enable_timing(true);  // a clock read per stage: the result says where the time goes
   const std::int64_t steps = bending::loading_steps(spec, m.dt_s);
   if (!resume) {
-    if (c.string("specimen.source") != "generate") prepare_output_dir(dir, force);
-    write_text_atomic(dir + "/config.resolved.toml",
-                      c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
-                                       "command: " + command_line,
-                                       fmt::format("dt_s resolved: {:.17g}", m.dt_s)}));
+    if (c.string("specimen.source") != "generate") {
+      prepare_output_dir(dir, force);
+      std::filesystem::remove(dir + "/checkpoint.bin", ec);  // an earlier run's
+    }
+    write_text_atomic(dir + "/config.resolved.toml", resolved(m.dt_s));
   }
   fmt::print("flexdem bend: {} particles, {} bonds; {}-point bending, L = {:.4g} mm, a = {:.4g} "
              "mm, v = {:.3g} mm/s to {:.3g} um; dt = {:.4g} s ({} loading steps) on {} thread(s)\n",
@@ -414,11 +444,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   const bool tty = isatty(fileno(stdout));
   // Checkpoints: every N steps and/or every so much wall time; the run can also be told to stop
   // (with a checkpoint) at a step or after a wall time, and stops so on SIGINT / SIGTERM.
-  const std::int64_t ck_steps = c.integer("checkpoint.every_steps");
-  const double ck_wall = c.real("checkpoint.every_wall");
-  const std::int64_t stop_step = c.integer("checkpoint.stop_at_step");
-  const double stop_wall = c.real("checkpoint.stop_after_wall");
-  auto last_ck = t_load;
+  CheckpointPolicy policy(c, s.step);
   auto write_checkpoint = [&](const bending::Progress& pr) {
     io::CheckpointWriter cw;
     cw.put_text("run.kind", "bend");
@@ -460,20 +486,10 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   int stopped_by = 0;  // signal number, or -1 for a requested stop
   auto after_step = [&](const bending::Progress& pr) {
     if (pr.phase == bending::Progress::done) return true;
-    const auto now = std::chrono::steady_clock::now();
-    const int sig = interrupt_signal();
-    // stop_at_step fires when the step is reached, not after: a resumed run (whose resolved
-    // config still holds the key) goes on.
-    const bool stop = sig != 0 || (stop_step > 0 && s.step == stop_step) ||
-                      (stop_wall > 0 &&
-                       std::chrono::duration<double>(now - wall0).count() >= stop_wall);
-    if (stop || (ck_steps > 0 && s.step % ck_steps == 0) ||
-        (ck_wall > 0 && std::chrono::duration<double>(now - last_ck).count() >= ck_wall)) {
-      write_checkpoint(pr);
-      last_ck = now;
-    }
-    if (stop) stopped_by = sig != 0 ? sig : -1;
-    return !stop;
+    const auto act = policy.at(s.step);
+    if (act != CheckpointPolicy::none) write_checkpoint(pr);
+    if (act == CheckpointPolicy::stop) stopped_by = policy.stopped_by();
+    return act != CheckpointPolicy::stop;
   };
   bending::run(spec, m, s, e, every, [&](const bending::Record& r) {
     // Energy guard: without sources the kinetic energy cannot exceed the work the supports did
@@ -630,43 +646,6 @@ BendResult read_bend_result(const std::string& path) {
   r.steps = static_cast<std::int64_t>(num("steps"));
   r.three_point = j.find("\"test\": \"3-point\"") != std::string::npos;
   return r;
-}
-
-int resume_command(const ResumeOptions& opt) {
-  if (std::filesystem::exists(opt.dir + "/sweep.resume")) {
-    // A sweep: continue it from its own directory (finished cases are kept).
-    std::ifstream in(opt.dir + "/sweep.resume");
-    SweepOptions so;
-    std::getline(in, so.config_path);
-    for (std::string line; std::getline(in, line);)
-      if (!line.empty()) so.overrides.push_back(line);
-    so.overrides.insert(so.overrides.end(), opt.overrides.begin(), opt.overrides.end());
-    so.out_dir = opt.dir;
-    so.resume = true;
-    so.command_line = opt.command_line;
-    return sweep_command(so);
-  }
-  const std::string ck = opt.dir + "/checkpoint.bin";
-  if (!std::filesystem::exists(ck))
-    throw InputError(fmt::format("{}: no checkpoint here ({} is missing); a run writes one every "
-                                 "checkpoint.every_wall (default 10 min) and when interrupted",
-                                 opt.dir, ck));
-  const io::CheckpointReader r = io::CheckpointReader::read(ck);
-  const std::string kind = r.text("run.kind");
-  if (r.text("run.flexdem_version") != version())
-    throw io::CheckpointError(fmt::format("{}: written by flexdem {}, this is flexdem {}; resume "
-                                          "it with the version that wrote it",
-                                          ck, r.text("run.flexdem_version"), version()));
-  if (kind != "bend")
-    throw io::CheckpointError(fmt::format("{}: a checkpoint of a '{}' run, which flexdem resume "
-                                          "cannot continue yet",
-                                          ck, kind));
-  std::vector<std::string> ov = opt.overrides;
-  const cfg::Config c =
-      cfg::Config::from_file(opt.dir + "/config.resolved.toml", bend_schema(), ov);
-  install_interrupt_handlers();
-  run_bend(c, opt.dir, true, opt.command_line, &r);
-  return 0;
 }
 
 }  // namespace flexdem::app

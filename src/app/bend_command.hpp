@@ -40,33 +40,25 @@ cfg::Config load_bend_config(const BendOptions& opt);
 /// Runs the test described by `c` into the directory `dir`, which it prepares after the input
 /// checks (prepare_output_dir: an existing non-empty `dir` needs `force`). Throws InputError / cfg::ConfigError on bad input, NumericalError on a
 /// blow-up.
+/// With `resume_specimen` (and no `resume`) the bending run starts afresh in `dir` on the
+/// specimen that dir/specimen holds, or continues that specimen's interrupted generation first.
 /// With `resume` (a checkpoint of this run, read from dir/checkpoint.bin) the run continues
 /// from it bit for bit and appends to the outputs in `dir`. A run that is interrupted (SIGINT,
 /// SIGTERM, checkpoint.stop_*) writes a checkpoint and throws app::Interrupted.
 BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                     const std::string& command_line,
-                    const io::CheckpointReader* resume = nullptr);
+                    const io::CheckpointReader* resume = nullptr, bool resume_specimen = false);
 
 /// Generates the specimen of a config with specimen.source = "generate" into `dir` (as
 /// `flexdem generate` would) and returns the path of its specimen file. Throws InputError when the
-/// specimen misses the generator's bounds.
+/// specimen misses the generator's bounds. With `resume`, a finished specimen in `dir` is used
+/// as it is and an interrupted generation there continues from its checkpoint.
 std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
-                                  const std::string& command_line);
+                                  const std::string& command_line, bool resume = false);
 
 int bend_command(const BendOptions& opt);
 
 /// The values of a result.json written by run_bend (a finished case of a resumed sweep).
 BendResult read_bend_result(const std::string& path);
-
-struct ResumeOptions {
-  std::string dir;
-  std::vector<std::string> overrides;  // e.g. threads=2 (results do not depend on it)
-  std::string command_line;
-};
-
-/// `flexdem resume DIR`: continues the run in DIR from DIR/checkpoint.bin, or the sweep in DIR
-/// (DIR/sweep.resume): its finished cases are kept, an interrupted one resumes from its
-/// checkpoint, the rest run.
-int resume_command(const ResumeOptions& opt);
 
 }  // namespace flexdem::app

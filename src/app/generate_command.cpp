@@ -8,15 +8,22 @@
 #include <cstring>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <filesystem>
 #include <random>
+#include <sstream>
 
 #include <fmt/format.h>
 
 #include "analysis/particle_loads.hpp"
+#include "app/checkpoint_policy.hpp"
+#include "app/interrupt.hpp"
 #include "app/output_dir.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
 #include "integrate/time_step.hpp"
+#include "io/checkpoint.hpp"
+#include "io/checkpoint_state.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
 #include "scene/bonding.hpp"
@@ -113,6 +120,10 @@ cfg::Schema generate_schema() {
   s.real_list("packing.fractions", Dim::none).def(std::vector<double>{})
       .doc("Cuboid sides as fractions of the box less the wall margin; empty: the default of "
            "specimen/packing_density.hpp.");
+  add_checkpoint_keys(s, "one FIRE iteration of the compaction or one time step of the "
+                         "relaxation after bonding; checkpoints are written at safe points: "
+                         "after each compression stage and every 200 FIRE iterations of the "
+                         "final relaxations (docs/checkpoints.md)");
   return s;
 }
 
@@ -174,15 +185,83 @@ void read_packing_csv(const std::string& path, double unit, double shell, double
   if (id == 0) throw InputError(fmt::format("packing file '{}' holds no particles", path));
 }
 
+// ---- checkpoint sections of a generate run (docs/checkpoints.md) ----
+// Top-level stage of the run: the compaction (placement included) or the relaxation after
+// bonding.
+enum GenStage : std::int64_t { stage_compaction = 0, stage_relax = 1 };
+
+void put_progress(io::CheckpointWriter& w, const specimen::CompactionProgress& p) {
+  w.put_scalar("gen.c.phase", p.phase);
+  w.put_scalar("gen.c.stages_done", p.stages_done);
+  w.put_scalar("gen.c.iterations_done", p.iterations_done);
+  w.put("gen.c.box", std::vector<double>{p.box_m[0], p.box_m[1], p.box_m[2]});
+  w.put("gen.c.fire_f64", std::vector<double>{p.fire.dt_s, p.fire.dt0_s, p.fire.alpha});
+  w.put("gen.c.fire_i64", std::vector<std::int64_t>{p.fire.n_pos, p.fire.iterations});
+  const specimen::CompactionReport& r = p.rep;
+  w.put("gen.c.rep_f64", std::vector<double>{r.box_m[0], r.box_m[1], r.box_m[2],
+                                             r.max_overlap_rel, r.max_contact_force_N});
+  w.put("gen.c.rep_i64", std::vector<std::int64_t>{r.touching_pairs, r.stages,
+                                                   r.shell_iterations, r.core_iterations,
+                                                   r.reached ? 1 : 0});
+}
+
+std::vector<double> get_f64(const io::CheckpointReader& r, const std::string& name,
+                            std::size_t n) {
+  std::vector<double> v;
+  r.get(name, v);
+  if (v.size() != n)
+    throw io::CheckpointError(fmt::format("{}: section '{}' holds {} values, expected {}",
+                                          r.name(), name, v.size(), n));
+  return v;
+}
+
+std::vector<std::int64_t> get_i64(const io::CheckpointReader& r, const std::string& name,
+                                  std::size_t n) {
+  std::vector<std::int64_t> v;
+  r.get(name, v);
+  if (v.size() != n)
+    throw io::CheckpointError(fmt::format("{}: section '{}' holds {} values, expected {}",
+                                          r.name(), name, v.size(), n));
+  return v;
+}
+
+specimen::CompactionProgress get_progress(const io::CheckpointReader& r) {
+  specimen::CompactionProgress p;
+  p.phase = r.scalar_i64("gen.c.phase");
+  if (p.phase < specimen::CompactionProgress::start || p.phase > specimen::CompactionProgress::done)
+    throw io::CheckpointError(fmt::format("{}: unknown compaction phase {}", r.name(), p.phase));
+  p.stages_done = r.scalar_i64("gen.c.stages_done");
+  p.iterations_done = r.scalar_i64("gen.c.iterations_done");
+  const auto b = get_f64(r, "gen.c.box", 3);
+  p.box_m = {b[0], b[1], b[2]};
+  const auto ff = get_f64(r, "gen.c.fire_f64", 3);
+  const auto fi = get_i64(r, "gen.c.fire_i64", 2);
+  p.fire = FireState{ff[0], ff[1], ff[2], fi[0], fi[1]};
+  const auto rf = get_f64(r, "gen.c.rep_f64", 5);
+  const auto ri = get_i64(r, "gen.c.rep_i64", 5);
+  specimen::CompactionReport& q = p.rep;
+  q.box_m = {rf[0], rf[1], rf[2]};
+  q.max_overlap_rel = rf[3], q.max_contact_force_N = rf[4];
+  q.touching_pairs = ri[0], q.stages = ri[1], q.shell_iterations = ri[2];
+  q.core_iterations = ri[3], q.reached = ri[4] != 0;
+  return p;
+}
+
 }  // namespace
 
 int generate_command(const GenerateOptions& opt) {
-  const auto wall0 = std::chrono::steady_clock::now();
   const cfg::Schema schema = generate_schema();
   const cfg::Config c =
       opt.config_text.empty()
           ? cfg::Config::from_file(opt.config_path, schema, opt.overrides)
           : cfg::Config::from_string(opt.config_text, opt.config_name, schema, opt.overrides);
+  install_interrupt_handlers();
+  return run_generate(c, opt.out_dir, opt.force, opt.command_line);
+}
+
+int run_generate(const cfg::Config& c, const std::string& dir, bool force,
+                 const std::string& command_line, const io::CheckpointReader* resume) {
+  const auto wall0 = std::chrono::steady_clock::now();
   const std::string& src = c.source_name();
   if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
 
@@ -213,7 +292,29 @@ int generate_command(const GenerateOptions& opt) {
   m.finalize_pairs(1.0, 0.0);
   State s;
   std::vector<double> d;
-  if (import_csv) {
+  // A resumed run takes what the start drew or read from the checkpoint; the rest is recomputed
+  // from the config exactly as the first start computed it.
+  GenStage stage = stage_compaction;
+  specimen::CompactionProgress prog;
+  double wall_before = 0;
+  if (resume) {
+    const io::CheckpointReader& r = *resume;
+    io::load_state(r, s);
+    r.get("gen.diameters", d);
+    std::istringstream rs(r.text("gen.rng"));
+    rs >> rng;
+    if (rs.fail()) throw io::CheckpointError(r.name() + ": section 'gen.rng' is malformed");
+    const auto b = get_f64(r, "gen.box", 3);
+    box = {b[0], b[1], b[2]};
+    stage = static_cast<GenStage>(r.scalar_i64("gen.stage"));
+    if (stage != stage_compaction && stage != stage_relax)
+      throw io::CheckpointError(fmt::format("{}: unknown stage {}", r.name(),
+                                            static_cast<std::int64_t>(stage)));
+    prog = get_progress(r);
+    wall_before = r.scalar_f64("gen.wall_s");
+    if (d.size() != s.particles.size())
+      throw io::CheckpointError(r.name() + ": 'gen.diameters' and the particles disagree in size");
+  } else if (import_csv) {
     const std::string path = required_path(c, "import.file", "specimen.source = \"csv\"");
     const std::string u = c.string("import.length_unit");
     read_packing_csv(path, u == "mm" ? 1e-3 : u == "um" ? 1e-6 : 1.0, shell, mat.density_kg_m3,
@@ -232,14 +333,15 @@ int generate_command(const GenerateOptions& opt) {
       for (int a2 = 0; a2 < 3; ++a2) box[a2] = hi[a2] - lo[a2];
     for (std::size_t k = 0; k < p.size(); ++k) d.push_back(2 * p.radius[k]);
   }
-  const std::size_t n = import_csv ? d.size() : static_cast<std::size_t>(c.integer("specimen.n"));
+  const std::size_t n =
+      import_csv || resume ? d.size() : static_cast<std::size_t>(c.integer("specimen.n"));
   for (int k = 0; k < 3; ++k)
     if (!(box[k] > 0))
       throw InputError(fmt::format("{}: key 'specimen.box' = [{:g}, {:g}, {:g}] m must be "
                                    "positive in every direction",
                                    src, box[0], box[1], box[2]));
   const double box_volume = box[0] * box[1] * box[2];
-  if (!import_csv) {
+  if (!import_csv && !resume) {
     d = specimen::draw_diameters(psd, n, rng);
     const double target_volume = c.real("specimen.solid_volume");
     if (target_volume > 0) {
@@ -266,62 +368,147 @@ int generate_command(const GenerateOptions& opt) {
     throw InputError(fmt::format("{}: the box ({:g} x {:g} x {:g} m, specimen.box) is smaller "
                                  "than the largest particle ({:g} m)",
                                  src, box[0], box[1], box[2], dmax));
-  prepare_output_dir(opt.out_dir, opt.force);
-  const std::string dir = opt.out_dir;
-  write_text_atomic(dir + "/config.resolved.toml",
-                    c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
-                                     "command: " + opt.command_line}));
+  // The packing-density cuboids depend only on the box and d50: check them before any work.
+  const double d50 = specimen::mass_quantile(d, 0.5);
+  std::vector<std::array<double, 3>> cuboids;
+  {
+    const std::vector<double> fr = c.real_list("packing.fractions");
+    for (double f : fr)
+      if (!(f > 0 && f <= 1))
+        throw InputError(fmt::format("{}: key 'packing.fractions' holds {:g}: entries are "
+                                     "fractions in (0, 1] of the box less the wall margins",
+                                     src, f));
+    try {
+      cuboids = specimen::default_cuboids(box, d50);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(fmt::format("{}: the box (specimen.box = [{:g}, {:g}, {:g}] m) is too "
+                                   "small to measure the bulk packing density: every side must "
+                                   "be longer than 4 d50,3 = {:g} m ({})",
+                                   src, box[0], box[1], box[2], 4 * d50, e.what()));
+    }
+    if (!fr.empty()) {
+      cuboids.clear();
+      for (double f : fr) cuboids.push_back({f * (box[0] - 4 * d50), f * (box[1] - 4 * d50),
+                                             f * (box[2] - 4 * d50)});
+    }
+  }
+  if (!resume) {
+    prepare_output_dir(dir, force);
+    // A checkpoint left by an earlier run in this directory belongs to that run.
+    std::error_code ec;
+    std::filesystem::remove(dir + "/checkpoint.bin", ec);
+    write_text_atomic(dir + "/config.resolved.toml",
+                      c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
+                                       "command: " + command_line}));
+  }
   fmt::print("flexdem generate: {} particles, d50,3 = {:.4g} um, solid volume {:.4g} mm^3, box "
              "{:.4g} x {:.4g} x {:.4g} mm, shell {:.3g} um, seed {}{}\n",
              n, specimen::mass_quantile(d, 0.5) * 1e6, vsolid * 1e9, box[0] * 1e3, box[1] * 1e3,
              box[2] * 1e3, shell * 1e6, seed, import_csv ? " (imported packing)" : "");
+  if (resume)
+    fmt::print("resuming at step {} ({}) from {}\n", s.step,
+               stage == stage_relax ? "relaxation after bonding"
+               : prog.phase <= specimen::CompactionProgress::compress
+                   ? fmt::format("compression stage {}", prog.stages_done + 1)
+                   : prog.phase == specimen::CompactionProgress::final_shells
+                         ? "relaxation with shells"
+                         : "core relaxation",
+               resume->name());
+
+  // ---- checkpoints (at the safe points of the compaction and of the relaxation) ----
+  CheckpointPolicy policy(c, s.step);
+  std::vector<double> pd_f64;  // packing density of the relaxation stage: mean, per cuboid
+  std::vector<double> pd_cub;  // its cuboids, flattened
+  auto write_checkpoint = [&](GenStage st, const specimen::CompactionProgress& pr,
+                              std::int64_t relax_done) {
+    io::CheckpointWriter cw;
+    cw.put_text("run.kind", "generate");
+    cw.put_text("run.flexdem_version", version());
+    io::save_state(cw, s);
+    cw.put_scalar("gen.stage", static_cast<std::int64_t>(st));
+    cw.put("gen.diameters", d);
+    std::ostringstream rs;
+    rs << rng;
+    cw.put_text("gen.rng", rs.str());
+    cw.put("gen.box", std::vector<double>{box[0], box[1], box[2]});
+    put_progress(cw, pr);
+    cw.put_scalar("gen.relax_done", relax_done);
+    cw.put_scalar("gen.dt", m.dt_s);
+    cw.put("gen.pd_f64", pd_f64);
+    cw.put("gen.pd_cuboids", pd_cub);
+    cw.put_scalar("gen.wall_s",
+                  wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                              wall0).count());
+    cw.write_atomic(dir + "/checkpoint.bin");
+  };
+  auto safe_point = [&](GenStage st, const specimen::CompactionProgress& pr,
+                        std::int64_t relax_done) {
+    const auto act = policy.at(s.step);
+    if (act != CheckpointPolicy::none) write_checkpoint(st, pr, relax_done);
+    if (act == CheckpointPolicy::stop) throw Interrupted(policy.stopped_by(), dir, s.step);
+  };
 
   specimen::CompactionParams cp;
   cp.overlap_bound = c.real("generation.overlap_bound");
-  specimen::CompactionReport rep;
-  if (import_csv) {
-    // An imported packing is measured and bonded as it is: its overlaps are reported, not fixed.
-    specimen::physical_overlaps(m, s, rep.max_overlap_rel, rep.max_contact_force_N,
-                                rep.touching_pairs);
-    rep.reached = rep.max_overlap_rel <= cp.overlap_bound;
-    rep.box_m = box;
-  } else {
-    // ---- place ----
-    const double scale = std::cbrt(c.real("specimen.initial_box_ratio") * vsolid / box_volume);
-    const std::array<double, 3> box0{box[0] * scale, box[1] * scale, box[2] * scale};
-    specimen::place_random(d, shell, box0, mat.density_kg_m3, rng, s.particles);
-    fmt::print("placed at random in {:.4g} x {:.4g} x {:.4g} mm (V_box/V_particles = {:g})\n",
-               box0[0] * 1e3, box0[1] * 1e3, box0[2] * 1e3, c.real("specimen.initial_box_ratio"));
-    // ---- compress ----
-    cp.target_box_m = box;
-    cp.shell_modulus_Pa = c.real("generation.shell_modulus");
-    cp.core_modulus_Pa = c.real("generation.core_modulus");
-    cp.stage_strain = c.real("generation.stage_strain");
-    cp.stage_iterations = static_cast<int>(c.integer("generation.stage_iterations"));
-    cp.final_shell_iterations = static_cast<int>(c.integer("generation.final_shell_iterations"));
-    cp.core_max_iterations = c.integer("generation.core_max_iterations");
-    rep = specimen::compact(m, s, box0, cp);
+  specimen::CompactionReport& rep = prog.rep;
+  if (stage == stage_compaction) {
+    if (import_csv) {
+      // An imported packing is measured and bonded as it is: its overlaps are reported, not
+      // fixed.
+      specimen::physical_overlaps(m, s, rep.max_overlap_rel, rep.max_contact_force_N,
+                                  rep.touching_pairs);
+      rep.reached = rep.max_overlap_rel <= cp.overlap_bound;
+      rep.box_m = box;
+    } else {
+      // ---- place ----
+      const double scale = std::cbrt(c.real("specimen.initial_box_ratio") * vsolid / box_volume);
+      const std::array<double, 3> box0{box[0] * scale, box[1] * scale, box[2] * scale};
+      if (!resume) {
+        specimen::place_random(d, shell, box0, mat.density_kg_m3, rng, s.particles);
+        fmt::print("placed at random in {:.4g} x {:.4g} x {:.4g} mm (V_box/V_particles = {:g})\n",
+                   box0[0] * 1e3, box0[1] * 1e3, box0[2] * 1e3,
+                   c.real("specimen.initial_box_ratio"));
+      }
+      // ---- compress ----
+      cp.target_box_m = box;
+      cp.shell_modulus_Pa = c.real("generation.shell_modulus");
+      cp.core_modulus_Pa = c.real("generation.core_modulus");
+      cp.stage_strain = c.real("generation.stage_strain");
+      cp.stage_iterations = static_cast<int>(c.integer("generation.stage_iterations"));
+      cp.final_shell_iterations = static_cast<int>(c.integer("generation.final_shell_iterations"));
+      cp.core_max_iterations = c.integer("generation.core_max_iterations");
+      specimen::compact(m, s, box0, cp, prog, [&](const specimen::CompactionProgress& pr) {
+        safe_point(stage_compaction, pr, 0);
+      });
+    }
   }
 
   // ---- measure, switch, bond ----
-  std::vector<std::array<double, 3>> cuboids;
-  const std::vector<double> fr = c.real_list("packing.fractions");
-  const double d50 = specimen::mass_quantile(d, 0.5);
-  cuboids = specimen::default_cuboids(box, d50);
-  if (!fr.empty()) {
-    cuboids.clear();
-    for (double f : fr) cuboids.push_back({f * (box[0] - 4 * d50), f * (box[1] - 4 * d50),
-                                           f * (box[2] - 4 * d50)});
-  }
-  const specimen::PackingDensity pd =
-      specimen::nested_cuboid_density(s.particles, Vec3{0, 0, 0}, cuboids);
+  specimen::PackingDensity pd;
   BondSpec bs;
   bs.kn_N_m3 = c.real("bond.kn");
   bs.kt_N_m3 = bs.kn_N_m3 / c.real("bond.kn_kt_ratio");
   bs.radius_m = c.real("bond.radius");
   bs.rule = "contact_radius";
   s.use_contact_radius = false;
-  create_bonds(m, s, bs);
+  if (stage == stage_compaction) {
+    pd = specimen::nested_cuboid_density(s.particles, Vec3{0, 0, 0}, cuboids);
+    create_bonds(m, s, bs);
+  } else {
+    // The packing was measured before the bonds and the relaxation; the checkpoint kept it.
+    resume->get("gen.pd_f64", pd_f64);
+    resume->get("gen.pd_cuboids", pd_cub);
+    if (pd_f64.empty() || pd_cub.size() != 3 * (pd_f64.size() - 1))
+      throw io::CheckpointError(resume->name() + ": the packing-density sections are malformed");
+    pd.mean = pd_f64[0];
+    pd.density.assign(pd_f64.begin() + 1, pd_f64.end());
+    for (std::size_t k = 0; k + 2 < pd_cub.size(); k += 3)
+      pd.cuboids_m.push_back({pd_cub[k], pd_cub[k + 1], pd_cub[k + 2]});
+  }
+  pd_f64.assign(1, pd.mean);
+  pd_f64.insert(pd_f64.end(), pd.density.begin(), pd.density.end());
+  pd_cub.clear();
+  for (const auto& q : pd.cuboids_m) pd_cub.insert(pd_cub.end(), q.begin(), q.end());
   const double force_bound = c.real("generation.force_bound");
   // ---- release: walls are gone; a brief damped relaxation with the bonds (spec §4.5) ----
   const std::int64_t relax_steps = c.integer("generation.relax_steps");
@@ -330,9 +517,21 @@ int generate_command(const GenerateOptions& opt) {
     m.bond_hertz = true;
     m.neighbor_skin_m = 0.1 * dmin;
     m.finalize_pairs(0.9, 0.0);
-    Engine e(m, s);
-    m.dt_s = estimate_time_step(m, s, 0.3, 0.01).dt_s;
-    e.run(relax_steps);
+    std::int64_t done = 0;
+    std::optional<Engine> eng;
+    if (stage == stage_relax) {
+      eng.emplace(m, s, Engine::Resume{});
+      m.dt_s = resume->scalar_f64("gen.dt");
+      done = resume->scalar_i64("gen.relax_done");
+    } else {
+      eng.emplace(m, s);
+      m.dt_s = estimate_time_step(m, s, 0.3, 0.01).dt_s;
+    }
+    while (done < relax_steps) {
+      eng->step();
+      ++done;
+      safe_point(stage_relax, prog, done);
+    }
     for (std::size_t a2 = 0; a2 < s.particles.size(); ++a2) {
       s.particles.set_vel(a2, {0, 0, 0});
       s.particles.set_omega(a2, {0, 0, 0});
@@ -361,7 +560,7 @@ int generate_command(const GenerateOptions& opt) {
   io::write_bonds_vtp(dir + "/specimen_bonds.vtp", s.particles, s.bonds);
 
   const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const double nb = static_cast<double>(s.bonds.size()), np = static_cast<double>(n);
   std::string cub;
   for (std::size_t k = 0; k < pd.cuboids_m.size(); ++k)

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "io/checkpoint.hpp"
 #include "io/config.hpp"
 
 namespace flexdem::app {
@@ -21,6 +22,15 @@ struct GenerateOptions {
 /// Schema of the generator config (docs/generator-config.md is generated from it).
 cfg::Schema generate_schema();
 
+/// Loads the config and runs the generator (installs the SIGINT / SIGTERM handlers). Returns 0, or
+/// 4 when the specimen misses the bounds (it is then written as specimen.rejected.state).
 int generate_command(const GenerateOptions& opt);
+
+/// The generator on a loaded config, writing into `dir`. With `resume` (a checkpoint of a
+/// generate run in `dir`, written with this config) it continues from the checkpoint bit for bit;
+/// the directory is then not prepared again. Checkpoints follow the [checkpoint] keys; a stop
+/// (signal or checkpoint.stop_*) writes one and throws app::Interrupted.
+int run_generate(const cfg::Config& c, const std::string& dir, bool force,
+                 const std::string& command_line, const io::CheckpointReader* resume = nullptr);
 
 }  // namespace flexdem::app

@@ -344,7 +344,8 @@ int sweep_command(const SweepOptions& opt) {
             fmt::print("generating the specimen for this and every case that shares it: {}/\n",
                        sdir);
             it = specimens.emplace(sig, std::filesystem::absolute(
-                                            generate_specimen_for(c, sdir, opt.command_line))
+                                            generate_specimen_for(c, sdir, opt.command_line,
+                                                                  opt.resume))
                                             .string()).first;
           }
         }

@@ -11,6 +11,14 @@ Fire::Fire(Model& model, Engine& engine, double dt0, FireParams params)
   model_.dt_s = dt0_;
 }
 
+void Fire::restore(const FireState& f) {
+  model_.dt_s = f.dt_s;
+  dt0_ = f.dt0_s;
+  alpha_ = f.alpha;
+  n_pos_ = f.n_pos;
+  iterations_ = f.iterations;
+}
+
 void Fire::restart() {
   Particles& p = engine_.state().particles;
   for (std::size_t a = 0; a < p.size(); ++a) {

@@ -24,6 +24,12 @@ struct FireParams {
   double max_move_frac = 0.01;
 };
 
+/// Everything FIRE carries from one iteration to the next (a checkpoint holds it).
+struct FireState {
+  double dt_s = 0, dt0_s = 0, alpha = 0;
+  std::int64_t n_pos = 0, iterations = 0;
+};
+
 class Fire {
  public:
   /// `model` must be the Model the engine was built on; Fire changes only its dt between steps.
@@ -35,6 +41,9 @@ class Fire {
   /// the configuration, e.g. an affine compression).
   void restart();
   double dt() const { return model_.dt_s; }
+  FireState save() const { return {model_.dt_s, dt0_, alpha_, n_pos_, iterations_}; }
+  /// Continues exactly where save() left off (sets the model's dt).
+  void restore(const FireState& f);
   std::int64_t iterations() const { return iterations_; }
 
  private:
@@ -43,7 +52,7 @@ class Fire {
   double dt0_;
   FireParams prm_;
   double alpha_;
-  int n_pos_ = 0;
+  std::int64_t n_pos_ = 0;
   std::int64_t iterations_ = 0;
 };
 

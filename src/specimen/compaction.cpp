@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -14,6 +15,8 @@ namespace flexdem::specimen {
 
 namespace {
 
+/// Creates the six walls in `m` (and their states in `s`, unless restored) and places them on the
+/// faces of `box`.
 void set_walls(Model& m, State& s, const std::array<double, 3>& box) {
   if (m.bodies.empty()) {
     const char* names[6] = {"wall_x-", "wall_x+", "wall_y-", "wall_y+", "wall_z-", "wall_z+"};
@@ -26,9 +29,9 @@ void set_walls(Model& m, State& s, const std::array<double, 3>& box) {
       b.normal = nrm;
       b.restitution = 1.0;
       m.bodies.push_back(b);
-      s.bodies.push_back(BodyState{});
     }
   }
+  if (s.bodies.size() != m.bodies.size()) s.bodies.assign(m.bodies.size(), BodyState{});
   for (int k = 0; k < 6; ++k) {
     Vec3 p{0, 0, 0};
     const double half = 0.5 * box[static_cast<std::size_t>(k / 2)] * (k % 2 == 0 ? -1.0 : 1.0);
@@ -86,43 +89,61 @@ void physical_overlaps(const Model& m, const State& s, double& max_rel, double& 
 }
 
 CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initial_box,
-                         const CompactionParams& prm) {
+                         const CompactionParams& prm, CompactionProgress& prog,
+                         const SafePoint& safe_point) {
   const Material real = m.materials[0];
-  CompactionReport rep;
-  std::array<double, 3> box = initial_box;
+  const bool fresh = prog.phase == CompactionProgress::start;
+  if (fresh) {
+    prog = CompactionProgress{};
+    prog.box_m = initial_box;
+    s.bodies.clear();
+    s.bonds.clear();
+  }
+  CompactionReport& rep = prog.rep;
+  std::array<double, 3>& box = prog.box_m;
+  // The model of every phase is rebuilt from `real` and the parameters, so a resumed run sees
+  // exactly the model the interrupted one had. set_walls keeps s.bodies (restored) as they are.
   m.bodies.clear();
-  s.bodies.clear();
   set_walls(m, s, box);
   m.viscous_damping_per_s = 0;
   m.bond_hertz = false;
-  s.bonds.clear();
   double rmin = 1e300;
   for (double r : s.particles.radius) rmin = std::min(rmin, r);
   m.neighbor_skin_m = 0.2 * rmin;
+  auto at_safe_point = [&] {
+    if (safe_point) safe_point(prog);
+  };
 
+  // Stage B starts afresh when stage A ended in this call, and resumes when the call began in it.
+  bool b_fresh = false;
   // ---- Stage A: affine compression with soft shells ----
-  set_modulus(m, real, prm.shell_modulus_Pa);
-  // Cores repel with a generation-only modulus, walls act on the cores with it too.
-  {
-    Material core = real;
-    core.shear_modulus_Pa = prm.core_modulus_Pa / (2.0 * (1.0 + real.poisson));
-    const PairParams cp = make_pair_params(core, core, 1.0, 0.0);
-    m.core_repulsion_E_star_Pa = cp.E_star_Pa;
-    for (auto& bp : m.body_pairs) bp = cp;
-  }
-  s.use_contact_radius = true;
-  {
-    Engine e(m, s);
-    const double dt0 = dense_shell_dt(m, s);
+  if (prog.phase <= CompactionProgress::final_shells) {
+    set_modulus(m, real, prm.shell_modulus_Pa);
+    // Cores repel with a generation-only modulus, walls act on the cores with it too.
+    {
+      Material core = real;
+      core.shear_modulus_Pa = prm.core_modulus_Pa / (2.0 * (1.0 + real.poisson));
+      const PairParams cp = make_pair_params(core, core, 1.0, 0.0);
+      m.core_repulsion_E_star_Pa = cp.E_star_Pa;
+      for (auto& bp : m.body_pairs) bp = cp;
+    }
+    if (fresh) s.use_contact_radius = true;
+    std::optional<Engine> eng;
+    if (fresh) eng.emplace(m, s);
+    else eng.emplace(m, s, Engine::Resume{});
     FireParams fp;
     fp.dt_max_factor = 3.0;
-    Fire fire(m, e, dt0, fp);
-    // Shrink factor per stage, the last stage landing exactly on the target.
-    const double ratio = box[0] / prm.target_box_m[0];
+    Fire fire(m, *eng, fresh ? dense_shell_dt(m, s) : prog.fire.dt0_s, fp);
+    if (!fresh) fire.restore(prog.fire);
+    // Shrink factor per stage, the last stage landing exactly on the target (from the initial
+    // box, so a resumed run computes the same factor).
+    const double ratio = initial_box[0] / prm.target_box_m[0];
     const auto stages = static_cast<std::int64_t>(
         std::ceil(std::log(ratio) / -std::log(1.0 - prm.stage_strain)));
     const double f = std::pow(1.0 / ratio, 1.0 / static_cast<double>(std::max<std::int64_t>(1, stages)));
-    for (std::int64_t st = 1; st <= stages; ++st) {
+    if (fresh) prog.phase = CompactionProgress::compress;
+    for (std::int64_t st = prog.stages_done + 1;
+         prog.phase == CompactionProgress::compress && st <= stages; ++st) {
       const double g = st == stages ? prm.target_box_m[0] / box[0] : f;
       for (int k = 0; k < 3; ++k) box[k] = st == stages ? prm.target_box_m[k] : box[k] * g;
       Particles& p = s.particles;
@@ -138,40 +159,77 @@ CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initia
       for (int it = 0; it < prm.stage_iterations; ++it)
         if (fire.iterate() < prm.stage_force_tol_N) break;
       ++rep.stages;
+      prog.stages_done = st;
       if (prm.verbose && (st % 50 == 0 || st == stages))
         fmt::print("  compress stage {:>4d}/{}: box {:.4g} x {:.4g} x {:.4g} mm\n", st, stages,
                    box[0] * 1e3, box[1] * 1e3, box[2] * 1e3);
+      if (st == stages) {
+        // The shells' final relaxation starts from rest with a fresh FIRE step.
+        fire.restart();
+        prog.phase = CompactionProgress::final_shells;
+        prog.iterations_done = 0;
+      }
+      prog.fire = fire.save();
+      at_safe_point();
     }
-    fire.restart();
-    for (int it = 0; it < prm.final_shell_iterations; ++it)
-      if (fire.iterate() < prm.stage_force_tol_N) break;
-    rep.shell_iterations = fire.iterations();
+    if (stages <= 0 && prog.phase == CompactionProgress::compress) {
+      fire.restart();
+      prog.phase = CompactionProgress::final_shells;
+      prog.iterations_done = 0;
+    }
+    while (prog.phase == CompactionProgress::final_shells) {
+      bool converged = false;
+      for (int k = 0; k < 200 && prog.iterations_done < prm.final_shell_iterations; ++k) {
+        ++prog.iterations_done;
+        if (fire.iterate() < prm.stage_force_tol_N) {
+          converged = true;
+          break;
+        }
+      }
+      rep.shell_iterations = fire.iterations();
+      if (converged || prog.iterations_done >= prm.final_shell_iterations) {
+        prog.phase = CompactionProgress::cores;
+        prog.iterations_done = 0;
+        b_fresh = true;
+        break;  // stage B's safe points follow; its FIRE state is not this one
+      }
+      prog.fire = fire.save();
+      at_safe_point();
+    }
   }
 
   // ---- Stage B: real cores, no shells, walls fixed at the target ----
   m.core_repulsion_E_star_Pa = 0;
   set_modulus(m, real, real.youngs_modulus_Pa());
-  s.use_contact_radius = false;
-  {
-    Engine e(m, s);
-    // Overlaps only shrink from here, so the bound at the current overlaps stays safe.
-    const double dt0 = estimate_time_step(m, s, 0.3, 0.01).dt_s;
+  if (prog.phase == CompactionProgress::cores) {
+    s.use_contact_radius = false;
+    std::optional<Engine> eng;
+    if (b_fresh) eng.emplace(m, s);
+    else eng.emplace(m, s, Engine::Resume{});
     FireParams fp;
     fp.dt_max_factor = 3.0;
-    Fire fire(m, e, dt0, fp);
+    // Overlaps only shrink from here, so the bound at the current overlaps stays safe.
+    Fire fire(m, *eng, b_fresh ? estimate_time_step(m, s, 0.3, 0.01).dt_s : prog.fire.dt0_s, fp);
+    if (!b_fresh) fire.restore(prog.fire);
     double max_rel = 0, max_f = 0;
     std::int64_t touching = 0;
     physical_overlaps(m, s, max_rel, max_f, touching);
-    if (prm.verbose)
+    if (prm.verbose && b_fresh)
       fmt::print("  core relaxation: start max overlap {:.3g} r, {} touching pairs\n", max_rel,
                  touching);
-    std::int64_t it = 0;
-    while (max_rel > 0.5 * prm.overlap_bound && it < prm.core_max_iterations) {
-      for (int k = 0; k < 200; ++k, ++it) fire.iterate();
+    if (b_fresh) {
+      prog.fire = fire.save();
+      at_safe_point();
+    }
+    while (max_rel > 0.5 * prm.overlap_bound && prog.iterations_done < prm.core_max_iterations) {
+      for (int k = 0; k < 200; ++k, ++prog.iterations_done) fire.iterate();
       physical_overlaps(m, s, max_rel, max_f, touching);
-      if (prm.verbose && it % 10000 == 0)
+      if (prm.verbose && prog.iterations_done % 10000 == 0)
         fmt::print("  core relaxation: {} iterations, max overlap {:.3g} r, {} touching pairs\n",
-                   it, max_rel, touching);
+                   prog.iterations_done, max_rel, touching);
+      rep.core_iterations = fire.iterations();
+      prog.fire = fire.save();
+      at_safe_point();
     }
     rep.core_iterations = fire.iterations();
     // Remove the walls' last kick: the state is meant to be at rest.
@@ -179,7 +237,9 @@ CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initia
       s.particles.set_vel(a, {0, 0, 0});
       s.particles.set_omega(a, {0, 0, 0});
     }
+    prog.phase = CompactionProgress::done;
   }
+  s.use_contact_radius = false;
   physical_overlaps(m, s, rep.max_overlap_rel, rep.max_contact_force_N, rep.touching_pairs);
   rep.reached = rep.max_overlap_rel <= prm.overlap_bound;
   rep.box_m = box;

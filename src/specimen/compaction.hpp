@@ -16,10 +16,12 @@
 // pushing particles millimetres through wall contact alone would take far more steps.
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "integrate/fire.hpp"
 
 namespace flexdem::specimen {
 
@@ -45,11 +47,33 @@ struct CompactionReport {
   bool reached = false;            // overlap bound met
 };
 
+/// Where a compaction stands: enough, with the State, to continue it exactly (a checkpoint holds
+/// it; app/generate_command.cpp).
+struct CompactionProgress {
+  enum Phase : std::int64_t { start = 0, compress = 1, final_shells = 2, cores = 3, done = 4 };
+  std::int64_t phase = start;
+  std::int64_t stages_done = 0;       // stage A: compression stages finished
+  std::int64_t iterations_done = 0;   // final_shells / cores: FIRE iterations of this phase
+  std::array<double, 3> box_m{};      // current box
+  FireState fire;                     // the FIRE minimiser of the current phase
+  CompactionReport rep;               // counters so far; the measures once done
+};
+
+/// Called at each safe point (after a compression stage, every 200 FIRE iterations of the other
+/// phases) with the progress so far; the State is then complete. It may write a checkpoint, and
+/// it may throw to stop the compaction there.
+using SafePoint = std::function<void(const CompactionProgress&)>;
+
 /// Runs stages A and B on `s`, whose particles were placed in the box `initial_box_m` centred at
 /// the origin. `m` must hold the real material (index 0); the walls are created here and removed
 /// at the end (s.bodies and m.bodies are left empty). Frictionless throughout.
+///
+/// With `prog.phase == start` it starts afresh. Otherwise `s` and `prog` must be what a safe
+/// point saw (restored from a checkpoint), and `m` the real material as at the start: the model
+/// of that phase is rebuilt and the run continues bit for bit as if it had not stopped.
 CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initial_box_m,
-                         const CompactionParams& prm);
+                         const CompactionParams& prm, CompactionProgress& prog,
+                         const SafePoint& safe_point = {});
 
 /// Largest physical overlap (relative to the smaller radius), largest physical Hertz force and the
 /// number of physically overlapping pairs of the current state (brute force over a cell list).

@@ -11,8 +11,6 @@
 #include <string>
 #include <vector>
 
-#include <fcntl.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,12 +18,12 @@
 #include "io/checkpoint.hpp"
 #include "support/cli.hpp"
 
-extern char** environ;
-
 namespace {
 
 namespace fs = std::filesystem;
 using flexdem::testing::run_flexdem;
+using flexdem::testing::slurp;
+using flexdem::testing::spawn_flexdem;
 
 // A small lattice beam in 3-point bending with contacts (friction) and damping, so that every
 // kind of history (bond loads, tangential contact history, energy accumulators) is exercised.
@@ -53,13 +51,6 @@ every_wall = 0
 [run]
 record_every = 20
 )";
-
-std::string slurp(const fs::path& f) {
-  std::ifstream in(f, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // result.json without the fields that measure wall time.
 std::string result_without_wall_clock(const fs::path& dir) {
@@ -95,23 +86,6 @@ void expect_same_outputs(const fs::path& a, const fs::path& b) {
     ASSERT_TRUE(fs::exists(b / name)) << name;
     EXPECT_TRUE(slurp(a / name) == slurp(b / name)) << name << " differs";
   }
-}
-
-// Starts flexdem with `args` (no shell in between), output to `log`; returns its pid.
-pid_t spawn_flexdem(const std::vector<std::string>& args, const std::string& log) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&fa, 1, 2);
-  std::vector<std::string> all = {FLEXDEM_BINARY};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, FLEXDEM_BINARY, &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
 }
 
 class BendResume : public ::testing::TestWithParam<int> {};
