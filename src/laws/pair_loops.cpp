@@ -8,11 +8,15 @@
 
 namespace flexdem {
 
-void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
+namespace {
+
+/// The bond loop over blocks. With `Uniform`, kn, kt and rb come from `u` instead of the per-bond
+/// arrays (same values, so the same results bit for bit).
+template <bool Uniform>
+void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const UniformBondParams& u) {
   const Particles& p = s.particles;
   Bonds& b = s.bonds;
   const std::size_t nb = b.size();
-  w.bond_loads.resize(nb);
   PairLoads& L = w.bond_loads;
   const double hertz_on = m.bond_hertz ? 1.0 : 0.0;
   const std::size_t nblocks = (nb + kPairBlock - 1) / kPairBlock;
@@ -46,6 +50,7 @@ void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
   const double* __restrict hk = b.hertz_k.data();
   const std::uint8_t* __restrict intact = b.intact.data();
   double* __restrict out_slots = L.v.data();
+  const double ukn = u.kn, ukt = u.kt, urb = u.rb;
 
   // Per block: (1) gather particle data into contiguous block-local arrays, (2) evaluate the law
   // in a branch-free loop over contiguous data, which the compiler vectorises, (3) scatter the
@@ -70,7 +75,8 @@ void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
       const laws::ParallelBond::Geometry g{G[0][q], G[1][q],  G[2][q],  G[3][q],  G[4][q],
                                            G[5][q], G[6][q],  G[7][q],  G[8][q],  G[9][q],
                                            G[10][q], G[11][q], G[12][q], G[13][q]};
-      const laws::ParallelBond::Params prm{kn[k], kt[k], rb[k], hk[k] * hertz_on};
+      const laws::ParallelBond::Params prm{Uniform ? ukn : kn[k], Uniform ? ukt : kt[k],
+                                           Uniform ? urb : rb[k], hk[k] * hertz_on};
       laws::ParallelBond::History h{T[k],  fsx[k], fsy[k], fsz[k], mn[k], msx[k],
                                     msy[k], msz[k], bnx[k], bny[k], bnz[k]};
       laws::ParallelBond::Load out;
@@ -88,6 +94,26 @@ void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
       for (std::size_t c = 0; c < 9; ++c) sl[c] = O[c][q];
     }
   }
+}
+
+}  // namespace
+
+UniformBondParams uniform_bond_params(const Bonds& b) {
+  UniformBondParams u;
+  if (b.size() == 0) return u;
+  u.kn = b.kn[0], u.kt = b.kt[0], u.rb = b.rb[0];
+  for (std::size_t k = 1; k < b.size(); ++k)
+    if (b.kn[k] != u.kn || b.kt[k] != u.kt || b.rb[k] != u.rb) return UniformBondParams{};
+  u.on = true;
+  return u;
+}
+
+void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
+  w.bond_loads.resize(s.bonds.size());
+  if (w.uniform_bonds.on)
+    bond_blocks<true>(m, s, w, dt, w.uniform_bonds);
+  else
+    bond_blocks<false>(m, s, w, dt, w.uniform_bonds);
 }
 
 double contact_forces(const Model& m, State& s, Workspace& w, double dt) {

@@ -14,6 +14,9 @@ inline constexpr std::size_t kPairBlock = 256;
 /// evaluate loads without advancing history) and writes the loads into w.bond_loads.
 void bond_forces(const Model& m, State& s, Workspace& w, double dt_hist);
 
+/// The bond parameters if every bond has the same kn, kt and rb (`on`), else `on = false`.
+UniformBondParams uniform_bond_params(const Bonds& b);
+
 /// Hertz–Mindlin contacts (spec §2) over the Verlet candidate pairs; writes w.contact_loads and
 /// w.contact_dissipated. Returns the energy dissipated in the step [J] (deterministic sum).
 double contact_forces(const Model& m, State& s, Workspace& w, double dt_hist);

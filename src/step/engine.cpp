@@ -31,11 +31,13 @@ Engine::Engine(const Model& model, State& state, Resume) : model_(model), state_
   ws_.contact_partners = build_partners(state_.particles.size(), state_.contacts.i,
                                         state_.contacts.j, state_.particles.id);
   ws_.contact_builds_seen = state_.contacts.builds;
+  ws_.uniform_bonds = uniform_bond_params(state_.bonds);
 }
 
 void Engine::refresh() {
   ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
                                      state_.particles.id);
+  ws_.uniform_bonds = uniform_bond_params(state_.bonds);
   // Force a neighbour rebuild (bond exclusions may have changed) and new contact partner lists.
   state_.contacts.builds = 0;
   ws_.contact_builds_seen = -1;

@@ -34,8 +34,8 @@ class Engine {
   /// Switches every particle between contact radius (true) and physical radius (false); the
   /// neighbour list is rebuilt at the next force evaluation (spec §4.5).
   void set_use_contact_radius(bool on);
-  /// Call after bonds were added or removed, or particles added: rebuilds derived topology and
-  /// re-evaluates forces without advancing history.
+  /// Call after bonds were added or removed or their parameters changed, or particles added:
+  /// rebuilds derived topology and re-evaluates forces without advancing history.
   void refresh();
 
   const Model& model() const { return model_; }

@@ -21,6 +21,14 @@ struct PairLoads {
   const double* slot(std::size_t k) const { return v.data() + k * kStride; }
 };
 
+/// Bond parameters shared by every bond (the usual case: a specimen bonded with one kn, kt, rb).
+/// The bond loop then reads three arrays fewer per bond; it is memory-bound, so that is ~8 % of
+/// its time (bench/README.md). Set by Engine when the bond list changes (refresh, Resume).
+struct UniformBondParams {
+  bool on = false;
+  double kn = 0, kt = 0, rb = 0;  // [N/m^3], [N/m^3], [m]
+};
+
 struct Workspace {
   Partners bond_partners;     // from the bond list; rebuilt when bonds change
   Partners contact_partners;  // from the Verlet list; rebuilt with it
@@ -28,6 +36,7 @@ struct Workspace {
   PairLoads contact_loads;    // [n_pairs]
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
   std::int64_t contact_builds_seen = -1;
+  UniformBondParams uniform_bonds;  // from the bond list; rebuilt when bonds change
 };
 
 }  // namespace flexdem
