@@ -444,7 +444,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   const bool tty = isatty(fileno(stdout));
   // Checkpoints: every N steps and/or every so much wall time; the run can also be told to stop
   // (with a checkpoint) at a step or after a wall time, and stops so on SIGINT / SIGTERM.
-  CheckpointPolicy policy(c, s.step);
+  CheckpointPolicy policy(c, s.step, wall0);
   auto write_checkpoint = [&](const bending::Progress& pr) {
     io::CheckpointWriter cw;
     cw.put_text("run.kind", "bend");

@@ -25,14 +25,15 @@ void add_checkpoint_keys(cfg::Schema& s, const char* step_meaning) {
            "job's time limit; 0: no limit.");
 }
 
-CheckpointPolicy::CheckpointPolicy(const cfg::Config& c, std::int64_t start_step)
+CheckpointPolicy::CheckpointPolicy(const cfg::Config& c, std::int64_t start_step,
+                                   std::chrono::steady_clock::time_point started)
     : every_steps_(c.integer("checkpoint.every_steps")),
       stop_step_(c.integer("checkpoint.stop_at_step")),
       last_step_(start_step),
       every_wall_s_(c.real("checkpoint.every_wall")),
       stop_wall_s_(c.real("checkpoint.stop_after_wall")),
-      t0_(std::chrono::steady_clock::now()),
-      last_write_(t0_) {}
+      t0_(started),
+      last_write_(std::chrono::steady_clock::now()) {}
 
 CheckpointPolicy::Action CheckpointPolicy::at(std::int64_t step) {
   const auto now = std::chrono::steady_clock::now();

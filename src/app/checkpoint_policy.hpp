@@ -3,7 +3,7 @@
 // `flexdem bend` and `flexdem generate` (docs/checkpoints.md), and the decision taken at each
 // safe point of a run (a step boundary where the state is complete).
 //
-//   CheckpointPolicy pol(c, s.step);
+//   CheckpointPolicy pol(c, s.step, run_start);
 //   ... at every safe point:
 //   const auto act = pol.at(s.step);
 //   if (act != CheckpointPolicy::none) write_checkpoint();
@@ -22,8 +22,11 @@ void add_checkpoint_keys(cfg::Schema& s, const char* step_meaning);
 class CheckpointPolicy {
  public:
   enum Action { none, write, stop };
-  /// `start_step`: the step the run starts (or resumes) at. Wall times count from now.
-  CheckpointPolicy(const cfg::Config& c, std::int64_t start_step);
+  /// `start_step`: the step the run starts (or resumes) at. `started`: when this process began
+  /// the run, from which checkpoint.stop_after_wall counts (so time spent on set-up, such as a
+  /// bending run generating its specimen first, counts too).
+  CheckpointPolicy(const cfg::Config& c, std::int64_t start_step,
+                   std::chrono::steady_clock::time_point started);
 
   /// The decision at a safe point reached at `step`. Step triggers fire when the step count
   /// crosses them since the previous safe point (so a run with a safe point every step fires at

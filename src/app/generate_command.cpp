@@ -416,7 +416,7 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
                resume->name());
 
   // ---- checkpoints (at the safe points of the compaction and of the relaxation) ----
-  CheckpointPolicy policy(c, s.step);
+  CheckpointPolicy policy(c, s.step, wall0);
   std::vector<double> pd_f64;  // packing density of the relaxation stage: mean, per cuboid
   std::vector<double> pd_cub;  // its cuboids, flattened
   auto write_checkpoint = [&](GenStage st, const specimen::CompactionProgress& pr,
