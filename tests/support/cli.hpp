@@ -8,9 +8,13 @@
 #include <string>
 #include <vector>
 
+#include <csignal>
+#include <cstdint>
+
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 extern char** environ;
 
@@ -55,6 +59,50 @@ inline std::string slurp(const std::filesystem::path& f) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+/// What a kill-and-resume loop did.
+struct KillReport {
+  int kills = 0, starts = 0;
+  bool finished = false;  // a start ran to the end before it could be killed
+  bool failed = false;    // a start exited with a non-zero status (see the log)
+};
+
+/// The kill test of issue "Runs that survive": starts `fresh_args` (or `resume OUT --threads 1`
+/// once OUT/checkpoint.bin exists), kills it with SIGKILL after a delay drawn from
+/// [min_us, min_us + span_us) by a fixed-seed generator, calls `after_kill()` to check the
+/// outputs, and goes on until `kills` kills were made or a start finished the run.
+template <class F>
+KillReport kill_and_resume(const std::vector<std::string>& fresh_args, const std::string& out,
+                           const std::string& log, std::uint64_t seed, unsigned min_us,
+                           unsigned span_us, int kills, F&& after_kill) {
+  KillReport r;
+  std::uint64_t rng = seed;
+  while (r.kills < kills && r.starts < 10 * kills) {
+    ++r.starts;
+    const bool resume = std::filesystem::exists(std::filesystem::path(out) / "checkpoint.bin");
+    const std::vector<std::string> args =
+        resume ? std::vector<std::string>{"resume", out, "--threads", "1"} : fresh_args;
+    const pid_t pid = spawn_flexdem(args, log);
+    if (pid <= 0) {
+      r.failed = true;
+      return r;
+    }
+    rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+    usleep(static_cast<useconds_t>(min_us + (rng >> 33) % span_us));
+    int st = 0;
+    if (waitpid(pid, &st, WNOHANG) == 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &st, 0);
+      ++r.kills;
+      after_kill();
+    } else {
+      r.finished = true;
+      r.failed = !(WIFEXITED(st) && WEXITSTATUS(st) == 0);
+      return r;
+    }
+  }
+  return r;
 }
 
 }  // namespace flexdem::testing

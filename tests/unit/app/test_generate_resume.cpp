@@ -176,39 +176,15 @@ TEST(GenerateKill, twenty_sigkills_at_random_moments_and_resumes_end_in_the_same
   ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << slurp(d / "straight.log");
 
   const std::string out = (d / "killed").string(), log = (d / "killed.log").string();
-  std::uint64_t rng = 54321;  // fixed seed: the same 20 moments every time
-  auto next_delay_us = [&] {
-    rng = rng * 6364136223846793005ull + 1442695040888963407ull;
-    return static_cast<useconds_t>(50000 + (rng >> 33) % 200000);  // 50 to 250 ms
-  };
-  int kills = 0, attempts = 0;
-  bool finished = false;
-  while (kills < 20 && attempts < 200) {
-    ++attempts;
-    std::vector<std::string> args;
-    if (fs::exists(fs::path(out) / "checkpoint.bin")) {
-      args = {"resume", out, "--threads", "1"};
-    } else {
-      args = {"generate", cfg, "-o", out, "--force"};
-      args.insert(args.end(), set.begin(), set.end());
-    }
-    const pid_t pid = spawn_flexdem(args, log);
-    ASSERT_GT(pid, 0);
-    usleep(next_delay_us());
-    if (waitpid(pid, &st, WNOHANG) == 0) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &st, 0);
-      ++kills;
-      expect_outputs_complete_or_absent(out);
-    } else {
-      ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << slurp(log);
-      finished = true;
-      break;
-    }
-  }
-  std::printf("%d SIGKILLs in %d starts\n", kills, attempts);
-  EXPECT_EQ(kills, 20);
-  if (!finished) {
+  std::vector<std::string> fresh = {"generate", cfg, "-o", out, "--force"};
+  fresh.insert(fresh.end(), set.begin(), set.end());
+  // Fixed seed: the same 20 moments every time, 50 to 250 ms into each start.
+  const auto rep = flexdem::testing::kill_and_resume(fresh, out, log, 54321, 50000, 200000, 20,
+                                                     [&] { expect_outputs_complete_or_absent(out); });
+  std::printf("%d SIGKILLs in %d starts\n", rep.kills, rep.starts);
+  ASSERT_FALSE(rep.failed) << slurp(log);
+  EXPECT_EQ(rep.kills, 20);
+  if (!rep.finished) {
     const auto last = run_flexdem("resume " + out + " --threads 1");
     ASSERT_EQ(last.status, 0) << last.output;
   }
