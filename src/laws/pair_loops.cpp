@@ -2,6 +2,10 @@
 
 #include <algorithm>
 
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
+
 #include "core/reduce.hpp"
 #include "laws/hertz_mindlin.hpp"
 #include "laws/parallel_bond.hpp"
@@ -9,6 +13,74 @@
 namespace flexdem {
 
 namespace {
+
+#ifdef __AVX512F__
+/// Permutations that turn the transposed 8 x 8 block B (B[l] = components 0..7 of bond l) and
+/// the row of component 8 into the 9 output vectors of 8 consecutive slots: output vector m holds
+/// flat elements e = 8m + j (bond e / 9, component e % 9), drawn from bonds l0 = 8m / 9 and
+/// l0 + 1, and component 8 of bond l0 where e % 9 = 8.
+struct SlotPermutes {
+  alignas(64) long long idx[9][8];
+  unsigned char from8[9];
+  int l0[9];
+};
+constexpr SlotPermutes make_slot_permutes() {
+  SlotPermutes s{};
+  for (int m = 0; m < 9; ++m) {
+    s.l0[m] = (8 * m) / 9;
+    s.from8[m] = 0;
+    for (int j = 0; j < 8; ++j) {
+      const int e = 8 * m + j, l = e / 9, c = e % 9;
+      s.idx[m][j] = c == 8 ? 0 : (l == s.l0[m] ? c : 8 + c);
+      if (c == 8) s.from8[m] = static_cast<unsigned char>(s.from8[m] | (1u << j));
+    }
+  }
+  return s;
+}
+constexpr SlotPermutes kSlotPermutes = make_slot_permutes();
+
+/// Writes the slots of the 8 bonds q..q+7 of a block: out[9 l + c] = O[c][q + l], i.e. the 9 x 8
+/// block of loads transposed, with permutes instead of 72 scalar moves (the scalar loop took ~18 %
+/// of the bond stage). Pure data movement: the slots are bit for bit the same. (Only two-source
+/// permutes: GCC 12 warns falsely about the unpack intrinsics.)
+[[gnu::always_inline]] inline void store_slots8(const double (&O)[9][kPairBlock], std::size_t q,
+                                                double* out) {
+  const __m512d r0 = _mm512_load_pd(&O[0][q]), r1 = _mm512_load_pd(&O[1][q]);
+  const __m512d r2 = _mm512_load_pd(&O[2][q]), r3 = _mm512_load_pd(&O[3][q]);
+  const __m512d r4 = _mm512_load_pd(&O[4][q]), r5 = _mm512_load_pd(&O[5][q]);
+  const __m512d r6 = _mm512_load_pd(&O[6][q]), r7 = _mm512_load_pd(&O[7][q]);
+  const __m512d r8 = _mm512_load_pd(&O[8][q]);
+  // 8x8 transpose in three rounds of two-source permutes: B[l] = (O[0][q+l], ..., O[7][q+l]).
+  const __m512i lo = _mm512_setr_epi64(0, 8, 2, 10, 4, 12, 6, 14);
+  const __m512i hi = _mm512_setr_epi64(1, 9, 3, 11, 5, 13, 7, 15);
+  const __m512d s0 = _mm512_permutex2var_pd(r0, lo, r1), s1 = _mm512_permutex2var_pd(r0, hi, r1);
+  const __m512d s2 = _mm512_permutex2var_pd(r2, lo, r3), s3 = _mm512_permutex2var_pd(r2, hi, r3);
+  const __m512d s4 = _mm512_permutex2var_pd(r4, lo, r5), s5 = _mm512_permutex2var_pd(r4, hi, r5);
+  const __m512d s6 = _mm512_permutex2var_pd(r6, lo, r7), s7 = _mm512_permutex2var_pd(r6, hi, r7);
+  const __m512i ia = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
+  const __m512i ib = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  // uXg: rows of the half X (a: 0..3, b: 4..7) at columns g and g + 4.
+  const __m512d ua0 = _mm512_permutex2var_pd(s0, ia, s2), ua2 = _mm512_permutex2var_pd(s0, ib, s2);
+  const __m512d ua1 = _mm512_permutex2var_pd(s1, ia, s3), ua3 = _mm512_permutex2var_pd(s1, ib, s3);
+  const __m512d ub0 = _mm512_permutex2var_pd(s4, ia, s6), ub2 = _mm512_permutex2var_pd(s4, ib, s6);
+  const __m512d ub1 = _mm512_permutex2var_pd(s5, ia, s7), ub3 = _mm512_permutex2var_pd(s5, ib, s7);
+  const __m512i ic = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11);
+  const __m512i id = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
+  const __m512d B[9] = {
+      _mm512_permutex2var_pd(ua0, ic, ub0), _mm512_permutex2var_pd(ua1, ic, ub1),
+      _mm512_permutex2var_pd(ua2, ic, ub2), _mm512_permutex2var_pd(ua3, ic, ub3),
+      _mm512_permutex2var_pd(ua0, id, ub0), _mm512_permutex2var_pd(ua1, id, ub1),
+      _mm512_permutex2var_pd(ua2, id, ub2), _mm512_permutex2var_pd(ua3, id, ub3),
+      _mm512_permutex2var_pd(ua3, id, ub3)};  // B[8] = B[7]: the last vector has no next bond
+#pragma GCC unroll 9
+  for (int m = 0; m < 9; ++m) {
+    const SlotPermutes& P = kSlotPermutes;
+    __m512d z = _mm512_permutex2var_pd(B[P.l0[m]], _mm512_load_si512(P.idx[m]), B[P.l0[m] + 1]);
+    z = _mm512_mask_permutexvar_pd(z, P.from8[m], _mm512_set1_epi64(P.l0[m]), r8);
+    _mm512_storeu_pd(out + 8 * m, z);
+  }
+}
+#endif
 
 /// The bond loop over blocks. With `Uniform`, kn, kt and rb come from `u` instead of the per-bond
 /// arrays (same values, so the same results bit for bit).
@@ -89,7 +161,11 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
       O[3][q] = out.fx * on, O[4][q] = out.fy * on, O[5][q] = out.fz * on;
       O[6][q] = out.mjx * on, O[7][q] = out.mjy * on, O[8][q] = out.mjz * on;
     }
-    for (std::size_t q = 0; q < len; ++q) {
+    std::size_t q = 0;
+#ifdef __AVX512F__
+    for (; q + 8 <= len; q += 8) store_slots8(O, q, out_slots + (k0 + q) * PairLoads::kStride);
+#endif
+    for (; q < len; ++q) {
       double* sl = out_slots + (k0 + q) * PairLoads::kStride;
       for (std::size_t c = 0; c < 9; ++c) sl[c] = O[c][q];
     }
