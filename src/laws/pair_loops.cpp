@@ -15,41 +15,48 @@ namespace flexdem {
 namespace {
 
 #ifdef __AVX512F__
-/// Permutations that turn the transposed 8 x 8 block B (B[l] = components 0..7 of bond l) and
-/// the row of component 8 into the 9 output vectors of 8 consecutive slots: output vector m holds
-/// flat elements e = 8m + j (bond e / 9, component e % 9), drawn from bonds l0 = 8m / 9 and
-/// l0 + 1, and component 8 of bond l0 where e % 9 = 8.
+/// Permutations that turn the transposed 8 x 8 block B (B[l] = components 0..7 of bond l) and,
+/// for NC = 9, the row of component 8 into the NC output vectors of 8 consecutive slots of NC
+/// numbers: output vector m holds flat elements e = 8m + j (bond e / NC, component e % NC),
+/// drawn from bonds l0 = 8m / NC and l0 + 1, and component 8 of bond l0 where e % NC = 8.
+template <int NC>
 struct SlotPermutes {
-  alignas(64) long long idx[9][8];
-  unsigned char from8[9];
-  int l0[9];
+  alignas(64) long long idx[NC][8];
+  unsigned char from8[NC];
+  int l0[NC];
 };
-constexpr SlotPermutes make_slot_permutes() {
-  SlotPermutes s{};
-  for (int m = 0; m < 9; ++m) {
-    s.l0[m] = (8 * m) / 9;
+template <int NC>
+constexpr SlotPermutes<NC> make_slot_permutes() {
+  SlotPermutes<NC> s{};
+  for (int m = 0; m < NC; ++m) {
+    s.l0[m] = (8 * m) / NC;
     s.from8[m] = 0;
     for (int j = 0; j < 8; ++j) {
-      const int e = 8 * m + j, l = e / 9, c = e % 9;
+      const int e = 8 * m + j, l = e / NC, c = e % NC;
       s.idx[m][j] = c == 8 ? 0 : (l == s.l0[m] ? c : 8 + c);
       if (c == 8) s.from8[m] = static_cast<unsigned char>(s.from8[m] | (1u << j));
     }
   }
   return s;
 }
-constexpr SlotPermutes kSlotPermutes = make_slot_permutes();
+template <int NC>
+inline constexpr SlotPermutes<NC> kSlotPermutes = make_slot_permutes<NC>();
 
-/// Writes the slots of the 8 bonds q..q+7 of a block: out[9 l + c] = O[c][q + l], i.e. the 9 x 8
-/// block of loads transposed, with permutes instead of 72 scalar moves (the scalar loop took ~18 %
-/// of the bond stage). Pure data movement: the slots are bit for bit the same. (Only two-source
-/// permutes: GCC 12 warns falsely about the unpack intrinsics.)
-[[gnu::always_inline]] inline void store_slots8(const double (&O)[9][kPairBlock], std::size_t q,
+/// Writes the slots of the 8 bonds q..q+7 of a block: out[NC l + c] = O[c][q + l] (NC = 6 or
+/// 9), i.e. the NC x 8 block of loads transposed, with two-source permutes instead of 8 NC scalar
+/// moves (the scalar loop took ~18 % of the bond stage). Pure data movement: the slots are bit for
+/// bit the same. (Only permutes: GCC 12 warns falsely about the unpack intrinsics.)
+template <int NC>
+[[gnu::always_inline]] inline void store_slots8(const double (&O)[NC][kPairBlock], std::size_t q,
                                                 double* out) {
+  static_assert(NC == 6 || NC == 9);
   const __m512d r0 = _mm512_load_pd(&O[0][q]), r1 = _mm512_load_pd(&O[1][q]);
   const __m512d r2 = _mm512_load_pd(&O[2][q]), r3 = _mm512_load_pd(&O[3][q]);
   const __m512d r4 = _mm512_load_pd(&O[4][q]), r5 = _mm512_load_pd(&O[5][q]);
-  const __m512d r6 = _mm512_load_pd(&O[6][q]), r7 = _mm512_load_pd(&O[7][q]);
-  const __m512d r8 = _mm512_load_pd(&O[8][q]);
+  // Rows 6 and 7 (and 8) exist for NC = 9 only; for NC = 6 any value will do (never stored).
+  const __m512d r6 = _mm512_load_pd(&O[NC == 9 ? 6 : 0][q]);
+  const __m512d r7 = _mm512_load_pd(&O[NC == 9 ? 7 : 0][q]);
+  const __m512d r8 = _mm512_load_pd(&O[NC == 9 ? 8 : 0][q]);
   // 8x8 transpose in three rounds of two-source permutes: B[l] = (O[0][q+l], ..., O[7][q+l]).
   const __m512i lo = _mm512_setr_epi64(0, 8, 2, 10, 4, 12, 6, 14);
   const __m512i hi = _mm512_setr_epi64(1, 9, 3, 11, 5, 13, 7, 15);
@@ -72,11 +79,12 @@ constexpr SlotPermutes kSlotPermutes = make_slot_permutes();
       _mm512_permutex2var_pd(ua0, id, ub0), _mm512_permutex2var_pd(ua1, id, ub1),
       _mm512_permutex2var_pd(ua2, id, ub2), _mm512_permutex2var_pd(ua3, id, ub3),
       _mm512_permutex2var_pd(ua3, id, ub3)};  // B[8] = B[7]: the last vector has no next bond
+  const SlotPermutes<NC>& P = kSlotPermutes<NC>;
 #pragma GCC unroll 9
-  for (int m = 0; m < 9; ++m) {
-    const SlotPermutes& P = kSlotPermutes;
+  for (int m = 0; m < NC; ++m) {
     __m512d z = _mm512_permutex2var_pd(B[P.l0[m]], _mm512_load_si512(P.idx[m]), B[P.l0[m] + 1]);
-    z = _mm512_mask_permutexvar_pd(z, P.from8[m], _mm512_set1_epi64(P.l0[m]), r8);
+    if constexpr (NC == 9)
+      z = _mm512_mask_permutexvar_pd(z, P.from8[m], _mm512_set1_epi64(P.l0[m]), r8);
     _mm512_storeu_pd(out + 8 * m, z);
   }
 }
@@ -89,7 +97,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
   const Particles& p = s.particles;
   Bonds& b = s.bonds;
   const std::size_t nb = b.size();
-  PairLoads& L = w.bond_loads;
+  BondLoads& L = w.bond_loads;
   const double hertz_on = m.bond_hertz ? 1.0 : 0.0;
   const std::size_t nblocks = (nb + kPairBlock - 1) / kPairBlock;
   // Restrict-qualified raw pointers let the compiler vectorise the block loop.
@@ -132,7 +140,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
     const std::size_t k0 = blk * kPairBlock, k1 = std::min(nb, k0 + kPairBlock);
     const std::size_t len = k1 - k0;
     alignas(64) double G[14][kPairBlock];
-    alignas(64) double O[9][kPairBlock];
+    alignas(64) double O[BondLoads::kStride][kPairBlock];
     for (std::size_t q = 0; q < len; ++q) {
       const std::uint32_t i = bi[k0 + q], j = bj[k0 + q];
       G[0][q] = px[j] - px[i], G[1][q] = py[j] - py[i], G[2][q] = pz[j] - pz[i];
@@ -157,17 +165,18 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
       const double on = static_cast<double>(intact[k]);
       T[k] = h.T, fsx[k] = h.fsx, fsy[k] = h.fsy, fsz[k] = h.fsz, mn[k] = h.mn;
       msx[k] = h.msx, msy[k] = h.msy, msz[k] = h.msz, bnx[k] = h.nx, bny[k] = h.ny, bnz[k] = h.nz;
-      O[0][q] = out.mix * on, O[1][q] = out.miy * on, O[2][q] = out.miz * on;
-      O[3][q] = out.fx * on, O[4][q] = out.fy * on, O[5][q] = out.fz * on;
-      O[6][q] = out.mjx * on, O[7][q] = out.mjy * on, O[8][q] = out.mjz * on;
+      // The slot holds F_j and M_j; the gather gets M_i from moment balance (BondLoads).
+      O[0][q] = out.fx * on, O[1][q] = out.fy * on, O[2][q] = out.fz * on;
+      O[3][q] = out.mjx * on, O[4][q] = out.mjy * on, O[5][q] = out.mjz * on;
     }
     std::size_t q = 0;
 #ifdef __AVX512F__
-    for (; q + 8 <= len; q += 8) store_slots8(O, q, out_slots + (k0 + q) * PairLoads::kStride);
+    for (; q + 8 <= len; q += 8)
+      store_slots8<BondLoads::kStride>(O, q, out_slots + (k0 + q) * BondLoads::kStride);
 #endif
     for (; q < len; ++q) {
-      double* sl = out_slots + (k0 + q) * PairLoads::kStride;
-      for (std::size_t c = 0; c < 9; ++c) sl[c] = O[c][q];
+      double* sl = out_slots + (k0 + q) * BondLoads::kStride;
+      for (std::size_t c = 0; c < BondLoads::kStride; ++c) sl[c] = O[c][q];
     }
   }
 }
