@@ -15,78 +15,64 @@ namespace flexdem {
 namespace {
 
 #ifdef __AVX512F__
-/// Permutations that turn the transposed 8 x 8 block B (B[l] = components 0..7 of bond l) and,
-/// for NC = 9, the row of component 8 into the NC output vectors of 8 consecutive slots of NC
-/// numbers: output vector m holds flat elements e = 8m + j (bond e / NC, component e % NC),
-/// drawn from bonds l0 = 8m / NC and l0 + 1, and component 8 of bond l0 where e % NC = 8.
-template <int NC>
+/// Permutations that turn the transposed 8 x 8 block B (B[l] = components 0..7 of bond l, of
+/// which the first 6 are the slot) into the 6 output vectors of 8 consecutive slots: output
+/// vector m holds flat elements e = 8m + j (bond e / 6, component e % 6), drawn from bonds
+/// l0 = 8m / 6 and l0 + 1.
 struct SlotPermutes {
-  alignas(64) long long idx[NC][8];
-  unsigned char from8[NC];
-  int l0[NC];
+  alignas(64) long long idx[BondLoads::kStride][8];
+  int l0[BondLoads::kStride];
 };
-template <int NC>
-constexpr SlotPermutes<NC> make_slot_permutes() {
-  SlotPermutes<NC> s{};
-  for (int m = 0; m < NC; ++m) {
-    s.l0[m] = (8 * m) / NC;
-    s.from8[m] = 0;
+constexpr SlotPermutes make_slot_permutes() {
+  constexpr int nc = static_cast<int>(BondLoads::kStride);
+  SlotPermutes s{};
+  for (int m = 0; m < nc; ++m) {
+    s.l0[m] = (8 * m) / nc;
     for (int j = 0; j < 8; ++j) {
-      const int e = 8 * m + j, l = e / NC, c = e % NC;
-      s.idx[m][j] = c == 8 ? 0 : (l == s.l0[m] ? c : 8 + c);
-      if (c == 8) s.from8[m] = static_cast<unsigned char>(s.from8[m] | (1u << j));
+      const int e = 8 * m + j, l = e / nc, c = e % nc;
+      s.idx[m][j] = l == s.l0[m] ? c : 8 + c;
     }
   }
   return s;
 }
-template <int NC>
-inline constexpr SlotPermutes<NC> kSlotPermutes = make_slot_permutes<NC>();
+inline constexpr SlotPermutes kSlotPermutes = make_slot_permutes();
 
-/// Writes the slots of the 8 bonds q..q+7 of a block: out[NC l + c] = O[c][q + l] (NC = 6 or
-/// 9), i.e. the NC x 8 block of loads transposed, with two-source permutes instead of 8 NC scalar
-/// moves (the scalar loop took ~18 % of the bond stage). Pure data movement: the slots are bit for
-/// bit the same. (Only permutes: GCC 12 warns falsely about the unpack intrinsics.)
-template <int NC>
-[[gnu::always_inline]] inline void store_slots8(const double (&O)[NC][kPairBlock], std::size_t q,
-                                                double* out) {
-  static_assert(NC == 6 || NC == 9);
+/// Writes the slots of the 8 bonds q..q+7 of a block: out[6 l + c] = O[c][q + l], i.e. the 6 x 8
+/// block of loads transposed, with two-source permutes instead of 48 scalar moves (the scalar
+/// loop took ~18 % of the bond stage). Pure data movement: the slots are bit for bit the same.
+/// (Only permutes: GCC 12 warns falsely about the unpack intrinsics.)
+[[gnu::always_inline]] inline void store_slots8(
+    const double (&O)[BondLoads::kStride][kPairBlock], std::size_t q, double* out) {
+  static_assert(BondLoads::kStride == 6);
   const __m512d r0 = _mm512_load_pd(&O[0][q]), r1 = _mm512_load_pd(&O[1][q]);
   const __m512d r2 = _mm512_load_pd(&O[2][q]), r3 = _mm512_load_pd(&O[3][q]);
   const __m512d r4 = _mm512_load_pd(&O[4][q]), r5 = _mm512_load_pd(&O[5][q]);
-  // Rows 6 and 7 (and 8) exist for NC = 9 only; for NC = 6 any value will do (never stored).
-  const __m512d r6 = _mm512_load_pd(&O[NC == 9 ? 6 : 0][q]);
-  const __m512d r7 = _mm512_load_pd(&O[NC == 9 ? 7 : 0][q]);
-  const __m512d r8 = _mm512_load_pd(&O[NC == 9 ? 8 : 0][q]);
-  // 8x8 transpose in three rounds of two-source permutes: B[l] = (O[0][q+l], ..., O[7][q+l]).
+  // 8x8 transpose in three rounds of two-source permutes, B[l] = (O[0][q+l], ..., O[5][q+l],
+  // two unused); rows 6 and 7 do not exist, any vector stands in for them.
   const __m512i lo = _mm512_setr_epi64(0, 8, 2, 10, 4, 12, 6, 14);
   const __m512i hi = _mm512_setr_epi64(1, 9, 3, 11, 5, 13, 7, 15);
   const __m512d s0 = _mm512_permutex2var_pd(r0, lo, r1), s1 = _mm512_permutex2var_pd(r0, hi, r1);
   const __m512d s2 = _mm512_permutex2var_pd(r2, lo, r3), s3 = _mm512_permutex2var_pd(r2, hi, r3);
   const __m512d s4 = _mm512_permutex2var_pd(r4, lo, r5), s5 = _mm512_permutex2var_pd(r4, hi, r5);
-  const __m512d s6 = _mm512_permutex2var_pd(r6, lo, r7), s7 = _mm512_permutex2var_pd(r6, hi, r7);
   const __m512i ia = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
   const __m512i ib = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
   // uXg: rows of the half X (a: 0..3, b: 4..7) at columns g and g + 4.
   const __m512d ua0 = _mm512_permutex2var_pd(s0, ia, s2), ua2 = _mm512_permutex2var_pd(s0, ib, s2);
   const __m512d ua1 = _mm512_permutex2var_pd(s1, ia, s3), ua3 = _mm512_permutex2var_pd(s1, ib, s3);
-  const __m512d ub0 = _mm512_permutex2var_pd(s4, ia, s6), ub2 = _mm512_permutex2var_pd(s4, ib, s6);
-  const __m512d ub1 = _mm512_permutex2var_pd(s5, ia, s7), ub3 = _mm512_permutex2var_pd(s5, ib, s7);
+  const __m512d ub0 = _mm512_permutex2var_pd(s4, ia, s4), ub2 = _mm512_permutex2var_pd(s4, ib, s4);
+  const __m512d ub1 = _mm512_permutex2var_pd(s5, ia, s5), ub3 = _mm512_permutex2var_pd(s5, ib, s5);
   const __m512i ic = _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11);
   const __m512i id = _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15);
-  const __m512d B[9] = {
+  const __m512d B[8] = {
       _mm512_permutex2var_pd(ua0, ic, ub0), _mm512_permutex2var_pd(ua1, ic, ub1),
       _mm512_permutex2var_pd(ua2, ic, ub2), _mm512_permutex2var_pd(ua3, ic, ub3),
       _mm512_permutex2var_pd(ua0, id, ub0), _mm512_permutex2var_pd(ua1, id, ub1),
-      _mm512_permutex2var_pd(ua2, id, ub2), _mm512_permutex2var_pd(ua3, id, ub3),
-      _mm512_permutex2var_pd(ua3, id, ub3)};  // B[8] = B[7]: the last vector has no next bond
-  const SlotPermutes<NC>& P = kSlotPermutes<NC>;
-#pragma GCC unroll 9
-  for (int m = 0; m < NC; ++m) {
-    __m512d z = _mm512_permutex2var_pd(B[P.l0[m]], _mm512_load_si512(P.idx[m]), B[P.l0[m] + 1]);
-    if constexpr (NC == 9)
-      z = _mm512_mask_permutexvar_pd(z, P.from8[m], _mm512_set1_epi64(P.l0[m]), r8);
-    _mm512_storeu_pd(out + 8 * m, z);
-  }
+      _mm512_permutex2var_pd(ua2, id, ub2), _mm512_permutex2var_pd(ua3, id, ub3)};
+  const SlotPermutes& P = kSlotPermutes;
+#pragma GCC unroll 6
+  for (std::size_t m = 0; m < BondLoads::kStride; ++m)
+    _mm512_storeu_pd(out + 8 * m, _mm512_permutex2var_pd(B[P.l0[m]], _mm512_load_si512(P.idx[m]),
+                                                         B[P.l0[m] + 1]));
 }
 #endif
 
@@ -172,7 +158,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
     std::size_t q = 0;
 #ifdef __AVX512F__
     for (; q + 8 <= len; q += 8)
-      store_slots8<BondLoads::kStride>(O, q, out_slots + (k0 + q) * BondLoads::kStride);
+      store_slots8(O, q, out_slots + (k0 + q) * BondLoads::kStride);
 #endif
     for (; q < len; ++q) {
       double* sl = out_slots + (k0 + q) * BondLoads::kStride;
