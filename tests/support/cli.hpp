@@ -61,6 +61,17 @@ inline std::string slurp(const std::filesystem::path& f) {
   return ss.str();
 }
 
+/// Waits until `path` exists (at most 6 s), `settle_us` more, then sends SIGINT to `pid` and waits
+/// for it; returns the wait status.
+inline int sigint_once_exists(pid_t pid, const std::filesystem::path& path, unsigned settle_us) {
+  for (int k = 0; k < 600 && !std::filesystem::exists(path); ++k) usleep(10000);
+  usleep(settle_us);
+  kill(pid, SIGINT);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return st;
+}
+
 /// What a kill-and-resume loop did.
 struct KillReport {
   int kills = 0, starts = 0;

@@ -17,6 +17,7 @@
 #include "app/interrupt.hpp"
 #include "io/checkpoint.hpp"
 #include "support/cli.hpp"
+#include "support/outputs.hpp"
 
 namespace {
 
@@ -24,6 +25,8 @@ namespace fs = std::filesystem;
 using flexdem::testing::run_flexdem;
 using flexdem::testing::slurp;
 using flexdem::testing::spawn_flexdem;
+using flexdem::testing::expect_outputs_complete_or_absent;
+using flexdem::testing::sigint_once_exists;
 
 // A small lattice beam in 3-point bending with contacts (friction) and damping, so that every
 // kind of history (bond loads, tangential contact history, energy accumulators) is exercised.
@@ -129,13 +132,8 @@ TEST(BendInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run_mat
                                    "test.density_scale=1", "--set", "test.dz_max=1um"},
                                   log);
   ASSERT_GT(pid, 0);
-  // Wait until the loading has begun (the CSV exists), then interrupt.
-  for (int k = 0; k < 600 && !fs::exists(fs::path(out) / "force_displacement.csv"); ++k)
-    usleep(10000);
-  usleep(300000);
-  kill(pid, SIGINT);
-  int st = 0;
-  waitpid(pid, &st, 0);
+  // Interrupt once the loading has begun (the CSV exists).
+  const int st = sigint_once_exists(pid, fs::path(out) / "force_displacement.csv", 300000);
   ASSERT_TRUE(WIFEXITED(st)) << slurp(log);
   EXPECT_EQ(WEXITSTATUS(st), 130) << slurp(log);
   EXPECT_NE(slurp(log).find("flexdem resume " + out), std::string::npos) << slurp(log);
@@ -143,27 +141,6 @@ TEST(BendInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run_mat
   const auto resumed = run_flexdem("resume " + out + " --threads 1");
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   expect_same_outputs(d / "straight", out);
-}
-
-// Checks that every output of an interrupted run is either absent or complete: the append-only
-// CSVs may end in a partial line, everything else is written atomically.
-void expect_outputs_complete_or_absent(const fs::path& dir) {
-  if (!fs::exists(dir)) return;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.find(".tmp.") != std::string::npos) continue;  // a temporary file, never renamed
-    const std::string text = slurp(e.path());
-    if (name == "result.json") {
-      EXPECT_TRUE(text.size() > 2 && text.substr(text.size() - 2) == "}\n") << name;
-    } else if (name.size() > 4 && (name.substr(name.size() - 4) == ".vtp" ||
-                                   name.substr(name.size() - 4) == ".pvd")) {
-      EXPECT_NE(text.find("</VTKFile>"), std::string::npos) << name << " is incomplete";
-    } else if (name == "checkpoint.bin") {
-      EXPECT_NO_THROW(flexdem::io::CheckpointReader::parse(text, name)) << name;
-    } else if (name == "config.resolved.toml") {
-      EXPECT_NE(text.find("[checkpoint]"), std::string::npos) << name << " is incomplete";
-    }
-  }
 }
 
 TEST(BendKill, twenty_sigkills_at_random_moments_and_resumes_end_like_an_uninterrupted_run) {

@@ -19,6 +19,7 @@
 #include "io/checkpoint.hpp"
 #include "io/state_file.hpp"
 #include "support/cli.hpp"
+#include "support/outputs.hpp"
 
 namespace {
 
@@ -26,6 +27,8 @@ namespace fs = std::filesystem;
 using flexdem::testing::run_flexdem;
 using flexdem::testing::slurp;
 using flexdem::testing::spawn_flexdem;
+using flexdem::testing::expect_outputs_complete_or_absent;
+using flexdem::testing::sigint_once_exists;
 
 // 300 particles of the default PSD in a small cube (as in test_generate_command.cpp); about 23,000
 // FIRE iterations and relaxation steps, a second of work.
@@ -125,12 +128,7 @@ TEST(GenerateInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run
   const pid_t pid = spawn_flexdem({"generate", cfg, "-o", out, "--threads", "1"}, log);
   ASSERT_GT(pid, 0);
   // Wait until the compression has begun (the resolved config is written first), then interrupt.
-  for (int k = 0; k < 600 && !fs::exists(fs::path(out) / "config.resolved.toml"); ++k)
-    usleep(10000);
-  usleep(200000);
-  kill(pid, SIGINT);
-  int st = 0;
-  waitpid(pid, &st, 0);
+  const int st = sigint_once_exists(pid, fs::path(out) / "config.resolved.toml", 200000);
   ASSERT_TRUE(WIFEXITED(st)) << slurp(log);
   ASSERT_EQ(WEXITSTATUS(st), 130) << "finished before the signal? " << slurp(log);
   EXPECT_NE(slurp(log).find("flexdem resume " + out), std::string::npos) << slurp(log);
@@ -138,27 +136,6 @@ TEST(GenerateInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run
   const auto resumed = run_flexdem("resume " + out + " --threads 1");
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   expect_same_specimen(d / "straight", out);
-}
-
-// Every output of a killed generation is absent or complete (all are written atomically).
-void expect_outputs_complete_or_absent(const fs::path& dir) {
-  if (!fs::exists(dir)) return;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string name = e.path().filename().string();
-    if (name.find(".tmp.") != std::string::npos) continue;  // a temporary file, never renamed
-    const std::string text = slurp(e.path());
-    if (name == "summary.json") {
-      EXPECT_TRUE(text.size() > 2 && text.substr(text.size() - 2) == "}\n") << name;
-    } else if (name.size() > 4 && name.substr(name.size() - 4) == ".vtp") {
-      EXPECT_NE(text.find("</VTKFile>"), std::string::npos) << name << " is incomplete";
-    } else if (name == "checkpoint.bin") {
-      EXPECT_NO_THROW(flexdem::io::CheckpointReader::parse(text, name)) << name;
-    } else if (name == "specimen.state") {
-      EXPECT_NO_THROW(flexdem::io::read_state(e.path().string())) << name;
-    } else if (name == "config.resolved.toml") {
-      EXPECT_NE(text.find("[checkpoint]"), std::string::npos) << name << " is incomplete";
-    }
-  }
 }
 
 TEST(GenerateKill, twenty_sigkills_at_random_moments_and_resumes_end_in_the_same_specimen) {
