@@ -14,7 +14,9 @@
 #include "analysis/energy.hpp"
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "io/state_file.hpp"
 #include "neighbor/verlet_list.hpp"
+#include "scene/bonding.hpp"
 #include "step/engine.hpp"
 
 namespace flexdem::bench {
@@ -105,6 +107,31 @@ State make_bench_beam(const Model& m, std::uint64_t seed, std::size_t target) {
   return s;
 }
 
+/// A generated specimen (a random dense packing from `flexdem generate`), re-bonded by the same
+/// 12 um surface-gap rule as the lattice beam, with the reference bond parameters and the same
+/// small random velocities.
+State load_bench_specimen(const Model& m, const std::string& path, std::uint64_t seed) {
+  io::StateFile f = io::read_state(path);
+  State s;
+  s.particles = std::move(f.particles);
+  auto& p = s.particles;
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    p.material[k] = 0;
+    p.contact_radius[k] = p.radius[k];
+  }
+  BondSpec bs;
+  bs.kn_N_m3 = 1e15, bs.kt_N_m3 = 1e15 / 1.16, bs.radius_m = 11e-6;
+  bs.rule = "gap", bs.max_gap_m = 12e-6;
+  create_bonds(m, s, bs);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> vel(0.0, 1e-3);
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    p.set_vel(k, {vel(rng), vel(rng), vel(rng)});
+    p.set_omega(k, Vec3{vel(rng), vel(rng), vel(rng)} / p.radius[k]);
+  }
+  return s;
+}
+
 struct Timing {
   double us_per_step = 0;
   StageTimes stages;
@@ -138,7 +165,8 @@ int run_engine_bench(const EngineBenchOptions& opt) {
   m.neighbor_skin_m = 1e-6;
   m.finalize_pairs(0.9, 0.5);
   const auto tb0 = std::chrono::steady_clock::now();
-  const State s = make_bench_beam(m, opt.seed, opt.particles);
+  const State s = opt.specimen.empty() ? make_bench_beam(m, opt.seed, opt.particles)
+                                        : load_bench_specimen(m, opt.specimen, opt.seed);
   const double build_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count();
   const std::size_t np = s.particles.size(), nb = s.bonds.size();

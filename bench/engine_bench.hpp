@@ -11,6 +11,7 @@ struct EngineBenchOptions {
   std::int64_t warmup = 200;   // untimed steps first
   std::uint64_t seed = 1;
   std::size_t particles = 9500; // beam size (the cross-section stays the reference one)
+  std::string specimen;        // optional: a state file to bond by the 12 um gap rule instead
   std::string json_path;       // optional: also write the JSON line here
 };
 

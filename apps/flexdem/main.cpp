@@ -115,6 +115,8 @@ int main(int argc, char** argv) {
   bench_engine->add_option("--json", bopt.json_path, "Also write the JSON line to this file");
   bench_engine->add_option("--particles", bopt.particles, "Beam size in particles")
       ->default_val(9500);
+  bench_engine->add_option("--specimen", bopt.specimen,
+                           "Time this specimen (a state file) instead, bonded by the 12 um gap rule");
 
   CLI::App* cref = app.add_subcommand(
       "config-reference", "Print the reference of every config key (Markdown)");

@@ -28,51 +28,34 @@ inline void add_loads(const Partners& pt, const PairLoads& L, std::size_t a, dou
   }
   as_i[0] = s0, as_i[1] = s1, as_i[2] = s2, as_i[3] = s3, as_i[4] = s4, as_i[5] = s5;
 }
-/// The same for bonds (BondLoads: slot = F_j, M_j). Where the particle is i, its moment is
-/// M_i = -M_j - d x F_j with d = x_j - x_i, from the partner's position.
-inline void add_bond_loads(const Particles& p, const Partners& pt, const BondLoads& L,
-                           std::size_t a, double (&as_i)[6], double (&as_j)[6]) {
-  const double* base = L.v.data();
-  std::uint32_t k = pt.offset[a];
-  const std::uint32_t end = pt.offset[a + 1];
+/// Adds a particle's bond records (step/bond_segments.hpp) in segment order: F (3), M (3).
+inline void add_bond_sums(const BondSegments& seg, std::size_t a, double (&out)[6]) {
   double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
-  for (; k < end && (pt.entry[k] & 1u); ++k) {
-    const double* v = base + (pt.entry[k] >> 1) * BondLoads::kStride;
+  for (std::uint32_t k = seg.offset[a]; k < seg.offset[a + 1]; ++k) {
+    const double* v = seg.acc.data() + std::size_t{seg.record[k]} * BondSegments::kStride;
     s0 += v[0], s1 += v[1], s2 += v[2], s3 += v[3], s4 += v[4], s5 += v[5];
   }
-  as_j[0] = s0, as_j[1] = s1, as_j[2] = s2, as_j[3] = s3, as_j[4] = s4, as_j[5] = s5;
-  s0 = s1 = s2 = s3 = s4 = s5 = 0;
-  const double xa = p.x[a], ya = p.y[a], za = p.z[a];
-  for (; k < end; ++k) {
-    const double* v = base + (pt.entry[k] >> 1) * BondLoads::kStride;
-    const std::uint32_t b = pt.partner[k];
-    const double dx = p.x[b] - xa, dy = p.y[b] - ya, dz = p.z[b] - za;
-    s0 += -v[3] - (dy * v[2] - dz * v[1]);
-    s1 += -v[4] - (dz * v[0] - dx * v[2]);
-    s2 += -v[5] - (dx * v[1] - dy * v[0]);
-    s3 += v[0], s4 += v[1], s5 += v[2];
-  }
-  as_i[0] = s0, as_i[1] = s1, as_i[2] = s2, as_i[3] = s3, as_i[4] = s4, as_i[5] = s5;
+  out[0] = s0, out[1] = s1, out[2] = s2, out[3] = s3, out[4] = s4, out[5] = s5;
 }
 }  // namespace
 
 void gather_pair_loads(Particles& p, const Workspace& w) {
   const std::size_t n = p.size();
-  const bool bonds = !w.bond_partners.offset.empty();
+  const bool bonds = !w.bond_segments.offset.empty();
   const bool contacts = !w.contact_partners.offset.empty();
   for_blocks(n, [&](std::size_t a0, std::size_t a1) {
     for (std::size_t a = a0; a < a1; ++a) {
-      double bi[6] = {0, 0, 0, 0, 0, 0}, bj[6] = {0, 0, 0, 0, 0, 0};
+      double b[6] = {0, 0, 0, 0, 0, 0};
       double ci[6] = {0, 0, 0, 0, 0, 0}, cj[6] = {0, 0, 0, 0, 0, 0};
-      if (bonds) add_bond_loads(p, w.bond_partners, w.bond_loads, a, bi, bj);
+      if (bonds) add_bond_sums(w.bond_segments, a, b);
       if (contacts) add_loads(w.contact_partners, w.contact_loads, a, ci, cj);
-      // Force: +F_j where the particle is j, -F_j where it is i; moments add.
-      p.fx[a] = (bj[0] - bi[3]) + (cj[0] - ci[3]);
-      p.fy[a] = (bj[1] - bi[4]) + (cj[1] - ci[4]);
-      p.fz[a] = (bj[2] - bi[5]) + (cj[2] - ci[5]);
-      p.tx[a] = (bi[0] + bj[3]) + (ci[0] + cj[3]);
-      p.ty[a] = (bi[1] + bj[4]) + (ci[1] + cj[4]);
-      p.tz[a] = (bi[2] + bj[5]) + (ci[2] + cj[5]);
+      // Contacts: +F_j where the particle is j, -F_j where it is i; moments add.
+      p.fx[a] = b[0] + (cj[0] - ci[3]);
+      p.fy[a] = b[1] + (cj[1] - ci[4]);
+      p.fz[a] = b[2] + (cj[2] - ci[5]);
+      p.tx[a] = b[3] + (ci[0] + cj[3]);
+      p.ty[a] = b[4] + (ci[1] + cj[4]);
+      p.tz[a] = b[5] + (ci[2] + cj[5]);
     }
   });
 }

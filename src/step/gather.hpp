@@ -6,9 +6,10 @@
 namespace flexdem {
 
 /// Sets each particle's force and torque from its bond and contact loads. Each sum runs in a fixed
-/// order: per kind, the partners with larger id (in id order) and those with smaller id (in id
-/// order) are summed separately, then combined in a fixed expression. Bit-identical for any
-/// thread count and any rebuild history.
+/// order: bonds as the particle's segment records in segment order (step/bond_segments.hpp);
+/// contacts per side, the partners with larger id (in id order) and those with smaller id (in id
+/// order) summed separately; then combined in a fixed expression. Bit-identical for any thread
+/// count and any rebuild history.
 void gather_pair_loads(Particles& p, const Workspace& w);
 
 struct DampingEnergy {

@@ -6,6 +6,7 @@
 
 #include "core/aligned.hpp"
 #include "neighbor/partners.hpp"
+#include "step/bond_segments.hpp"
 
 namespace flexdem {
 
@@ -29,22 +30,10 @@ struct UniformBondParams {
   double kn = 0, kt = 0, rb = 0;  // [N/m^3], [N/m^3], [m]
 };
 
-/// Loads of the bonds, one slot per bond k: shape [n_bonds][6] = force on j (3) [N], moment on j
-/// (3) [N m]. The force on i is -F_j and the moment on i follows from moment balance,
-/// M_i = -M_j - d x F_j with d = x_j - x_i (the parallel bond's M_i = -(Mn n + Ms) - l_i n x Fs
-/// and M_j = Mn n + Ms - l_j n x Fs add to -(l_i + l_j) n x Fs = -d x F_j, as l_i + l_j = |d| and
-/// n x F_j = n x Fs). The gather computes it, so a bond writes and reads 6 numbers, not 9: the
-/// bond stage and the gather are bound by this memory traffic (bench/README.md).
-struct BondLoads {
-  static constexpr std::size_t kStride = 6;
-  avec<double> v;
-  void resize(std::size_t n_bonds) { v.resize(n_bonds * kStride); }
-};
-
 struct Workspace {
-  Partners bond_partners;     // from the bond list; rebuilt when bonds change
+  Partners bond_partners;     // from the bond list; rebuilt when bonds change (Verlet exclusions)
+  BondSegments bond_segments; // from the bond list; rebuilt when bonds change; holds the bond sums
   Partners contact_partners;  // from the Verlet list; rebuilt with it
-  BondLoads bond_loads;       // [n_bonds]
   PairLoads contact_loads;    // [n_pairs]
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
   std::int64_t contact_builds_seen = -1;
