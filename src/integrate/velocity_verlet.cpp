@@ -14,30 +14,32 @@ DriftReport integrate_first_half(const Model& m, State& s) {
   const double dt = m.dt_s, h = 0.5 * m.dt_s;
   const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
   std::vector<double> worst(nblk, 0.0);  // per block: max (|v| dt / r)^2
-  double* __restrict x = p.x.data();
-  double* __restrict y = p.y.data();
-  double* __restrict z = p.z.data();
-  double* __restrict vx = p.vx.data();
-  double* __restrict vy = p.vy.data();
-  double* __restrict vz = p.vz.data();
-  double* __restrict wx = p.wx.data();
-  double* __restrict wy = p.wy.data();
-  double* __restrict wz = p.wz.data();
-  double* __restrict qw = p.qw.data();
-  double* __restrict qx = p.qx.data();
-  double* __restrict qy = p.qy.data();
-  double* __restrict qz = p.qz.data();
-  const double* __restrict fx = p.fx.data();
-  const double* __restrict fy = p.fy.data();
-  const double* __restrict fz = p.fz.data();
-  const double* __restrict tx = p.tx.data();
-  const double* __restrict ty = p.ty.data();
-  const double* __restrict tz = p.tz.data();
-  const double* __restrict im = p.inv_mass.data();
-  const double* __restrict ii = p.inv_inertia.data();
-  const double* __restrict r = p.radius.data();
-  const Motion* __restrict mo = p.motion.data();
   for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+    // Restrict-qualified pointers declared here, in the loop's own scope: through the lambda's
+    // captures GCC cannot prove the arrays distinct and leaves the loop scalar (5x slower).
+    double* __restrict x = p.x.data();
+    double* __restrict y = p.y.data();
+    double* __restrict z = p.z.data();
+    double* __restrict vx = p.vx.data();
+    double* __restrict vy = p.vy.data();
+    double* __restrict vz = p.vz.data();
+    double* __restrict wx = p.wx.data();
+    double* __restrict wy = p.wy.data();
+    double* __restrict wz = p.wz.data();
+    double* __restrict qw = p.qw.data();
+    double* __restrict qx = p.qx.data();
+    double* __restrict qy = p.qy.data();
+    double* __restrict qz = p.qz.data();
+    const double* __restrict fx = p.fx.data();
+    const double* __restrict fy = p.fy.data();
+    const double* __restrict fz = p.fz.data();
+    const double* __restrict tx = p.tx.data();
+    const double* __restrict ty = p.ty.data();
+    const double* __restrict tz = p.tz.data();
+    const double* __restrict im = p.inv_mass.data();
+    const double* __restrict ii = p.inv_inertia.data();
+    const double* __restrict r = p.radius.data();
+    const Motion* __restrict mo = p.motion.data();
     double wmax = 0;
 #pragma omp simd reduction(max : wmax)
     for (std::size_t a = a0; a < a1; ++a) {
@@ -67,7 +69,8 @@ DriftReport integrate_first_half(const Model& m, State& s) {
   rep.max_frac = std::sqrt(w2);
   if (rep.max_frac > m.max_step_displacement_frac) {  // find the particle (rare path)
     for (std::size_t a = 0; a < n; ++a) {
-      const double d = std::sqrt(vx[a] * vx[a] + vy[a] * vy[a] + vz[a] * vz[a]) * dt / r[a];
+      const double d =
+          std::sqrt(p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a]) * dt / p.radius[a];
       if (d >= rep.max_frac * (1 - 1e-12)) {
         rep.particle = a;
         break;
@@ -80,25 +83,25 @@ DriftReport integrate_first_half(const Model& m, State& s) {
 bool integrate_second_half(const Model& m, State& s) {
   Particles& p = s.particles;
   const double h = 0.5 * m.dt_s;
-  double* __restrict vx = p.vx.data();
-  double* __restrict vy = p.vy.data();
-  double* __restrict vz = p.vz.data();
-  double* __restrict wx = p.wx.data();
-  double* __restrict wy = p.wy.data();
-  double* __restrict wz = p.wz.data();
-  const double* __restrict fx = p.fx.data();
-  const double* __restrict fy = p.fy.data();
-  const double* __restrict fz = p.fz.data();
-  const double* __restrict tx = p.tx.data();
-  const double* __restrict ty = p.ty.data();
-  const double* __restrict tz = p.tz.data();
-  const double* __restrict im = p.inv_mass.data();
-  const double* __restrict ii = p.inv_inertia.data();
-  const Motion* __restrict mo = p.motion.data();
   const std::size_t n = p.size();
   const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
   std::vector<double> probe(nblk, 0.0);
   for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+    double* __restrict vx = p.vx.data();
+    double* __restrict vy = p.vy.data();
+    double* __restrict vz = p.vz.data();
+    double* __restrict wx = p.wx.data();
+    double* __restrict wy = p.wy.data();
+    double* __restrict wz = p.wz.data();
+    const double* __restrict fx = p.fx.data();
+    const double* __restrict fy = p.fy.data();
+    const double* __restrict fz = p.fz.data();
+    const double* __restrict tx = p.tx.data();
+    const double* __restrict ty = p.ty.data();
+    const double* __restrict tz = p.tz.data();
+    const double* __restrict im = p.inv_mass.data();
+    const double* __restrict ii = p.inv_inertia.data();
+    const Motion* __restrict mo = p.motion.data();
     // A NaN or Inf in any force or torque reaches the velocities now (NaN * 0 and Inf * 0 are NaN,
     // so prescribed particles too), and one in a velocity reaches this sum: the cheap finite
     // check of the step rides on the kick.

@@ -138,6 +138,7 @@ double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
   const std::size_t nc = c.size();
   w.contact_loads.resize(nc);
   w.contact_dissipated.resize(nc);
+  if (nc == 0) return 0.0;  // bonded specimens often have none: skip the parallel regions
   PairLoads& L = w.contact_loads;
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
   const bool core_on = s.use_contact_radius && m.core_repulsion_E_star_Pa > 0;

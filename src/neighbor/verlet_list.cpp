@@ -96,10 +96,14 @@ bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin,
   if (room <= 0) return true;
   const double lim2 = room * room;
   double worst = 0;
-#pragma omp parallel for reduction(max : worst) schedule(static)
+  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+  const double *__restrict rx = c.ref_x.data(), *__restrict ry = c.ref_y.data(),
+               *__restrict rz = c.ref_z.data();
+#pragma omp parallel for simd reduction(max : worst) schedule(static)
   for (std::size_t a = 0; a < n; ++a) {
-    const double dx = p.x[a] - c.ref_x[a], dy = p.y[a] - c.ref_y[a], dz = p.z[a] - c.ref_z[a];
-    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+    const double dx = x[a] - rx[a], dy = y[a] - ry[a], dz = z[a] - rz[a];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    worst = d2 > worst ? d2 : worst;
   }
   return worst > lim2;
 }

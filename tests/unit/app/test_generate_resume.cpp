@@ -142,9 +142,10 @@ TEST(GenerateKill, twenty_sigkills_at_random_moments_and_resumes_end_in_the_same
   const fs::path d = setup("kill");
   const std::string cfg = (d / "small.toml").string();
   // A checkpoint at least every 500 steps (at the next safe point), so each start gets on; a
-  // long relaxation after bonding (about 4 s in all) gives time for 20 kills.
+  // long relaxation after bonding (100,000 steps; each start lives 50-250 ms) gives time for 20
+  // kills, with room for a faster engine.
   const std::vector<std::string> set = {"--threads", "1", "--set", "checkpoint.every_steps=500",
-                                        "--set", "generation.relax_steps=50000"};
+                                        "--set", "generation.relax_steps=100000"};
   std::vector<std::string> straight_args = {"generate", cfg, "-o", (d / "straight").string()};
   straight_args.insert(straight_args.end(), set.begin(), set.end());
   int st = 0;
