@@ -40,11 +40,15 @@ DriftReport integrate_first_half(const Model& m, State& s) {
     const double* __restrict ii = p.inv_inertia.data();
     const double* __restrict r = p.radius.data();
     const Motion* __restrict mo = p.motion.data();
+    // Prescribed particles keep their velocities: the kick is multiplied by 0. The factors are
+    // staged as doubles: a byte array in the loop below would make GCC vectorise it 64 particles
+    // at a time (the vector width of bytes) and spill registers.
+    alignas(64) double kicks[kWorkBlock];
+    for (std::size_t a = a0; a < a1; ++a) kicks[a - a0] = mo[a] == Motion::free ? h : 0.0;
     double wmax = 0;
 #pragma omp simd reduction(max : wmax)
     for (std::size_t a = a0; a < a1; ++a) {
-      // Prescribed particles keep their velocities: the kick is multiplied by 0.
-      const double kick = mo[a] == Motion::free ? h : 0.0;
+      const double kick = kicks[a - a0];
       vx[a] += fx[a] * im[a] * kick, vy[a] += fy[a] * im[a] * kick, vz[a] += fz[a] * im[a] * kick;
       wx[a] += tx[a] * ii[a] * kick, wy[a] += ty[a] * ii[a] * kick, wz[a] += tz[a] * ii[a] * kick;
       const double dx = vx[a] * dt, dy = vy[a] * dt, dz = vz[a] * dt;
@@ -105,10 +109,12 @@ bool integrate_second_half(const Model& m, State& s) {
     // A NaN or Inf in any force or torque reaches the velocities now (NaN * 0 and Inf * 0 are NaN,
     // so prescribed particles too), and one in a velocity reaches this sum: the cheap finite
     // check of the step rides on the kick.
+    alignas(64) double kicks[kWorkBlock];  // as in the first half
+    for (std::size_t a = a0; a < a1; ++a) kicks[a - a0] = mo[a] == Motion::free ? h : 0.0;
     double acc = 0;
 #pragma omp simd reduction(+ : acc)
     for (std::size_t a = a0; a < a1; ++a) {
-      const double kick = mo[a] == Motion::free ? h : 0.0;
+      const double kick = kicks[a - a0];
       vx[a] += fx[a] * im[a] * kick, vy[a] += fy[a] * im[a] * kick, vz[a] += fz[a] * im[a] * kick;
       wx[a] += tx[a] * ii[a] * kick, wy[a] += ty[a] * ii[a] * kick, wz[a] += tz[a] * ii[a] * kick;
       acc += (vx[a] + vy[a] + vz[a]) + (wx[a] + wy[a] + wz[a]);

@@ -68,7 +68,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
     const std::size_t s1 = std::min(nb, (g + 1) * BondSegments::kBonds);
     for (std::size_t k0 = g * BondSegments::kBonds; k0 < s1; k0 += kPairBlock) {
       const std::size_t len = std::min(s1, k0 + kPairBlock) - k0;
-      alignas(64) double G[14][kPairBlock];
+      alignas(64) double G[15][kPairBlock];
       alignas(64) double O[9][kPairBlock];
       for (std::size_t q = 0; q < len; ++q) {
         const std::uint32_t i = bi[k0 + q], j = bj[k0 + q];
@@ -78,6 +78,10 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
         G[8][q] = pwx[i], G[9][q] = pwy[i], G[10][q] = pwz[i];
         G[11][q] = pwx[j], G[12][q] = pwy[j], G[13][q] = pwz[j];
       }
+      // The intact flags as doubles: a byte array in the law loop makes GCC vectorise it 64 bonds
+      // at a time (the vector width of bytes), which spills most of its registers.
+#pragma omp simd
+      for (std::size_t q = 0; q < len; ++q) G[14][q] = static_cast<int>(intact[k0 + q]);
 #pragma omp simd
       for (std::size_t q = 0; q < len; ++q) {
         const std::size_t k = k0 + q;
@@ -91,7 +95,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
         laws::ParallelBond::Load out;
         laws::ParallelBond::eval(gm, prm, h, dt, out);
         // Room for failure: a broken bond (intact = 0) carries nothing.
-        const double on = static_cast<double>(intact[k]);
+        const double on = G[14][q];
         T[k] = h.T, fsx[k] = h.fsx, fsy[k] = h.fsy, fsz[k] = h.fsz, mn[k] = h.mn;
         msx[k] = h.msx, msy[k] = h.msy, msz[k] = h.msz, bnx[k] = h.nx, bny[k] = h.ny, bnz[k] = h.nz;
         O[0][q] = out.fx * on, O[1][q] = out.fy * on, O[2][q] = out.fz * on;
