@@ -16,7 +16,8 @@ DriftReport integrate_first_half(const Model& m, State& s) {
   std::vector<double> worst(nblk, 0.0);  // per block: max (|v| dt / r)^2
   for_blocks(n, [&](std::size_t a0, std::size_t a1) {
     // Restrict-qualified pointers declared here, in the loop's own scope: through the lambda's
-    // captures GCC cannot prove the arrays distinct and leaves the loop scalar (5x slower).
+    // captures GCC cannot prove the arrays distinct and leaves the loop scalar (both half steps
+    // took 1.9 times as long, bench/README.md).
     double* __restrict x = p.x.data();
     double* __restrict y = p.y.data();
     double* __restrict z = p.z.data();

@@ -4,7 +4,6 @@
 #include <cstring>
 #include <stdexcept>
 
-
 #include "core/reduce.hpp"
 #include "laws/hertz_mindlin.hpp"
 #include "laws/parallel_bond.hpp"
@@ -129,7 +128,8 @@ UniformBondParams uniform_bond_params(const Bonds& b) {
 
 void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
   if (w.bond_segments.li.size() != s.bonds.size())
-    throw std::logic_error("bond_forces: bond segments are stale (Engine::refresh after changing bonds)");
+    throw std::logic_error(
+        "bond_forces: bond segments are stale (Engine::refresh after changing bonds)");
   if (w.uniform_bonds.on)
     bond_blocks<true>(m, s, w, dt, w.uniform_bonds);
   else

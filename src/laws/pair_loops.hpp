@@ -1,7 +1,8 @@
 #pragma once
 // Generic loops that drive the pair laws over struct-of-arrays data (HOOMD-blue's evaluator
 // pattern): the law is a small struct, the loop gathers its inputs and scatters its loads into
-// per-pair-end slots (contacts) or per-segment sums (bonds, step/bond_segments.hpp). Work is cut into fixed blocks (kPairBlock) independent of the thread count.
+// per-pair-end slots (contacts) or per-segment sums (bonds, step/bond_segments.hpp). Work is cut
+// into fixed blocks (kPairBlock) independent of the thread count.
 #include "core/model.hpp"
 #include "core/state.hpp"
 #include "step/workspace.hpp"

@@ -30,7 +30,8 @@ BondSegments build_bond_segments(std::size_t n_particles, const avec<std::uint32
     // Records in order of first appearance in the segment (the order is irrelevant to the sums:
     // each record is its own accumulator; this one keeps the records of nearby bonds close).
     auto rec = [&](std::uint32_t a) {
-      if (a >= n_particles) throw std::logic_error("build_bond_segments: particle index out of range");
+      if (a >= n_particles)
+        throw std::logic_error("build_bond_segments: particle index out of range");
       if (local[a] == none) {
         local[a] = static_cast<std::uint32_t>(touched.size());
         touched.push_back(a);
@@ -50,7 +51,8 @@ BondSegments build_bond_segments(std::size_t n_particles, const avec<std::uint32
   for (std::size_t a = 0; a < n_particles; ++a) s.offset[a + 1] += s.offset[a];
   s.record.resize(owner.size());
   std::vector<std::uint32_t> fill(s.offset.begin(), s.offset.end() - 1);
-  for (std::size_t r = 0; r < owner.size(); ++r) s.record[fill[owner[r]]++] = static_cast<std::uint32_t>(r);
+  for (std::size_t r = 0; r < owner.size(); ++r)
+    s.record[fill[owner[r]]++] = static_cast<std::uint32_t>(r);
   s.acc.assign(owner.size() * BondSegments::kStride, 0.0);
   return s;
 }

@@ -9,8 +9,8 @@
 // the neighbour list, so results are bit-identical for any thread count and across restarts
 // (ARCHITECTURE.md, "Determinism"). A segment's records are a few kB and stay in L1 while its bonds
 // run, so the bond loads never travel through memory: the slot-and-gather scheme wrote 48 B and
-// read 96 B per bond and step, and lost ~2 branch mispredictions per particle to the varying
-// partner counts of a random packing (bench/README.md).
+// read 96 B per bond and step, and its two loops per particle over partner lists of varying
+// length ran a third slower on a random packing than on a regular lattice (bench/README.md).
 #include <cstdint>
 #include <vector>
 
