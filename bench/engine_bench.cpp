@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <random>
+#include <stdexcept>
 #include <cstdlib>
 
 #include <fmt/format.h>
@@ -123,6 +124,9 @@ State load_bench_specimen(const Model& m, const std::string& path, std::uint64_t
   bs.kn_N_m3 = 1e15, bs.kt_N_m3 = 1e15 / 1.16, bs.radius_m = 11e-6;
   bs.rule = "gap", bs.max_gap_m = 12e-6;
   create_bonds(m, s, bs);
+  if (s.bonds.size() == 0)
+    throw std::runtime_error(fmt::format(
+        "{}: no two particles lie within the 12 um surface gap, so there is no bond to time", path));
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> vel(0.0, 1e-3);
   for (std::size_t k = 0; k < p.size(); ++k) {
