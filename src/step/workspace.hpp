@@ -23,8 +23,8 @@ struct PairLoads {
 };
 
 /// Bond parameters shared by every bond (the usual case: a specimen bonded with one kn, kt, rb).
-/// The bond loop then reads three arrays fewer per bond; it is memory-bound, so that is ~8 % of
-/// its time (bench/README.md). Set by Engine when the bond list changes (refresh, Resume).
+/// The bond loop then reads three arrays fewer per bond, a few per cent of its time when it was
+/// measured (bench/README.md). Set by Engine when the bond list changes (refresh, Resume).
 struct UniformBondParams {
   bool on = false;
   double kn = 0, kt = 0, rb = 0;  // [N/m^3], [N/m^3], [m]
