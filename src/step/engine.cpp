@@ -26,22 +26,22 @@ Engine::Engine(const Model& model, State& state, Resume) : model_(model), state_
     throw std::logic_error("State::bodies must match Model::bodies");
   // Only derived topology: the partner lists follow from the bond list and the restored Verlet
   // list (both ordered by partner id, so they are the ones the interrupted run had).
+  derive_bond_topology();
+  ws_.contact_partners = build_partners(state_.particles.size(), state_.contacts.i,
+                                        state_.contacts.j, state_.particles.id);
+  ws_.contact_builds_seen = state_.contacts.builds;
+}
+
+void Engine::derive_bond_topology() {
   ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
                                      state_.particles.id);
   ws_.bond_segments =
       build_bond_segments(state_.particles.size(), state_.bonds.i, state_.bonds.j);
-  ws_.contact_partners = build_partners(state_.particles.size(), state_.contacts.i,
-                                        state_.contacts.j, state_.particles.id);
-  ws_.contact_builds_seen = state_.contacts.builds;
   ws_.uniform_bonds = uniform_bond_params(state_.bonds);
 }
 
 void Engine::refresh() {
-  ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
-                                     state_.particles.id);
-  ws_.bond_segments =
-      build_bond_segments(state_.particles.size(), state_.bonds.i, state_.bonds.j);
-  ws_.uniform_bonds = uniform_bond_params(state_.bonds);
+  derive_bond_topology();
   // Force a neighbour rebuild (bond exclusions may have changed) and new contact partner lists.
   state_.contacts.builds = 0;
   ws_.contact_builds_seen = -1;

@@ -48,6 +48,9 @@ class Engine {
 
  private:
   void compute_forces(double dt_hist);
+  /// Workspace parts that follow from the bond list alone: partner lists (Verlet exclusions),
+  /// segments (bond sums) and the shared parameters. Called whenever the bond list may change.
+  void derive_bond_topology();
   void check_finite() const;
 
   const Model& model_;
