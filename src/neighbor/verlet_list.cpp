@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "neighbor/cell_grid.hpp"
+
 namespace flexdem {
 
 namespace {
@@ -19,59 +21,12 @@ bool is_bonded(const Partners& bonded, std::uint32_t a, std::uint32_t b) {
   return false;
 }
 
-/// Uniform grid over the particles' bounding box.
-struct CellGrid {
-  double x0, y0, z0, inv_h;
-  std::int64_t nx, ny, nz;
-  std::vector<std::uint32_t> start;  // [n_cells + 1]
-  std::vector<std::uint32_t> items;  // particle indices grouped by cell
-  std::int64_t cell_of(double x, double y, double z) const {
-    auto c = [&](double v, double v0, std::int64_t n) {
-      auto k = static_cast<std::int64_t>((v - v0) * inv_h);
-      return std::clamp<std::int64_t>(k, 0, n - 1);
-    };
-    return (c(z, z0, nz) * ny + c(y, y0, ny)) * nx + c(x, x0, nx);
-  }
-};
-
+/// Cells of 2 r_max + skin: any candidate pair is closer than that, so neighbours lie in
+/// adjacent cells.
 CellGrid make_grid(const Particles& p, const avec<double>& r, double skin) {
-  const std::size_t n = p.size();
-  double lo[3] = {std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
-                  std::numeric_limits<double>::max()};
-  double hi[3] = {-lo[0], -lo[0], -lo[0]};
   double rmax = 0;
-  for (std::size_t a = 0; a < n; ++a) {
-    lo[0] = std::min(lo[0], p.x[a]), hi[0] = std::max(hi[0], p.x[a]);
-    lo[1] = std::min(lo[1], p.y[a]), hi[1] = std::max(hi[1], p.y[a]);
-    lo[2] = std::min(lo[2], p.z[a]), hi[2] = std::max(hi[2], p.z[a]);
-    rmax = std::max(rmax, r[a]);
-  }
-  // Any candidate pair is closer than 2 rmax + skin, so neighbours lie in adjacent cells.
-  double h = 2.0 * rmax + skin;
-  auto count = [&](double hh) {
-    double c = 1;
-    for (int d = 0; d < 3; ++d) c *= std::floor((hi[d] - lo[d]) / hh) + 1;
-    return c;
-  };
-  // Cap the grid at ~4 cells per particle for dilute systems (cells bigger than needed are fine).
-  while (count(h) > 4.0 * static_cast<double>(n) + 64) h *= 1.25;
-  CellGrid g;
-  g.x0 = lo[0], g.y0 = lo[1], g.z0 = lo[2], g.inv_h = 1.0 / h;
-  g.nx = static_cast<std::int64_t>(std::floor((hi[0] - lo[0]) / h)) + 1;
-  g.ny = static_cast<std::int64_t>(std::floor((hi[1] - lo[1]) / h)) + 1;
-  g.nz = static_cast<std::int64_t>(std::floor((hi[2] - lo[2]) / h)) + 1;
-  const auto nc = static_cast<std::size_t>(g.nx * g.ny * g.nz);
-  g.start.assign(nc + 1, 0);
-  std::vector<std::uint32_t> cell(n);
-  for (std::size_t a = 0; a < n; ++a) {
-    cell[a] = static_cast<std::uint32_t>(g.cell_of(p.x[a], p.y[a], p.z[a]));
-    ++g.start[cell[a] + 1];
-  }
-  for (std::size_t c = 0; c < nc; ++c) g.start[c + 1] += g.start[c];
-  g.items.resize(n);
-  std::vector<std::uint32_t> fill(g.start.begin(), g.start.end() - 1);
-  for (std::size_t a = 0; a < n; ++a) g.items[fill[cell[a]]++] = static_cast<std::uint32_t>(a);
-  return g;
+  for (std::size_t a = 0; a < p.size(); ++a) rmax = std::max(rmax, r[a]);
+  return make_cell_grid(p, 2.0 * rmax + skin);
 }
 
 }  // namespace
@@ -123,29 +78,15 @@ void verlet_rebuild(const Particles& p, const Partners& bonded, double skin,
     const std::uint32_t a = by_id[k];
     const std::int64_t ida = p.id[a];
     const double xa = p.x[a], ya = p.y[a], za = p.z[a], ra = r[a];
-    const auto cx = static_cast<std::int64_t>(std::clamp<std::int64_t>(
-        static_cast<std::int64_t>((xa - g.x0) * g.inv_h), 0, g.nx - 1));
-    const auto cy = static_cast<std::int64_t>(std::clamp<std::int64_t>(
-        static_cast<std::int64_t>((ya - g.y0) * g.inv_h), 0, g.ny - 1));
-    const auto cz = static_cast<std::int64_t>(std::clamp<std::int64_t>(
-        static_cast<std::int64_t>((za - g.z0) * g.inv_h), 0, g.nz - 1));
     auto& out = nbrs[k];
-    for (std::int64_t iz = std::max<std::int64_t>(cz - 1, 0); iz <= std::min(cz + 1, g.nz - 1); ++iz)
-      for (std::int64_t iy = std::max<std::int64_t>(cy - 1, 0); iy <= std::min(cy + 1, g.ny - 1);
-           ++iy)
-        for (std::int64_t ix = std::max<std::int64_t>(cx - 1, 0);
-             ix <= std::min(cx + 1, g.nx - 1); ++ix) {
-          const auto cell = static_cast<std::size_t>((iz * g.ny + iy) * g.nx + ix);
-          for (std::uint32_t q = g.start[cell]; q < g.start[cell + 1]; ++q) {
-            const std::uint32_t b = g.items[q];
-            if (p.id[b] <= ida) continue;
-            const double dx = p.x[b] - xa, dy = p.y[b] - ya, dz = p.z[b] - za;
-            const double cut = ra + r[b] + skin;
-            if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
-            if (is_bonded(bonded, a, b)) continue;
-            out.push_back(b);
-          }
-        }
+    g.for_each_near(xa, ya, za, [&](std::uint32_t b) {
+      if (p.id[b] <= ida) return;
+      const double dx = p.x[b] - xa, dy = p.y[b] - ya, dz = p.z[b] - za;
+      const double cut = ra + r[b] + skin;
+      if (dx * dx + dy * dy + dz * dz >= cut * cut) return;
+      if (is_bonded(bonded, a, b)) return;
+      out.push_back(b);
+    });
     std::sort(out.begin(), out.end(), [&](auto u, auto v) { return p.id[u] < p.id[v]; });
   }
 
