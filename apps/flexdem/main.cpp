@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "analysis/structure.hpp"
 #include "analysis/voigt.hpp"
 #include "app/bend_command.hpp"
 #include "app/demo_command.hpp"
@@ -200,9 +201,10 @@ int main(int argc, char** argv) {
       for (const auto& [k, v] : f.meta) fmt::print("  {} = {}\n", k, v);
       const auto it = f.meta.find("box_m");
       std::array<double, 3> box{0, 0, 0};
-      if (it != f.meta.end() &&
-          std::sscanf(it->second.c_str(), "%lf,%lf,%lf", &box[0], &box[1], &box[2]) == 3 &&
-          f.bonds.size() > 0) {
+      const bool has_box =
+          it != f.meta.end() &&
+          std::sscanf(it->second.c_str(), "%lf,%lf,%lf", &box[0], &box[1], &box[2]) == 3;
+      if (has_box && f.bonds.size() > 0) {
         Model m;
         m.materials.push_back(Material{});
         m.finalize_pairs(1.0, 0.0);
@@ -217,6 +219,8 @@ int main(int argc, char** argv) {
                    f.bonds.kn[0], f.bonds.kt[0], f.bonds.rb[0] * 1e6,
                    voigt_bound(m, s, V).E_x_Pa * 1e-9);
       }
+      if (has_box && np > 0)
+        fmt::print("{}", structure_text(structure(f.particles, f.bonds, box), "  "));
       return 0;
     }
   } catch (const app::Interrupted& e) {

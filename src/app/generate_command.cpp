@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 
 #include "analysis/particle_loads.hpp"
+#include "analysis/structure.hpp"
 #include "app/checkpoint_policy.hpp"
 #include "app/interrupt.hpp"
 #include "app/output_dir.hpp"
@@ -566,6 +567,9 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
   for (std::size_t k = 0; k < pd.cuboids_m.size(); ++k)
     cub += fmt::format("{}[{:.6g}, {:.6g}, {:.6g}]", k ? ", " : "", pd.cuboids_m[k][0],
                        pd.cuboids_m[k][1], pd.cuboids_m[k][2]);
+  // Structure figures of the specimen as written (after the release): docs/generator.md.
+  const Structure st = structure(s.particles, s.bonds, box);
+  write_text_atomic(dir + "/structure.json", structure_json(st));
   const std::string summary = fmt::format(
       "{{\n  \"n_particles\": {},\n  \"n_bonds\": {},\n  \"bonds_per_particle\": {:.6g},\n"
       "  \"coordination_number\": {:.6g},\n  \"solid_volume_m3\": {:.10g},\n  \"box_m\": [{:.10g}, "
@@ -575,17 +579,21 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
       "  \"physically_touching_pairs\": {},\n  \"bounds_met\": {},\n  \"d10_3_m\": {:.6g},\n"
       "  \"d50_3_m\": {:.6g},\n  \"d90_3_m\": {:.6g},\n  \"compression_stages\": {},\n"
       "  \"fire_iterations_shells\": {},\n  \"fire_iterations_cores\": {},\n  \"seed\": {},\n"
-      "  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f}\n}}\n",
+      "  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f},\n"
+      "{}\n}}\n",
       n, s.bonds.size(), nb / np, 2 * nb / np, vsolid, rep.box_m[0], rep.box_m[1], rep.box_m[2],
       pd.mean, cub, json_array(pd.density), vsolid / box_volume, rep.max_overlap_rel,
       rep.max_contact_force_N, rep.touching_pairs, ok ? "true" : "false",
       specimen::mass_quantile(d, 0.1), d50, specimen::mass_quantile(d, 0.9), rep.stages,
-      rep.shell_iterations, rep.core_iterations, seed, version(), git_commit(), wall);
+      rep.shell_iterations, rep.core_iterations, seed, version(), git_commit(), wall,
+      structure_summary_keys(st));
   write_text_atomic(dir + "/summary.json", summary);
   fmt::print("{}", summary);
   fmt::print("outputs in {}/: {}, specimen.vtp, specimen_bonds.vtp, summary.json, "
              "config.resolved.toml; plots: /usr/bin/python3 scripts/plot_specimen.py {}\n",
              dir, state_name, dir);
+  fmt::print("structure figures in {}/structure.json; plots: /usr/bin/python3 "
+             "scripts/plot_structure.py {}\n", dir, dir);
   if (!ok) {
     fmt::print(stderr,
                "flexdem generate: the specimen does NOT meet the bounds: max physical overlap "

@@ -24,7 +24,7 @@ inline void expect_outputs_complete_or_absent(const std::filesystem::path& dir) 
       const std::string x(s);
       return name.size() > x.size() && name.compare(name.size() - x.size(), x.size(), x) == 0;
     };
-    if (name == "result.json" || name == "summary.json") {
+    if (name == "result.json" || name == "summary.json" || name == "structure.json") {
       EXPECT_TRUE(text.size() > 2 && text.substr(text.size() - 2) == "}\n") << name;
     } else if (ends_with(".vtp") || ends_with(".pvd")) {
       EXPECT_NE(text.find("</VTKFile>"), std::string::npos) << name << " is incomplete";

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -148,6 +149,60 @@ TEST_F(Generate, imported_csv_packing_is_measured_and_bonded_like_a_generated_on
   EXPECT_FALSE(fs::exists(dir / "bad"));
 }
 
+/// The number after "key": (the first entry of an array) in a JSON text; NaN when absent.
+double json_number(const std::string& text, const std::string& key, int entry = 0) {
+  std::size_t at = text.find("\"" + key + "\": ");
+  if (at == std::string::npos) return std::nan("");
+  at += key.size() + 4;
+  if (text[at] == '[') ++at;
+  for (int k = 0; k < entry; ++k) at = text.find(',', at) + 1;
+  return std::strtod(text.c_str() + at, nullptr);
+}
+
+TEST_F(Generate, summary_reports_the_bulk_and_surface_coordination_and_the_bond_fabric) {
+  ASSERT_EQ(first.status, 0) << first.output;
+  const std::string j = slurp(dir / "a" / "summary.json");
+  const double cn = json_number(j, "coordination_number");
+  const double inner = json_number(j, "coordination_number_inner");
+  const double surface = json_number(j, "coordination_number_surface");
+  const double n_inner = json_number(j, "n_particles_inner");
+  const double n_surface = json_number(j, "n_particles_surface");
+  // The walls loosen the layer next to them: fewer bonds per particle there than in the bulk.
+  EXPECT_GT(inner, surface);
+  EXPECT_GT(inner, cn);
+  EXPECT_LT(surface, cn);
+  EXPECT_GT(n_inner, 10);
+  EXPECT_EQ(n_inner + n_surface, 300);
+  // The overall value is the particle-weighted mean of the two regions.
+  EXPECT_NEAR((inner * n_inner + surface * n_surface) / 300, cn, 1e-4 * cn);
+  const double margin = 1.5 * json_number(j, "d50_3_m");  // both to 6 digits
+  EXPECT_NEAR(json_number(j, "inner_margin_m"), margin, 1e-5 * margin);
+  double sum_e = 0, sum_d = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double e = json_number(j, "fabric_eigenvalues", k);
+    EXPECT_GT(e, 0.2) << k;  // a random packing is nearly isotropic
+    EXPECT_LT(e, 0.5) << k;
+    if (k > 0) {
+      EXPECT_LE(e, json_number(j, "fabric_eigenvalues", k - 1));
+    }
+    sum_e += e;
+    sum_d += json_number(j, "fabric_xx_yy_zz", k);
+  }
+  EXPECT_NEAR(sum_e, 1.0, 1e-5);  // the trace of <n n>
+  EXPECT_NEAR(sum_d, 1.0, 1e-5);
+  // Bonds join pairs whose 6 um shells overlap: gaps between 0 and 12 um.
+  const double gap = json_number(j, "bond_gap_mean_m");
+  EXPECT_GT(gap, 0);
+  EXPECT_LT(gap, 12e-6);
+  const std::string st = slurp(dir / "a" / "structure.json");
+  for (const char* k : {"\"density_profile_y\"", "\"density_profile_z\"", "\"rdf\"",
+                        "\"bond_gaps\"", "\"fabric\""})
+    EXPECT_NE(st.find(k), std::string::npos) << k;
+  EXPECT_EQ(json_number(st, "n_bonds"), json_number(j, "n_bonds"));
+  EXPECT_NE(first.output.find("coordination_number_inner"), std::string::npos);
+  EXPECT_NE(first.output.find("plot_structure.py"), std::string::npos);
+}
+
 TEST_F(Generate, info_prints_the_specimen_statistics_and_its_voigt_bound) {
   ASSERT_EQ(first.status, 0) << first.output;
   const Result r = run("info " + (dir / "a" / "specimen.state").string());
@@ -155,6 +210,9 @@ TEST_F(Generate, info_prints_the_specimen_statistics_and_its_voigt_bound) {
   EXPECT_NE(r.output.find("300 particles"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("E_voigt = "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("solid fraction"), std::string::npos) << r.output;
+  for (const char* k : {"coordination number", "inner (", "bond fabric <n n>: eigenvalues",
+                        "solid fraction in slabs", "bonded surface gaps: mean"})
+    EXPECT_NE(r.output.find(k), std::string::npos) << k << "\n" << r.output;
 }
 
 struct BadCase {
