@@ -15,15 +15,14 @@ or malformed.
 import json
 import math
 import os
-import sys
+
+import plot_common  # scripts/plot_common.py
 
 PROG = "plot_specimen.py"
 PARTICLE_COLUMNS = ("id x y z vx vy vz wx wy wz qw qx qy qz radius contact_radius inv_mass "
                     "inv_inertia material motion").split()
 
-
-class InputError(Exception):
-    pass
+InputError = plot_common.InputError
 
 
 def read_particles(path):
@@ -142,12 +141,9 @@ def running_mean(pos, val, window):
 
 
 def main(argv):
-    if len(argv) != 2 or argv[1] in ("-h", "--help"):
-        sys.stderr.write(__doc__)
+    out_dir = plot_common.dir_argument(argv, __doc__)
+    if out_dir is None:
         return 2
-    out_dir = argv[1]
-    if not os.path.isdir(out_dir):
-        raise InputError(f"{out_dir}: not a directory")
     state_path = os.path.join(out_dir, "specimen.state")
     if not os.path.exists(state_path):
         raise InputError(f"{state_path}: missing (the specimen state file)")
@@ -159,11 +155,7 @@ def main(argv):
     import matplotlib.pyplot as plt
     import numpy as np
 
-    plt.rcParams.update({
-        "font.size": 11, "axes.labelsize": 12, "axes.titlesize": 12, "legend.fontsize": 10,
-        "xtick.labelsize": 10, "ytick.labelsize": 10, "axes.grid": True, "grid.alpha": 0.3,
-        "savefig.dpi": 200, "figure.dpi": 100,
-    })
+    plot_common.paper_style(plt)
     um = 1e6
     d = 2 * np.asarray(r) * um  # diameters [µm]
     x, z = np.asarray(x), np.asarray(z)
@@ -239,8 +231,4 @@ def main(argv):
 
 
 if __name__ == "__main__":
-    try:
-        sys.exit(main(sys.argv))
-    except InputError as e:
-        sys.stderr.write(f"{PROG}: error: {e}\n")
-        sys.exit(1)
+    plot_common.run(PROG, main)

@@ -1,8 +1,6 @@
 // scripts/plot_specimen.py: reads a specimen state file written by flexdem and writes the three
 // figures; a missing or malformed state file gives a non-zero exit.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -10,38 +8,16 @@
 
 #include "io/state_file.hpp"
 #include "scene/lattice.hpp"
+#include "support/script_test.hpp"
 
 namespace flexdem {
 namespace {
 
 namespace fs = std::filesystem;
 
-class PlotSpecimenScript : public ::testing::Test {
+class PlotSpecimenScript : public testing::ScriptTest {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = fs::temp_directory_path() /
-           (std::string("flexdem_plot_") + info->name() + "_" + std::to_string(::getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure()) fs::remove_all(dir_);
-  }
-  /// Runs the script on dir_ (stderr to a file) and returns its exit status, -1 if not run.
-  int run_script() {
-    const std::string cmd = "/usr/bin/python3 " FLEXDEM_SOURCE_DIR "/scripts/plot_specimen.py '" +
-                            dir_.string() + "' >'" + (dir_ / "out.txt").string() + "' 2>'" +
-                            (dir_ / "err.txt").string() + "'";
-    const int status = std::system(cmd.c_str());
-    if (status == -1 || !WIFEXITED(status)) return -1;
-    return WEXITSTATUS(status);
-  }
-  std::string err() const {
-    std::ifstream in(dir_ / "err.txt");
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  }
-  fs::path dir_;
+  PlotSpecimenScript() : ScriptTest("plot_specimen.py") {}
 };
 
 TEST_F(PlotSpecimenScript, writes_the_three_figures_for_a_small_specimen) {
@@ -61,16 +37,11 @@ TEST_F(PlotSpecimenScript, writes_the_three_figures_for_a_small_specimen) {
                                                   << "}\n";
 
   ASSERT_EQ(run_script(), 0) << err();
-  for (const char* f : {"psd.png", "diameter_vs_z.png", "diameter_vs_x.png"}) {
-    const fs::path png = dir_ / f;
-    ASSERT_TRUE(fs::exists(png)) << png;
-    EXPECT_GT(fs::file_size(png), 1000u) << png;
-  }
+  expect_figures({"psd.png", "diameter_vs_z.png", "diameter_vs_x.png"});
 }
 
 TEST_F(PlotSpecimenScript, missing_state_file_exits_nonzero_with_a_message) {
-  EXPECT_EQ(run_script(), 1);
-  EXPECT_NE(err().find("specimen.state: missing"), std::string::npos) << err();
+  expect_failure("specimen.state: missing");
 }
 
 TEST_F(PlotSpecimenScript, malformed_state_file_exits_nonzero_naming_the_line) {
@@ -83,15 +54,13 @@ TEST_F(PlotSpecimenScript, malformed_state_file_exits_nonzero_naming_the_line) {
          "bonds 0\n"
          "id_i id_j law kn kt rb hertz_k intact tension fsx fsy fsz mn msx msy msz nx ny nz\n"
          "end\n";
-  EXPECT_EQ(run_script(), 1);
-  EXPECT_NE(err().find("specimen.state:8: malformed number"), std::string::npos) << err();
+  expect_failure("specimen.state:8: malformed number");
   EXPECT_FALSE(fs::exists(dir_ / "psd.png"));
 }
 
 TEST_F(PlotSpecimenScript, not_a_state_file_exits_nonzero) {
   std::ofstream((dir_ / "specimen.state").string()) << "hello\n";
-  EXPECT_EQ(run_script(), 1);
-  EXPECT_NE(err().find("not a flexdem state file"), std::string::npos) << err();
+  expect_failure("not a flexdem state file");
 }
 
 }  // namespace
