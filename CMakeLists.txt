@@ -26,6 +26,9 @@ add_library(flexdem_options INTERFACE)
 # -fno-math-errno lets sqrt compile to one instruction so the law loops vectorise; it does not
 # change any result (errno is never read).
 target_compile_options(flexdem_options INTERFACE -fno-math-errno)
+# No FMA contraction, so results are the same on every x86-64 CPU whatever -march selects;
+# measured cost within noise on the engine benchmark.
+target_compile_options(flexdem_options INTERFACE -ffp-contract=off)
 target_compile_options(flexdem_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion)
 if(FLEXDEM_WERROR)
@@ -36,7 +39,7 @@ if(FLEXDEM_NATIVE)
   # (bench/README.md); on CPUs without AVX-512 the preference has no effect.
   target_compile_options(flexdem_options INTERFACE -march=native -mprefer-vector-width=512)
 endif()
-# No -ffast-math: results must be reproducible and IEEE. FMA contraction is allowed; determinism
+# No -ffast-math: results must be reproducible and IEEE. FMA contraction is off (above); determinism
 # across thread counts comes from fixed work blocks (see ARCHITECTURE.md, "Determinism").
 if(FLEXDEM_SANITIZE)
   target_compile_options(flexdem_options INTERFACE -fsanitize=address,undefined
