@@ -26,9 +26,6 @@ add_library(flexdem_options INTERFACE)
 # -fno-math-errno lets sqrt compile to one instruction so the law loops vectorise; it does not
 # change any result (errno is never read).
 target_compile_options(flexdem_options INTERFACE -fno-math-errno)
-# No FMA contraction, so results are the same on every x86-64 CPU whatever -march selects;
-# measured cost within noise on the engine benchmark.
-target_compile_options(flexdem_options INTERFACE -ffp-contract=off)
 target_compile_options(flexdem_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion)
 if(FLEXDEM_WERROR)
@@ -39,8 +36,15 @@ if(FLEXDEM_NATIVE)
   # (bench/README.md); on CPUs without AVX-512 the preference has no effect.
   target_compile_options(flexdem_options INTERFACE -march=native -mprefer-vector-width=512)
 endif()
-# No -ffast-math: results must be reproducible and IEEE. FMA contraction is off (above); determinism
-# across thread counts comes from fixed work blocks (see ARCHITECTURE.md, "Determinism").
+# No -ffast-math and no FMA contraction: + - * / and sqrt are then correctly rounded IEEE operations,
+# so the results are the same whatever instruction set -march selects. With contraction (GCC's
+# default for C++), the choice of fused multiply-adds followed each CPU's tuning: the engine
+# benchmark ended with different state hashes on two AVX-512 CPUs, and on CPUs without FMA.
+# Without it the hash is the same for -march=native, x86-64-v3 and x86-64-v2, and the engine is
+# as fast (bench/README.md, "Machine independence"). Transcendental functions come from
+# core/portable_math.hpp, not libm, whose results depend on the CPU too.
+# Determinism across thread counts comes from fixed work blocks (ARCHITECTURE.md, "Determinism").
+target_compile_options(flexdem_options INTERFACE -ffp-contract=off)
 if(FLEXDEM_SANITIZE)
   target_compile_options(flexdem_options INTERFACE -fsanitize=address,undefined
     -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

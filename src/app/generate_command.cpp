@@ -15,12 +15,14 @@
 
 #include <fmt/format.h>
 
+#include "analysis/energy.hpp"
 #include "analysis/particle_loads.hpp"
 #include "analysis/structure.hpp"
 #include "app/checkpoint_policy.hpp"
 #include "app/interrupt.hpp"
 #include "app/output_dir.hpp"
 #include "core/errors.hpp"
+#include "core/portable_math.hpp"
 #include "core/version.hpp"
 #include "integrate/time_step.hpp"
 #include "io/checkpoint.hpp"
@@ -52,7 +54,8 @@ cfg::Schema generate_schema() {
       .doc("\"lognormal\": log-normal in mass by psd.d50_3 and psd.sigma_ln; \"table\": "
            "cumulative mass fraction psd.table_Q3 at diameters psd.table_d.");
   s.real("psd.d50_3", Dim::length).def(31e-6).gt(0).doc("Mass median diameter d50,3.");
-  s.real("psd.sigma_ln", Dim::none).def(0.1).gt(0).doc("Spread: standard deviation of ln d.");
+  s.real("psd.sigma_ln", Dim::none).def(0.1).gt(0).le(1)
+      .doc("Spread: standard deviation of ln d (the study's narrow PSD: about 0.1).");
   s.real("psd.truncate_sigma", Dim::none).def(2.5).ge(0)
       .doc("Truncation of the log-normal at ln d50,3 +- this many sigma (0: none).");
   s.real_list("psd.table_d", Dim::length).def(std::vector<double>{})
@@ -79,6 +82,26 @@ cfg::Schema generate_schema() {
       .doc("V_box / V_particles of the random placement (spec §4.2).");
 
   s.table("generation", "How the compression is done (docs/generator.md).");
+  s.string("generation.procedure").def("soft_shells").choices({"soft_shells", "dynamic"})
+      .doc("Compression: \"soft_shells\": soft shells, stiff core repulsion and FIRE "
+           "relaxation after each affine stage; \"dynamic\": the study's procedure taken "
+           "literally, the real Hertz law with damping on the contact radii and explicit time "
+           "steps after each affine stage (docs/generator.md, \"Procedures\").");
+  s.string("generation.walls").def("physical").choices({"physical", "contact"})
+      .doc("What the box walls act on during compression: the physical radii (spec §4.3) or the "
+           "contact radii (the physical spheres then fill a box two shells smaller, which "
+           "implies physical overlaps at the study's solid fraction).");
+  s.integer("generation.dynamic_stage_steps").def(200).ge(1)
+      .doc("generation.procedure = \"dynamic\": time steps after each compression stage.");
+  s.integer("generation.dynamic_final_steps").def(20000).ge(0)
+      .doc("generation.procedure = \"dynamic\": at most this many time steps at the target box "
+           "before the radius switch (fewer once the largest force is below 1e-7 N).");
+  s.real("generation.dynamic_restitution", Dim::none).def(0.9).gt(0).le(1)
+      .doc("generation.procedure = \"dynamic\": coefficient of restitution of the particle and "
+           "wall contacts (spec §2: the study used 0.8-1).");
+  s.real("generation.dynamic_damping", Dim::rate).def(0.0).ge(0)
+      .doc("generation.procedure = \"dynamic\": extra mass-proportional damping rate (0: only "
+           "the contact damping, as in the study).");
   s.real("generation.shell_modulus", Dim::pressure).def(1e7).gt(0)
       .doc("Young's modulus of the shells during compression (generation only).");
   s.real("generation.core_modulus", Dim::pressure).def(1e9).gt(0)
@@ -116,6 +139,11 @@ cfg::Schema generate_schema() {
   s.real("bond.kn", Dim::stiffness_per_area).def(1e15).gt(0).doc("Normal stiffness per area.");
   s.real("bond.kn_kt_ratio", Dim::none).def(1.16).gt(0).doc("kn/kt (spec §3).");
   s.real("bond.radius", Dim::length).def(11e-6).gt(0).doc("Bond radius rb.");
+  s.integer("bond.target_bonds").def(0).ge(0)
+      .doc("0: bond every pair whose contact radii overlap (spec §3). N > 0: bond the N pairs "
+           "with the smallest surface gaps instead, whatever that gap is, and say so in "
+           "summary.json (bond_rule_relaxed, bond_max_gap_m): 63281 reproduces the study's "
+           "bond count, which no packing reaches with its 12 um rule (docs/generator.md).");
 
   s.table("packing", "Bulk packing density by nested cuboids (spec §4.4).");
   s.real_list("packing.fractions", Dim::none).def(std::vector<double>{})
@@ -204,6 +232,9 @@ void put_progress(io::CheckpointWriter& w, const specimen::CompactionProgress& p
   w.put("gen.c.rep_i64", std::vector<std::int64_t>{r.touching_pairs, r.stages,
                                                    r.shell_iterations, r.core_iterations,
                                                    r.reached ? 1 : 0});
+  w.put("gen.c.rep_stage_a_f64",
+        std::vector<double>{r.stage_a_overlap_rel, r.stage_a_wall_overlap_rel,
+                            static_cast<double>(r.stage_a_contact_pairs)});
 }
 
 std::vector<double> get_f64(const io::CheckpointReader& r, const std::string& name,
@@ -229,7 +260,8 @@ std::vector<std::int64_t> get_i64(const io::CheckpointReader& r, const std::stri
 specimen::CompactionProgress get_progress(const io::CheckpointReader& r) {
   specimen::CompactionProgress p;
   p.phase = r.scalar_i64("gen.c.phase");
-  if (p.phase < specimen::CompactionProgress::start || p.phase > specimen::CompactionProgress::done)
+  if (p.phase < specimen::CompactionProgress::start ||
+      p.phase > specimen::CompactionProgress::soft_cores)
     throw io::CheckpointError(fmt::format("{}: unknown compaction phase {}", r.name(), p.phase));
   p.stages_done = r.scalar_i64("gen.c.stages_done");
   p.iterations_done = r.scalar_i64("gen.c.iterations_done");
@@ -245,6 +277,11 @@ specimen::CompactionProgress get_progress(const io::CheckpointReader& r) {
   q.max_overlap_rel = rf[3], q.max_contact_force_N = rf[4];
   q.touching_pairs = ri[0], q.stages = ri[1], q.shell_iterations = ri[2];
   q.core_iterations = ri[3], q.reached = ri[4] != 0;
+  if (r.has("gen.c.rep_stage_a_f64")) {  // absent in checkpoints of earlier versions
+    const auto ra = get_f64(r, "gen.c.rep_stage_a_f64", 3);
+    q.stage_a_overlap_rel = ra[0], q.stage_a_wall_overlap_rel = ra[1];
+    q.stage_a_contact_pairs = static_cast<std::int64_t>(ra[2]);
+  }
   return p;
 }
 
@@ -412,7 +449,11 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
                : prog.phase <= specimen::CompactionProgress::compress
                    ? fmt::format("compression stage {}", prog.stages_done + 1)
                    : prog.phase == specimen::CompactionProgress::final_shells
-                         ? "relaxation with shells"
+                         ? (c.string("generation.procedure") == "dynamic"
+                                ? "settling at the target box"
+                                : "relaxation with shells")
+                   : prog.phase == specimen::CompactionProgress::soft_cores
+                         ? "separation of the cores"
                          : "core relaxation",
                resume->name());
 
@@ -420,6 +461,10 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
   CheckpointPolicy policy(c, s.step, wall0);
   std::vector<double> pd_f64;  // packing density of the relaxation stage: mean, per cuboid
   std::vector<double> pd_cub;  // its cuboids, flattened
+  // Surface gap up to which pairs are bonded: two shells (spec §3), unless bond.target_bonds
+  // relaxes it.
+  const std::int64_t target_bonds = c.integer("bond.target_bonds");
+  double bond_gap_m = 2 * shell;
   auto write_checkpoint = [&](GenStage st, const specimen::CompactionProgress& pr,
                               std::int64_t relax_done) {
     io::CheckpointWriter cw;
@@ -437,6 +482,7 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
     cw.put_scalar("gen.dt", m.dt_s);
     cw.put("gen.pd_f64", pd_f64);
     cw.put("gen.pd_cuboids", pd_cub);
+    cw.put_scalar("gen.bond_gap", bond_gap_m);
     cw.put_scalar("gen.wall_s",
                   wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() -
                                                               wall0).count());
@@ -462,7 +508,7 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
       rep.box_m = box;
     } else {
       // ---- place ----
-      const double scale = std::cbrt(c.real("specimen.initial_box_ratio") * vsolid / box_volume);
+      const double scale = pmath::cbrt(c.real("specimen.initial_box_ratio") * vsolid / box_volume);
       const std::array<double, 3> box0{box[0] * scale, box[1] * scale, box[2] * scale};
       if (!resume) {
         specimen::place_random(d, shell, box0, mat.density_kg_m3, rng, s.particles);
@@ -478,6 +524,13 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
       cp.stage_iterations = static_cast<int>(c.integer("generation.stage_iterations"));
       cp.final_shell_iterations = static_cast<int>(c.integer("generation.final_shell_iterations"));
       cp.core_max_iterations = c.integer("generation.core_max_iterations");
+      cp.procedure = c.string("generation.procedure") == "dynamic" ? specimen::Procedure::dynamic
+                                                                   : specimen::Procedure::soft_shells;
+      cp.walls_on_contact_radius = c.string("generation.walls") == "contact";
+      cp.dynamic_stage_steps = static_cast<int>(c.integer("generation.dynamic_stage_steps"));
+      cp.dynamic_final_steps = c.integer("generation.dynamic_final_steps");
+      cp.dynamic_restitution = c.real("generation.dynamic_restitution");
+      cp.dynamic_damping_per_s = c.real("generation.dynamic_damping");
       specimen::compact(m, s, box0, cp, prog, [&](const specimen::CompactionProgress& pr) {
         safe_point(stage_compaction, pr, 0);
       });
@@ -494,11 +547,26 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
   s.use_contact_radius = false;
   if (stage == stage_compaction) {
     pd = specimen::nested_cuboid_density(s.particles, Vec3{0, 0, 0}, cuboids);
+    if (target_bonds > 0) {
+      // The study's bond count at the cost of its bonding rule: bond the target_bonds closest
+      // pairs by surface gap (docs/generator.md, "Matching the study's bond count").
+      try {
+        bond_gap_m = gap_for_bond_count(s.particles, static_cast<std::size_t>(target_bonds),
+                                        0.5 * (dmin + dmax));
+      } catch (const std::invalid_argument& e) {
+        throw InputError(fmt::format("{}: key 'bond.target_bonds' = {}: no bonding gap up to a "
+                                     "mean diameter gives that many bonds ({})",
+                                     src, target_bonds, e.what()));
+      }
+      bs.rule = "gap";
+      bs.max_gap_m = bond_gap_m;
+    }
     create_bonds(m, s, bs);
   } else {
     // The packing was measured before the bonds and the relaxation; the checkpoint kept it.
     resume->get("gen.pd_f64", pd_f64);
     resume->get("gen.pd_cuboids", pd_cub);
+    if (resume->has("gen.bond_gap")) bond_gap_m = resume->scalar_f64("gen.bond_gap");
     if (pd_f64.empty() || pd_cub.size() != 3 * (pd_f64.size() - 1))
       throw io::CheckpointError(resume->name() + ": the packing-density sections are malformed");
     pd.mean = pd_f64[0];
@@ -551,6 +619,12 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
   f.meta["box_m"] = fmt::format("{:.17g},{:.17g},{:.17g}", box[0], box[1], box[2]);
   f.meta["shell_m"] = fmt::format("{:.17g}", shell);
   f.meta["source"] = import_csv ? "csv" : "generate";
+  if (!import_csv) {
+    f.meta["procedure"] = c.string("generation.procedure");
+    f.meta["walls"] = c.string("generation.walls");
+  }
+  f.meta["bond_max_gap_m"] = fmt::format("{:.17g}", bond_gap_m);
+  if (target_bonds > 0) f.meta["bond_rule"] = "relaxed_to_target_bonds";
   f.meta["bounds_met"] = ok ? "true" : "false";
   // A specimen that misses the bounds is kept for inspection under another name, so that no
   // later step picks it up as if it were good.
@@ -579,19 +653,35 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
       "  \"physically_touching_pairs\": {},\n  \"bounds_met\": {},\n  \"d10_3_m\": {:.6g},\n"
       "  \"d50_3_m\": {:.6g},\n  \"d90_3_m\": {:.6g},\n  \"compression_stages\": {},\n"
       "  \"fire_iterations_shells\": {},\n  \"fire_iterations_cores\": {},\n  \"seed\": {},\n"
+      "  \"state_hash\": \"{}\",\n"
       "  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f},\n"
       "{}\n}}\n",
       n, s.bonds.size(), nb / np, 2 * nb / np, vsolid, rep.box_m[0], rep.box_m[1], rep.box_m[2],
       pd.mean, cub, json_array(pd.density), vsolid / box_volume, rep.max_overlap_rel,
       rep.max_contact_force_N, rep.touching_pairs, ok ? "true" : "false",
       specimen::mass_quantile(d, 0.1), d50, specimen::mass_quantile(d, 0.9), rep.stages,
-      rep.shell_iterations, rep.core_iterations, seed, version(), git_commit(), wall,
-      structure_summary_keys(st));
+      rep.shell_iterations, rep.core_iterations, seed, hash_hex(state_hash(s)), version(),
+      git_commit(), wall,
+      fmt::format("  \"bond_max_gap_m\": {:.6g},\n  \"bond_rule_relaxed\": {},\n",
+                  bond_gap_m, target_bonds > 0 ? "true" : "false") +
+      fmt::format("  \"procedure\": \"{}\",\n  \"walls\": \"{}\",\n"
+                  "  \"stage_a_contact_pairs\": {},\n  \"stage_a_max_overlap_rel\": {:.6g},\n"
+                  "  \"stage_a_max_wall_penetration_rel\": {:.6g},\n",
+                  import_csv ? "import" : c.string("generation.procedure"),
+                  c.string("generation.walls"), rep.stage_a_contact_pairs,
+                  rep.stage_a_overlap_rel, rep.stage_a_wall_overlap_rel) +
+          structure_summary_keys(st));
   write_text_atomic(dir + "/summary.json", summary);
   fmt::print("{}", summary);
   fmt::print("outputs in {}/: {}, specimen.vtp, specimen_bonds.vtp, summary.json, "
              "config.resolved.toml; plots: /usr/bin/python3 scripts/plot_specimen.py {}\n",
              dir, state_name, dir);
+  if (target_bonds > 0)
+    fmt::print("NOTE: the bonding rule is relaxed (bond.target_bonds = {}): pairs are bonded up "
+               "to a surface gap of {:.4g} um instead of the two shells' {:.4g} um (spec §3), to "
+               "reach the requested bond count: the specimen does not follow the study's bonding "
+               "rule.\n",
+               target_bonds, bond_gap_m * 1e6, 2 * shell * 1e6);
   fmt::print("structure figures in {}/structure.json; plots: /usr/bin/python3 "
              "scripts/plot_structure.py {}\n", dir, dir);
   if (!ok) {

@@ -39,6 +39,13 @@ bool body_geometry(const BodyShape& sh, const BodyState& bs, double x, double y,
 
 }  // namespace
 
+double body_overlap(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
+                    double r) {
+  double dn = 0, Re = 0;
+  Vec3 n;
+  return body_geometry(sh, bs, x, y, z, r, dn, n, Re) ? dn : 0.0;
+}
+
 BodyStepEnergy body_contacts(const Model& m, State& s) {
   Particles& p = s.particles;
   const std::size_t n = p.size(), nbody = m.bodies.size();
@@ -50,6 +57,8 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
   const std::size_t nblk = (n + kReduceBlock - 1) / kReduceBlock;
   std::vector<double> part(nblk * stride, 0.0);
   const double dt = m.dt_s;
+  const avec<double>& radius =
+      m.bodies_on_contact_radius && s.use_contact_radius ? p.contact_radius : p.radius;
 #pragma omp parallel for schedule(static)
   for (std::size_t blk = 0; blk < nblk; ++blk) {
     double* acc = &part[blk * stride];
@@ -60,7 +69,7 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
         const BodyState& bs = s.bodies[k];
         double dn, Re;
         Vec3 nrm;
-        if (!body_geometry(sh, bs, p.x[a], p.y[a], p.z[a], p.radius[a], dn, nrm, Re)) continue;
+        if (!body_geometry(sh, bs, p.x[a], p.y[a], p.z[a], radius[a], dn, nrm, Re)) continue;
         const PairParams& pp = m.bp(k, p.material[a]);
         const Vec3 vrel = p.vel(a) - bs.velocity;
         const double vn = dot(vrel, nrm);
@@ -70,7 +79,7 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
         const Vec3 f = nrm * fn;  // on the particle
         p.fx[a] += f.x, p.fy[a] += f.y, p.fz[a] += f.z;
         // Contact point on the particle surface towards the body.
-        const Vec3 cp = p.pos(a) - nrm * (p.radius[a] - 0.5 * dn);
+        const Vec3 cp = p.pos(a) - nrm * (radius[a] - 0.5 * dn);
         const Vec3 tq = cross(cp - bs.position, -f);
         double* ab = acc + 6 * k;
         ab[0] -= f.x, ab[1] -= f.y, ab[2] -= f.z;
@@ -96,11 +105,13 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
 
 double body_elastic_energy(const Model& m, const State& s) {
   const Particles& p = s.particles;
+  const avec<double>& radius =
+      m.bodies_on_contact_radius && s.use_contact_radius ? p.contact_radius : p.radius;
   const auto r = deterministic_sum<1>(p.size(), [&](std::size_t a, std::array<double, 1>& acc) {
     for (std::size_t k = 0; k < m.bodies.size(); ++k) {
       double dn, Re;
       Vec3 nrm;
-      if (!body_geometry(m.bodies[k], s.bodies[k], p.x[a], p.y[a], p.z[a], p.radius[a], dn, nrm,
+      if (!body_geometry(m.bodies[k], s.bodies[k], p.x[a], p.y[a], p.z[a], radius[a], dn, nrm,
                          Re))
         continue;
       acc[0] += (8.0 / 15.0) * m.bp(k, p.material[a]).E_star_Pa * std::sqrt(Re) * dn * dn *

@@ -16,6 +16,10 @@ struct BodyStepEnergy {
 };
 BodyStepEnergy body_contacts(const Model& m, State& s);
 
+/// Overlap [m] of a sphere of radius r at (x, y, z) with a body; 0 when they do not touch.
+double body_overlap(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
+                    double r);
+
 /// Elastic energy stored in particle–body contacts [J] (deterministic).
 double body_elastic_energy(const Model& m, const State& s);
 

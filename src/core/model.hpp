@@ -26,6 +26,9 @@ struct Model {
   // pair also repel with an elastic Hertz force of this effective modulus E* [Pa], so that soft
   // shells cannot be squeezed through to deep core overlaps (docs/generator.md).
   double core_repulsion_E_star_Pa = 0;
+  // Specimen generation only: while contacts use contact radii, the rigid bodies (the walls) act
+  // on the contact radii too, instead of the physical radii (generation.walls = "contact").
+  bool bodies_on_contact_radius = false;
 
   const PairParams& pp(std::uint16_t a, std::uint16_t b) const {
     return particle_pairs[a * materials.size() + b];

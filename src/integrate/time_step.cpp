@@ -6,6 +6,8 @@
 #include <numbers>
 #include <vector>
 
+#include "bodies/body_contacts.hpp"
+
 namespace flexdem {
 
 TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safety,
@@ -53,11 +55,17 @@ TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safet
     row_c[i] += S * (1 / mi + 1 / std::sqrt(mi * mj));
     row_c[j] += S * (1 / mj + 1 / std::sqrt(mi * mj));
   }
-  // Bodies: one contact at the reference overlap against an immovable body.
+  // Bodies: one contact against an immovable body, at the reference overlap or the current one
+  // where that is deeper (a generation's walls can be deep in a sphere).
+  const avec<double>& body_radius =
+      m.bodies_on_contact_radius && s.use_contact_radius ? p.contact_radius : p.radius;
   for (std::size_t q = 0; q < m.bodies.size(); ++q) {
     const BodyShape& sh = m.bodies[q];
     for (std::size_t a = 0; a < n; ++a) {
-      const double ov = overlap_ref_frac * p.radius[a];
+      const double now = q < s.bodies.size() ? body_overlap(sh, s.bodies[q], p.x[a], p.y[a],
+                                                            p.z[a], body_radius[a])
+                                             : 0.0;
+      const double ov = std::max(overlap_ref_frac * p.radius[a], now);
       const double Re = sh.kind == BodyKind::cylinder
                             ? std::sqrt(p.radius[a] / (1 / p.radius[a] + 1 / sh.radius_m))
                             : p.radius[a];

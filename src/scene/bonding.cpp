@@ -2,10 +2,31 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "neighbor/verlet_list.hpp"
 
 namespace flexdem {
+
+double gap_for_bond_count(const Particles& p, std::size_t target, double max_gap_m) {
+  Contacts cand;
+  verlet_rebuild(p, Partners{}, max_gap_m, false, cand);
+  std::vector<double> gaps;
+  gaps.reserve(cand.size());
+  for (std::size_t k = 0; k < cand.size(); ++k) {
+    const std::uint32_t i = cand.i[k], j = cand.j[k];
+    const double g = norm(p.pos(j) - p.pos(i)) - p.radius[i] - p.radius[j];
+    if (g <= max_gap_m) gaps.push_back(g);
+  }
+  if (target == 0 || gaps.size() < target)
+    throw std::invalid_argument("only " + std::to_string(gaps.size()) +
+                                " pairs lie within the largest searched gap");
+  std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(target - 1),
+                   gaps.end());
+  return gaps[target - 1];
+}
 
 std::size_t create_bonds(const Model& m, State& s, const BondSpec& spec) {
   Particles& p = s.particles;

@@ -17,6 +17,11 @@ struct BondSpec {
   double max_gap_m = 0;                 // with rule "gap"
 };
 
+/// The surface gap [m] at which the rule "gap" bonds `target` pairs: the target-th smallest gap
+/// |x_j - x_i| - r_i - r_j over all pairs, searched up to `max_gap_m`. Throws
+/// std::invalid_argument when fewer than `target` pairs lie within max_gap_m.
+double gap_for_bond_count(const Particles& p, std::size_t target, double max_gap_m);
+
 /// Replaces s.bonds by the bonds the rule selects, each with zero loads and its current normal.
 /// Returns the number of bonds.
 std::size_t create_bonds(const Model& m, State& s, const BondSpec& spec);

@@ -1,9 +1,12 @@
 #include "scene/lattice.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <stdexcept>
 #include <vector>
+
+#include "core/portable_math.hpp"
 
 namespace flexdem {
 
@@ -15,7 +18,16 @@ void add_lattice(const LatticeSpec& s, Particles& p, std::int64_t first_id) {
   else throw std::invalid_argument("unknown lattice type '" + s.type + "'");
   std::mt19937_64 rng(s.seed);
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  std::normal_distribution<double> gauss(0.0, 1.0);
+  // Standard normal by Marsaglia's polar method, written out with pmath::log: the standard
+  // library's normal_distribution calls libm, whose results depend on the CPU.
+  auto gauss = [&uni](std::mt19937_64& g) {
+    double u, v, q;
+    do {
+      u = uni(g), v = uni(g);
+      q = u * u + v * v;
+    } while (q >= 1.0 || q == 0.0);
+    return u * std::sqrt(-2.0 * pmath::log(q) / q);
+  };
   // Sites span (n-1) cells for simple cubic so that n[k] is the number of spheres per axis.
   const double ext[3] = {static_cast<double>(s.n[0] - 1) * s.spacing_m,
                          static_cast<double>(s.n[1] - 1) * s.spacing_m,

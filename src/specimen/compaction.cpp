@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "core/portable_math.hpp"
 #include "integrate/fire.hpp"
 #include "integrate/time_step.hpp"
 #include "neighbor/verlet_list.hpp"
@@ -67,7 +68,61 @@ double dense_shell_dt(const Model& m, const State& s) {
   return 0.3 * 2.0 / std::sqrt(w2);
 }
 
+/// Shrinks the box and every particle centre by the factor g about the origin (one compression
+/// stage; the last one lands exactly on `target`). The Verlet reference moves with them
+/// (neighbor/verlet_list.cpp), so the list is rebuilt for relative motion only.
+void affine_stage(Model& m, State& s, std::array<double, 3>& box,
+                  const std::array<double, 3>& target, double g, bool last) {
+  if (last) g = target[0] / box[0];
+  for (int k = 0; k < 3; ++k) box[k] = last ? target[k] : box[k] * g;
+  Particles& p = s.particles;
+  for (std::size_t a = 0; a < p.size(); ++a) p.x[a] *= g, p.y[a] *= g, p.z[a] *= g;
+  Contacts& c = s.contacts;
+  for (std::size_t a = 0; a < c.ref_x.size(); ++a)
+    c.ref_x[a] *= g, c.ref_y[a] *= g, c.ref_z[a] *= g;
+  c.affine_since_build *= g;
+  set_walls(m, s, box);
+}
+
+/// Sets every velocity and angular velocity to zero.
+void at_rest(Particles& p) {
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    p.set_vel(a, {0, 0, 0});
+    p.set_omega(a, {0, 0, 0});
+  }
+}
+
+/// Largest |F| over the free particles (after a step).
+double max_force(const Particles& p) {
+  double f2 = 0;
+  for (std::size_t a = 0; a < p.size(); ++a)
+    if (p.motion[a] == Motion::free)
+      f2 = std::max(f2, p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a]);
+  return std::sqrt(f2);
+}
+
 }  // namespace
+
+std::int64_t contact_radius_pairs(const Particles& p) {
+  Contacts c;
+  verlet_rebuild(p, Partners{}, 1e-12, true, c);
+  std::int64_t n = 0;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const auto i = c.i[k], j = c.j[k];
+    if (norm(p.pos(j) - p.pos(i)) <= p.contact_radius[i] + p.contact_radius[j]) ++n;
+  }
+  return n;
+}
+
+double wall_overlap_rel(const Particles& p, const std::array<double, 3>& box) {
+  double worst = 0;
+  for (std::size_t a = 0; a < p.size(); ++a) {
+    const double out = std::max({std::abs(p.x[a]) - 0.5 * box[0], std::abs(p.y[a]) - 0.5 * box[1],
+                                 std::abs(p.z[a]) - 0.5 * box[2]}) + p.radius[a];
+    worst = std::max(worst, out / p.radius[a]);
+  }
+  return worst;
+}
 
 void physical_overlaps(const Model& m, const State& s, double& max_rel, double& max_force,
                        std::int64_t& touching) {
@@ -114,8 +169,133 @@ CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initia
     if (safe_point) safe_point(prog);
   };
 
-  // Stage B starts afresh when stage A ended in this call, and resumes when the call began in it.
-  bool b_fresh = false;
+  // Stage B (and the soft cores before it) start afresh when the phase before ended in this
+  // call, and resume when the call began in them.
+  bool b_fresh = false, soft_fresh = false;
+  // Shrink factor per stage, the last stage landing exactly on the target (from the initial
+  // box, so a resumed run computes the same factor).
+  const double ratio = initial_box[0] / prm.target_box_m[0];
+  const auto stages = static_cast<std::int64_t>(
+      std::ceil(pmath::log(ratio) / -pmath::log(1.0 - prm.stage_strain)));
+  const double f = pmath::pow(1.0 / ratio, 1.0 / static_cast<double>(std::max<std::int64_t>(1, stages)));
+  auto report_stage = [&](std::int64_t st) {
+    if (prm.verbose && (st % 50 == 0 || st == stages))
+      fmt::print("  compress stage {:>4d}/{}: box {:.4g} x {:.4g} x {:.4g} mm\n", st, stages,
+                 box[0] * 1e3, box[1] * 1e3, box[2] * 1e3);
+  };
+  m.bodies_on_contact_radius = prm.walls_on_contact_radius;
+
+  // ---- Stage A, the study's procedure: real contacts on the contact radii, time steps ----
+  if (prog.phase <= CompactionProgress::final_shells && prm.procedure == Procedure::dynamic) {
+    // The real material with its damping on particle pairs and walls, no core repulsion: the
+    // cores meet only where a shell overlap exceeds two shells (then stage B separates them).
+    m.core_repulsion_E_star_Pa = 0;
+    m.materials[0] = real;
+    for (auto& b : m.bodies) b.restitution = prm.dynamic_restitution;
+    m.finalize_pairs(prm.dynamic_restitution, 0.0);
+    m.viscous_damping_per_s = prm.dynamic_damping_per_s;
+    if (fresh) s.use_contact_radius = true;
+    // A fixed step, stable for the densest shell packing (so a resumed run has the same one).
+    m.dt_s = dense_shell_dt(m, s);
+    std::optional<Engine> eng;
+    if (fresh) eng.emplace(m, s);
+    else eng.emplace(m, s, Engine::Resume{});
+    if (fresh) prog.phase = CompactionProgress::compress;
+    for (std::int64_t st = prog.stages_done + 1;
+         prog.phase == CompactionProgress::compress && st <= stages; ++st) {
+      affine_stage(m, s, box, prm.target_box_m, f, st == stages);
+      for (int k = 0; k < prm.dynamic_stage_steps; ++k) eng->step();
+      rep.shell_iterations += prm.dynamic_stage_steps;
+      ++rep.stages;
+      prog.stages_done = st;
+      report_stage(st);
+      if (st == stages) prog.phase = CompactionProgress::final_shells, prog.iterations_done = 0;
+      at_safe_point();
+    }
+    if (prog.phase == CompactionProgress::compress) prog.phase = CompactionProgress::final_shells;
+    // Settling at the target box, until the largest force is small or the steps run out.
+    while (prog.phase == CompactionProgress::final_shells) {
+      bool settled = false;
+      for (int k = 0; k < 200 && prog.iterations_done < prm.dynamic_final_steps; ++k) {
+        eng->step();
+        ++prog.iterations_done;
+        ++rep.shell_iterations;
+        if (max_force(s.particles) < prm.stage_force_tol_N) {
+          settled = true;
+          break;
+        }
+      }
+      if (settled || prog.iterations_done >= prm.dynamic_final_steps) {
+        at_rest(s.particles);
+        prog.phase = CompactionProgress::soft_cores;
+        prog.iterations_done = 0;
+        soft_fresh = true;
+        break;
+      }
+      at_safe_point();
+    }
+    m.viscous_damping_per_s = 0;
+  }
+  // The real law on the contact radii leaves deep physical overlaps, between particles and into
+  // the walls (docs/generator.md, "Procedures"): too stiff for the real cores to undo in one go.
+  // They are first pushed apart by cores of the generation-only modulus, shells off, until the
+  // deepest overlap is below 2 % of a radius; stage B then finishes with the real material.
+  if (prog.phase == CompactionProgress::soft_cores) {
+    m.materials[0] = real;
+    for (auto& b : m.bodies) b.restitution = 1.0;
+    set_modulus(m, real, prm.core_modulus_Pa);
+    m.bodies_on_contact_radius = false;
+    if (soft_fresh) {
+      s.use_contact_radius = false;
+      std::int64_t touching = 0;
+      double f_unused = 0;
+      physical_overlaps(m, s, rep.stage_a_overlap_rel, f_unused, touching);
+      rep.stage_a_wall_overlap_rel = wall_overlap_rel(s.particles, box);
+      rep.stage_a_contact_pairs = contact_radius_pairs(s.particles);
+      if (prm.verbose)
+        fmt::print("  end of dynamic compression: {} pairs with overlapping contact radii, max "
+                   "physical overlap {:.3g} r, {} touching pairs, deepest wall penetration "
+                   "{:.3g} r\n",
+                   rep.stage_a_contact_pairs, rep.stage_a_overlap_rel, touching,
+                   rep.stage_a_wall_overlap_rel);
+    }
+    std::optional<Engine> eng;
+    if (soft_fresh) eng.emplace(m, s);
+    else eng.emplace(m, s, Engine::Resume{});
+    FireParams fp;
+    fp.dt_max_factor = 1.0;
+    // The step is stable, and also short enough that the first kick of the deepest overlaps
+    // moves no sphere by more than 2 % of its radius (F/m dt^2/2 <= 0.02 r): these forces are
+    // large, and the engine stops a run whose spheres move more than 0.1 r in one step.
+    double dt0 = prog.fire.dt0_s;
+    if (soft_fresh) {
+      dt0 = estimate_time_step(m, s, 0.3, 0.01).dt_s;
+      const Particles& p = s.particles;
+      for (std::size_t a = 0; a < p.size(); ++a) {
+        const double fa = std::sqrt(p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a]);
+        if (fa > 0) dt0 = std::min(dt0, std::sqrt(0.04 * p.radius[a] * p.mass(a) / fa));
+      }
+    }
+    Fire fire(m, *eng, dt0, fp);
+    if (!soft_fresh) fire.restore(prog.fire);
+    auto deepest = [&] {
+      double rel = 0, f_unused = 0;
+      std::int64_t t = 0;
+      physical_overlaps(m, s, rel, f_unused, t);
+      return std::max(rel, wall_overlap_rel(s.particles, box));
+    };
+    while (deepest() > 0.02 && prog.iterations_done < prm.core_max_iterations) {
+      for (int k = 0; k < 200; ++k, ++prog.iterations_done) fire.iterate();
+      rep.core_iterations = fire.iterations();
+      prog.fire = fire.save();
+      at_safe_point();
+    }
+    at_rest(s.particles);
+    prog.phase = CompactionProgress::cores;
+    prog.iterations_done = 0;
+    b_fresh = true;
+  }
+
   // ---- Stage A: affine compression with soft shells ----
   if (prog.phase <= CompactionProgress::final_shells) {
     set_modulus(m, real, prm.shell_modulus_Pa);
@@ -135,34 +315,16 @@ CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initia
     fp.dt_max_factor = 3.0;
     Fire fire(m, *eng, fresh ? dense_shell_dt(m, s) : prog.fire.dt0_s, fp);
     if (!fresh) fire.restore(prog.fire);
-    // Shrink factor per stage, the last stage landing exactly on the target (from the initial
-    // box, so a resumed run computes the same factor).
-    const double ratio = initial_box[0] / prm.target_box_m[0];
-    const auto stages = static_cast<std::int64_t>(
-        std::ceil(std::log(ratio) / -std::log(1.0 - prm.stage_strain)));
-    const double f = std::pow(1.0 / ratio, 1.0 / static_cast<double>(std::max<std::int64_t>(1, stages)));
     if (fresh) prog.phase = CompactionProgress::compress;
     for (std::int64_t st = prog.stages_done + 1;
          prog.phase == CompactionProgress::compress && st <= stages; ++st) {
-      const double g = st == stages ? prm.target_box_m[0] / box[0] : f;
-      for (int k = 0; k < 3; ++k) box[k] = st == stages ? prm.target_box_m[k] : box[k] * g;
-      Particles& p = s.particles;
-      for (std::size_t a = 0; a < p.size(); ++a) p.x[a] *= g, p.y[a] *= g, p.z[a] *= g;
-      // Move the Verlet reference with the affine shrink (neighbor/verlet_list.cpp) so the list
-      // is rebuilt for relative motion only, not for every stage.
-      Contacts& c = s.contacts;
-      for (std::size_t a = 0; a < c.ref_x.size(); ++a)
-        c.ref_x[a] *= g, c.ref_y[a] *= g, c.ref_z[a] *= g;
-      c.affine_since_build *= g;
-      set_walls(m, s, box);
+      affine_stage(m, s, box, prm.target_box_m, f, st == stages);
       fire.restart();
       for (int it = 0; it < prm.stage_iterations; ++it)
         if (fire.iterate() < prm.stage_force_tol_N) break;
       ++rep.stages;
       prog.stages_done = st;
-      if (prm.verbose && (st % 50 == 0 || st == stages))
-        fmt::print("  compress stage {:>4d}/{}: box {:.4g} x {:.4g} x {:.4g} mm\n", st, stages,
-                   box[0] * 1e3, box[1] * 1e3, box[2] * 1e3);
+      report_stage(st);
       if (st == stages) {
         // The shells' final relaxation starts from rest with a fresh FIRE step.
         fire.restart();
@@ -200,20 +362,25 @@ CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initia
 
   // ---- Stage B: real cores, no shells, walls fixed at the target ----
   m.core_repulsion_E_star_Pa = 0;
+  m.bodies_on_contact_radius = false;
+  for (auto& b : m.bodies) b.restitution = 1.0;
   set_modulus(m, real, real.youngs_modulus_Pa());
   if (prog.phase == CompactionProgress::cores) {
     s.use_contact_radius = false;
     std::optional<Engine> eng;
     if (b_fresh) eng.emplace(m, s);
     else eng.emplace(m, s, Engine::Resume{});
-    FireParams fp;
-    fp.dt_max_factor = 3.0;
-    // Overlaps only shrink from here, so the bound at the current overlaps stays safe.
-    Fire fire(m, *eng, b_fresh ? estimate_time_step(m, s, 0.3, 0.01).dt_s : prog.fire.dt0_s, fp);
-    if (!b_fresh) fire.restore(prog.fire);
     double max_rel = 0, max_f = 0;
     std::int64_t touching = 0;
     physical_overlaps(m, s, max_rel, max_f, touching);
+    FireParams fp;
+    // FIRE may grow its step to 3 times the stable one while the overlaps are shallow (the
+    // soft-shell procedure leaves at most ~0.05 r); deep ones (the dynamic procedure leaves up to
+    // ~0.2 r) stiffen too fast for that, so there it keeps the stable step. On resume the
+    // overlaps are those of the safe point, which were never deeper than at the start.
+    fp.dt_max_factor = max_rel > 0.05 ? 1.0 : 3.0;
+    Fire fire(m, *eng, b_fresh ? estimate_time_step(m, s, 0.3, 0.01).dt_s : prog.fire.dt0_s, fp);
+    if (!b_fresh) fire.restore(prog.fire);
     if (prm.verbose && b_fresh)
       fmt::print("  core relaxation: start max overlap {:.3g} r, {} touching pairs\n", max_rel,
                  touching);
@@ -233,10 +400,7 @@ CompactionReport compact(Model& m, State& s, const std::array<double, 3>& initia
     }
     rep.core_iterations = fire.iterations();
     // Remove the walls' last kick: the state is meant to be at rest.
-    for (std::size_t a = 0; a < s.particles.size(); ++a) {
-      s.particles.set_vel(a, {0, 0, 0});
-      s.particles.set_omega(a, {0, 0, 0});
-    }
+    at_rest(s.particles);
     prog.phase = CompactionProgress::done;
   }
   s.use_contact_radius = false;

@@ -7,6 +7,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "core/portable_math.hpp"
+
 namespace flexdem::specimen {
 namespace {
 
@@ -31,7 +33,7 @@ double uniform_open(std::mt19937_64& rng) {
 }
 
 /// Standard normal CDF.
-double Phi(double x) { return 0.5 * std::erfc(-x / std::numbers::sqrt2); }
+double Phi(double x) { return 0.5 * pmath::erfc(-x / std::numbers::sqrt2); }
 
 /// Inverse standard normal CDF for p in (0, 1): Acklam's rational approximation (relative error
 /// 1.15e-9) refined by one Halley step on Phi, which gives close to full double precision.
@@ -50,7 +52,7 @@ double Phi_inv(double p) {
   constexpr double p_low = 0.02425;
   double x;
   if (p < p_low) {
-    const double q = std::sqrt(-2 * std::log(p));
+    const double q = std::sqrt(-2 * pmath::log(p));
     x = (((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
         ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
   } else if (p <= 1 - p_low) {
@@ -58,13 +60,13 @@ double Phi_inv(double p) {
     x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
         (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1);
   } else {
-    const double q = std::sqrt(-2 * std::log1p(-p));
+    const double q = std::sqrt(-2 * pmath::log1p(-p));
     x = -(((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5]) /
         ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1);
   }
   // Halley step: e = Phi(x) - p, u = e / phi(x).
   const double e = Phi(x) - p;
-  const double u = e * std::sqrt(2 * std::numbers::pi) * std::exp(0.5 * x * x);
+  const double u = e * std::sqrt(2 * std::numbers::pi) * pmath::exp(0.5 * x * x);
   return x - u / (1 + 0.5 * x * u);
 }
 
@@ -129,8 +131,8 @@ Lognormal lognormal_setup(const PsdSpec& s) {
          num(s.truncate_sigma));
   check_common(s);
   const double t = s.truncate_sigma, sg = s.sigma_ln;
-  double lo = t > 0 ? s.d50_3_m * std::exp(-t * sg) : 0.0;
-  double hi = t > 0 ? s.d50_3_m * std::exp(t * sg) : kInf;
+  double lo = t > 0 ? s.d50_3_m * pmath::exp(-t * sg) : 0.0;
+  double hi = t > 0 ? s.d50_3_m * pmath::exp(t * sg) : kInf;
   if (s.d_min_m > 0) lo = std::max(lo, s.d_min_m);
   if (s.d_max_m > 0) hi = std::min(hi, s.d_max_m);
   std::string window = "[";  // appended piecewise: GCC 12 warns falsely (-Wrestrict) on "[" + s
@@ -142,9 +144,9 @@ Lognormal lognormal_setup(const PsdSpec& s) {
   auto z = [&](double d, double mu) {
     if (d <= 0) return -kInf;
     if (std::isinf(d)) return kInf;
-    return (std::log(d) - mu) / sg;
+    return (pmath::log(d) - mu) / sg;
   };
-  const double mu3 = std::log(s.d50_3_m), mu0 = mu3 - 3 * sg * sg;
+  const double mu3 = pmath::log(s.d50_3_m), mu0 = mu3 - 3 * sg * sg;
   Lognormal L{s.d50_3_m, sg, lo, hi, TruncatedNormal(z(lo, mu3), z(hi, mu3)),
               TruncatedNormal(z(lo, mu0), z(hi, mu0))};
   if (L.mass.empty())
@@ -278,10 +280,10 @@ std::vector<double> draw_diameters(const PsdSpec& s, std::size_t n, std::mt19937
   out.reserve(n);
   if (s.kind == "lognormal") {
     const Lognormal L = lognormal_setup(s);
-    const double mu0 = std::log(L.d50) - 3 * L.sigma * L.sigma;
+    const double mu0 = pmath::log(L.d50) - 3 * L.sigma * L.sigma;
     for (std::size_t i = 0; i < n; ++i) {
       const double z = L.number.quantile(uniform_open(rng));
-      out.push_back(std::clamp(std::exp(mu0 + L.sigma * z), L.d_lo, L.d_hi));
+      out.push_back(std::clamp(pmath::exp(mu0 + L.sigma * z), L.d_lo, L.d_hi));
     }
     return out;
   }
@@ -315,7 +317,7 @@ double rescale_to_solid_volume(std::vector<double>& d, double volume_m3) {
   // Two passes: the second removes the rounding left by the first (cube root, products).
   double factor = 1;
   for (int pass = 0; pass < 2; ++pass) {
-    const double f = std::cbrt(volume_m3 / volume());
+    const double f = pmath::cbrt(volume_m3 / volume());
     for (double& x : d) x *= f;
     factor *= f;
   }
@@ -344,7 +346,7 @@ double theoretical_Q3(const PsdSpec& s, double d_m) {
     const Lognormal L = lognormal_setup(s);
     if (d_m <= L.d_lo) return 0;
     if (d_m >= L.d_hi) return 1;
-    return std::clamp(L.mass.cdf((std::log(d_m) - std::log(L.d50)) / L.sigma), 0.0, 1.0);
+    return std::clamp(L.mass.cdf((pmath::log(d_m) - pmath::log(L.d50)) / L.sigma), 0.0, 1.0);
   }
   const Table t = table_setup(s);
   double below = 0;
@@ -359,7 +361,7 @@ double theoretical_d50_3(const PsdSpec& s) {
   check_kind(s);
   if (s.kind == "lognormal") {
     const Lognormal L = lognormal_setup(s);
-    return std::clamp(L.d50 * std::exp(L.sigma * L.mass.quantile(0.5)), L.d_lo, L.d_hi);
+    return std::clamp(L.d50 * pmath::exp(L.sigma * L.mass.quantile(0.5)), L.d_lo, L.d_hi);
   }
   const Table t = table_setup(s);
   const double half = 0.5 * t.total_mass;

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "analysis/energy.hpp"
+#include "core/portable_math.hpp"
 #include "core/reduce.hpp"
 
 namespace flexdem::bending {
@@ -159,7 +160,7 @@ void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_ev
     double v = spec.v_load_m_s;
     if (k <= ramp_steps && tau > 0) {
       const double t = std::min((static_cast<double>(k) - 0.5) * m.dt_s, tau);
-      v *= 0.5 * (1.0 - std::cos(std::numbers::pi * t / tau));
+      v *= 0.5 * (1.0 - pmath::cos(std::numbers::pi * t / tau));
     }
     for (std::size_t b = first_upper; b < nb; ++b) s.bodies[b].velocity = Vec3{0, 0, -v};
   };

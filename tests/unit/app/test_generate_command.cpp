@@ -231,6 +231,13 @@ TEST_F(Generate, every_bad_input_is_reported_before_any_work) {
       {"--set psd.kind=table --set 'psd.table_d=[\"20 um\", \"30 um\", \"40 um\"]' "
        "--set 'psd.table_Q3=[0, 0.6, 0.5]'",
        "not monotone"},
+      {"--set generation.procedure=study",
+       "key 'generation.procedure' = \"study\": must be one of \"soft_shells\", \"dynamic\""},
+      {"--set generation.shell_modulus=0", "key 'generation.shell_modulus' = 0 Pa is out of range"},
+      {"--set psd.sigma_ln=1.5", "key 'psd.sigma_ln' = 1.5 is out of range: must be <= 1"},
+      {"--set generation.walls=none", "key 'generation.walls' = \"none\""},
+      {"--set generation.dynamic_restitution=0", "key 'generation.dynamic_restitution' = 0"},
+      {"--set bond.target_bonds=-3", "key 'bond.target_bonds' = -3"},
   };
   int k = 0;
   for (const BadCase& c : cases) {

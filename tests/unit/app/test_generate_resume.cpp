@@ -118,6 +118,32 @@ TEST_P(GenerateResume, stopped_in_every_phase_and_resumed_ends_in_a_bit_identica
 
 INSTANTIATE_TEST_SUITE_P(Threads, GenerateResume, ::testing::Values(1, 2));
 
+TEST(GenerateResumeDynamic, stopped_in_the_dynamic_compression_and_the_core_separation_resumes_exactly) {
+  const fs::path d = setup("dynamic");
+  const std::string cfg = (d / "small.toml").string();
+  const std::string dyn = " --threads 2 --set generation.procedure=dynamic"
+                          " --set generation.dynamic_stage_steps=100"
+                          " --set generation.dynamic_final_steps=2000";
+  const auto straight = run_flexdem("generate " + cfg + " -o " + (d / "straight").string() + dyn);
+  ASSERT_EQ(straight.status, 0) << straight.output;
+  // Time steps of the dynamic stage A; the core separation follows, with a safe point every 200
+  // FIRE iterations (the spheres are pushed into the walls, so it runs at least once).
+  const std::int64_t stage_a = summary_int(d / "straight", "fire_iterations_shells");
+  ASSERT_GT(stage_a, 2000);
+  const std::string out = (d / "split").string();
+  const auto first = run_flexdem("generate " + cfg + " -o " + out + dyn +
+                                 " --set checkpoint.stop_at_step=" + std::to_string(stage_a / 3));
+  ASSERT_EQ(first.status, 75) << first.output;
+  const auto second = run_flexdem("resume " + out + " --threads 1 --set checkpoint.stop_at_step=" +
+                                  std::to_string(stage_a + 1));
+  ASSERT_EQ(second.status, 75) << second.output;
+  EXPECT_NE(second.output.find("(compression stage"), std::string::npos) << second.output;
+  const auto last = run_flexdem("resume " + out + " --threads 2");
+  ASSERT_EQ(last.status, 0) << last.output;
+  EXPECT_NE(last.output.find("(separation of the cores"), std::string::npos) << last.output;
+  expect_same_specimen(d / "straight", out);
+}
+
 TEST(GenerateInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run_matches) {
   const fs::path d = setup("sigint");
   const std::string cfg = (d / "small.toml").string();
