@@ -34,6 +34,23 @@ def load(path):
         fail(f"{path}: not JSON: {e}")
 
 
+def voigt_from_info(state):
+    """E_voigt along x [Pa] as `flexdem info` prints it, for summaries written before
+    summary.json carried E_voigt_x_Pa (the binary: $FLEXDEM or build/release/flexdem)."""
+    import re
+    import subprocess
+    here = os.path.dirname(os.path.abspath(__file__))
+    binary = os.environ.get("FLEXDEM", os.path.join(here, "..", "..", "build", "release",
+                                                    "flexdem"))
+    try:
+        out = subprocess.run([binary, "info", state], capture_output=True, text=True,
+                             check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    m = re.search(r"E_voigt = ([0-9.eE+-]+) GPa", out)
+    return float(m.group(1)) * 1e9 if m else None
+
+
 def fit(xs, ys):
     """Least-squares line y = a + b x: (a, b, standard error of b)."""
     n = len(xs)
@@ -67,20 +84,28 @@ def main():
         fail(f"{study}: no variant folder with a summary.json")
 
     lines = ["| variant | procedure | walls | bonds | CN | CN inner | CN surface | bulk density "
-             "| overall | fabric xx, yy, zz | max overlap / r | bonding gap [um] | time [s] "
-             "| E_voigt [GPa] | E [GPa] |",
+             "| overall | fabric xx, yy, zz | max overlap / r | bonding gap [um] "
+             "| stage A: shell pairs, overlap / r, wall / r | time [s] | E_voigt [GPa] "
+             "| E [GPa] |",
              "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: "
-             "| ---: | ---: | ---: |"]
+             "| --- | ---: | ---: | ---: |"]
     for name, s, r in rows:
         fab = ", ".join(f"{v:.3f}" for v in s["fabric_xx_yy_zz"])
-        ev = f"{r['E_voigt_Pa'] * 1e-9:.2f}" if r else ""
+        ev_pa = r["E_voigt_Pa"] if r else s.get("E_voigt_x_Pa")
+        if ev_pa is None:
+            ev_pa = voigt_from_info(os.path.join(study, name, "specimen.state"))
+        ev = f"{ev_pa * 1e-9:.2f}" if ev_pa else ""
         e = f"{r['E_Pa'] * 1e-9:.2f} ± {r['E_std_err_Pa'] * 1e-9:.2f}" if r else ""
+        sa = (f"{s['stage_a_contact_pairs']:,}, {s['stage_a_max_overlap_rel']:.2f}, "
+              f"{s['stage_a_max_wall_penetration_rel']:.2f}"
+              if s.get("stage_a_contact_pairs", 0) > 0 else "")
         lines.append(
             f"| {name} | {s.get('procedure', '')} | {s.get('walls', '')} | {s['n_bonds']:,} | "
             f"{s['coordination_number']:.2f} | {s['coordination_number_inner']:.2f} | "
             f"{s['coordination_number_surface']:.2f} | {s['packing_density_bulk']:.4f} | "
             f"{s['packing_density_overall']:.4f} | {fab} | {s['max_physical_overlap_rel']:.1e} | "
-            f"{s.get('bond_max_gap_m', 12e-6) * 1e6:.2f} | {s['wall_time_s']:.0f} | {ev} | {e} |")
+            f"{s.get('bond_max_gap_m', 12e-6) * 1e6:.2f} | {sa} | {s['wall_time_s']:.0f} | {ev} | "
+            f"{e} |")
     table = "\n".join(lines) + "\n"
     with open(os.path.join(out, "structure_table.md"), "w", encoding="utf-8") as f:
         f.write(table)

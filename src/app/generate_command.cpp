@@ -17,6 +17,7 @@
 
 #include "analysis/energy.hpp"
 #include "analysis/particle_loads.hpp"
+#include "analysis/voigt.hpp"
 #include "analysis/structure.hpp"
 #include "app/checkpoint_policy.hpp"
 #include "app/interrupt.hpp"
@@ -662,8 +663,10 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
       specimen::mass_quantile(d, 0.1), d50, specimen::mass_quantile(d, 0.9), rep.stages,
       rep.shell_iterations, rep.core_iterations, seed, hash_hex(state_hash(s)), version(),
       git_commit(), wall,
-      fmt::format("  \"bond_max_gap_m\": {:.6g},\n  \"bond_rule_relaxed\": {},\n",
-                  bond_gap_m, target_bonds > 0 ? "true" : "false") +
+      fmt::format("  \"bond_max_gap_m\": {:.6g},\n  \"bond_rule_relaxed\": {},\n"
+                  "  \"E_voigt_x_Pa\": {:.6g},\n",
+                  bond_gap_m, target_bonds > 0 ? "true" : "false",
+                  s.bonds.size() > 0 ? voigt_bound(m, s, box_volume).E_x_Pa : 0.0) +
       fmt::format("  \"procedure\": \"{}\",\n  \"walls\": \"{}\",\n"
                   "  \"stage_a_contact_pairs\": {},\n  \"stage_a_max_overlap_rel\": {:.6g},\n"
                   "  \"stage_a_max_wall_penetration_rel\": {:.6g},\n",
