@@ -139,6 +139,7 @@ def main():
         ax[k].set_ylabel("E, 3-point bending [GPa]")
         ax[k].legend(fontsize=8)
         ax[k].grid(alpha=0.3)
+        ax[k].margins(x=0.15, y=0.1)
     fig.suptitle("Reference specimen variants: modulus against structure")
     fig.savefig(os.path.join(out, "e_vs_structure.png"), dpi=200)
 
