@@ -563,6 +563,15 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
       bs.max_gap_m = bond_gap_m;
     }
     create_bonds(m, s, bs);
+    if (import_csv && target_bonds == 0) {
+      // An imported packing may bring its own contact radii: report the widest gap bonded.
+      const Particles& p = s.particles;
+      bond_gap_m = 0;
+      for (std::size_t q = 0; q < s.bonds.size(); ++q) {
+        const auto i = s.bonds.i[q], j = s.bonds.j[q];
+        bond_gap_m = std::max(bond_gap_m, norm(p.pos(j) - p.pos(i)) - p.radius[i] - p.radius[j]);
+      }
+    }
   } else {
     // The packing was measured before the bonds and the relaxation; the checkpoint kept it.
     resume->get("gen.pd_f64", pd_f64);
