@@ -2,7 +2,7 @@
 # The structure study of README.md: the reference specimen under each generation procedure and
 # knob, five seeds of the default, and the reference 3-point E of the main variants.
 #   bash examples/structure-study/run_study.sh [OUT_DIR]      # default runs/structure-study
-# About 15 min of generation and 40 min of bending on 2 cores; a variant already done is skipped.
+# About 15 min of generation and 85 min of bending (9 bends) on 2 cores; what is done is skipped.
 # Then: /usr/bin/python3 examples/structure-study/collect.py OUT_DIR
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
