@@ -57,8 +57,7 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
   const std::size_t nblk = (n + kReduceBlock - 1) / kReduceBlock;
   std::vector<double> part(nblk * stride, 0.0);
   const double dt = m.dt_s;
-  const avec<double>& radius =
-      m.bodies_on_contact_radius && s.use_contact_radius ? p.contact_radius : p.radius;
+  const avec<double>& radius = body_contact_radii(m, s);
 #pragma omp parallel for schedule(static)
   for (std::size_t blk = 0; blk < nblk; ++blk) {
     double* acc = &part[blk * stride];
@@ -105,8 +104,7 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
 
 double body_elastic_energy(const Model& m, const State& s) {
   const Particles& p = s.particles;
-  const avec<double>& radius =
-      m.bodies_on_contact_radius && s.use_contact_radius ? p.contact_radius : p.radius;
+  const avec<double>& radius = body_contact_radii(m, s);
   const auto r = deterministic_sum<1>(p.size(), [&](std::size_t a, std::array<double, 1>& acc) {
     for (std::size_t k = 0; k < m.bodies.size(); ++k) {
       double dn, Re;

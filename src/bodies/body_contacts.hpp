@@ -16,6 +16,13 @@ struct BodyStepEnergy {
 };
 BodyStepEnergy body_contacts(const Model& m, State& s);
 
+/// The radii the bodies act on: the contact radii while a generation's walls use them
+/// (Model::bodies_on_contact_radius with contact radii on), the physical radii otherwise.
+inline const avec<double>& body_contact_radii(const Model& m, const State& s) {
+  return m.bodies_on_contact_radius && s.use_contact_radius ? s.particles.contact_radius
+                                                            : s.particles.radius;
+}
+
 /// Overlap [m] of a sphere of radius r at (x, y, z) with a body; 0 when they do not touch.
 double body_overlap(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
                     double r);

@@ -57,8 +57,7 @@ TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safet
   }
   // Bodies: one contact against an immovable body, at the reference overlap or the current one
   // where that is deeper (a generation's walls can be deep in a sphere).
-  const avec<double>& body_radius =
-      m.bodies_on_contact_radius && s.use_contact_radius ? p.contact_radius : p.radius;
+  const avec<double>& body_radius = body_contact_radii(m, s);
   for (std::size_t q = 0; q < m.bodies.size(); ++q) {
     const BodyShape& sh = m.bodies[q];
     for (std::size_t a = 0; a < n; ++a) {
