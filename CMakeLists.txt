@@ -20,12 +20,15 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
 
 add_library(flexdem_options INTERFACE)
 # -fno-math-errno lets sqrt compile to one instruction so the law loops vectorise; it does not
 # change any result (errno is never read).
 target_compile_options(flexdem_options INTERFACE -fno-math-errno)
+# Threads come from the engine's own team (core/parallel.hpp), which hands fixed blocks to the
+# threads that are running and sleeps instead of spinning; OpenMP is used for its `simd` loops only.
+target_compile_options(flexdem_options INTERFACE -fopenmp-simd)
 target_compile_options(flexdem_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion)
 if(FLEXDEM_WERROR)
@@ -79,7 +82,7 @@ add_library(flexdem_lib STATIC ${FLEXDEM_SOURCES} ${CMAKE_BINARY_DIR}/generated/
 add_dependencies(flexdem_lib flexdem_version_gen)
 target_include_directories(flexdem_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(flexdem_lib PUBLIC flexdem_options Eigen3::Eigen tomlplusplus::tomlplusplus
-  CLI11::CLI11 fmt::fmt OpenMP::OpenMP_CXX)
+  CLI11::CLI11 fmt::fmt Threads::Threads)
 target_compile_definitions(flexdem_lib PUBLIC FLEXDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 file(GLOB FLEXDEM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)

@@ -1,6 +1,6 @@
 #include "engine_bench.hpp"
 
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -144,7 +144,7 @@ struct Timing {
 
 Timing time_steps(const Model& m, const State& initial, int threads, std::int64_t warmup,
                   std::int64_t steps) {
-  omp_set_num_threads(threads);
+  parallel::set_threads(threads);
   State s = initial;
   Engine e(m, s);
   e.run(warmup);
@@ -178,7 +178,7 @@ int run_engine_bench(const EngineBenchOptions& opt) {
              "{} timed steps after {} warm-up (built in {:.2f} s)\n",
              np, nb, static_cast<double>(nb) / static_cast<double>(np), m.dt_s, opt.steps,
              opt.warmup, build_s);
-  const int max_threads = omp_get_num_procs();
+  const int max_threads = parallel::available_cpus();
   const Timing t1 = time_steps(m, s, 1, opt.warmup, opt.steps);
   const Timing t2 = time_steps(m, s, std::min(2, max_threads), opt.warmup, opt.steps);
   auto report = [&](const char* label, const Timing& t) {

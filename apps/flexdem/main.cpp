@@ -1,5 +1,5 @@
 // flexdem command line: parses arguments and dispatches to the library. No physics here.
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <array>
@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   run_opt.command_line = joined(argc, argv);
   if (threads > 0) {
-    omp_set_num_threads(threads);
+    parallel::set_threads(threads);
     run_opt.overrides.push_back(fmt::format("threads={}", threads));
     gen_opt.overrides.push_back(fmt::format("threads={}", threads));
     bend_opt.overrides.push_back(fmt::format("threads={}", threads));

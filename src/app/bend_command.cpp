@@ -1,6 +1,6 @@
 #include "app/bend_command.hpp"
 
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -46,7 +46,7 @@ using cfg::Dim;
 
 cfg::Schema bend_schema() {
   cfg::Schema s;
-  s.integer("threads").def(0).ge(0).doc("OpenMP threads; 0 uses OMP_NUM_THREADS or all cores.");
+  s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
   add_material_keys(s, "Particle and support material (spec §1). Default: alpha-alumina.");
   s.table("contact", "Hertz–Mindlin contacts between unbonded particles (spec §2).");
   s.real("contact.restitution", Dim::none).def(0.9).gt(0).le(1).doc("Coefficient of restitution.");
@@ -181,7 +181,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                     bool resume_specimen) {
   const auto wall0 = std::chrono::steady_clock::now();
   const std::string& src = c.source_name();
-  if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
+  if (c.integer("threads") > 0) parallel::set_threads(static_cast<int>(c.integer("threads")));
   std::error_code ec;
   // The resolved config; a run that resumes its generation keeps the command that started it.
   const std::string started_by =
@@ -391,7 +391,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   fmt::print("flexdem bend: {} particles, {} bonds; {}-point bending, L = {:.4g} mm, a = {:.4g} "
              "mm, v = {:.3g} mm/s to {:.3g} um; dt = {:.4g} s ({} loading steps) on {} thread(s)\n",
              s.particles.size(), s.bonds.size(), spec.three_point() ? 3 : 4, L * 1e3, a * 1e3,
-             spec.v_load_m_s * 1e3, spec.dz_max_m * 1e6, m.dt_s, steps, omp_get_max_threads());
+             spec.v_load_m_s * 1e3, spec.dz_max_m * 1e6, m.dt_s, steps, parallel::threads());
   if (resume)
     fmt::print("resuming at step {} ({}, {} of {} loading steps done) from {}\n", s.step,
                progress.phase == bending::Progress::approach ? "approach" : "loading",
@@ -581,7 +581,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                 fmt::format(",\n  \"state_hash\": \"{:016x}\",\n  \"steps_wall_time_s\": {:.3f},\n"
                             "  \"steps_per_s\": {:.1f},\n  \"threads\": {},\n  \"stage_seconds\": {}",
                             io::state_bits_hash(s), wall_steps, static_cast<double>(steps_here) / wall_steps,
-                            omp_get_max_threads(), stage_json));
+                            parallel::threads(), stage_json));
   write_text_atomic(dir + "/result.json", result);
   fmt::print("E_voigt (affine upper bound) = {:.4g} GPa\n", E_voigt * 1e-9);
   fmt::print("E = {:.4g} GPa (+- {:.2g}), slope {:.4g} N/m, r2 = {:.6f}, kinetic/elastic max "
@@ -591,7 +591,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   fmt::print("time per step {:.1f} us on {} thread(s): integrate {:.0f} %, neighbours {:.0f} %, "
              "contacts {:.0f} %, bonds {:.0f} %, gather {:.0f} %, supports and damping {:.0f} %, "
              "drift removal, records and other {:.0f} %\n",
-             per_step_us, omp_get_max_threads(), 100 * st.integrate / wall_steps,
+             per_step_us, parallel::threads(), 100 * st.integrate / wall_steps,
              100 * st.neighbors / wall_steps, 100 * st.contacts / wall_steps,
              100 * st.bonds / wall_steps, 100 * st.gather / wall_steps,
              100 * st.supports / wall_steps, 100 * other / wall_steps);

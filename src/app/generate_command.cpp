@@ -1,6 +1,6 @@
 #include "app/generate_command.hpp"
 
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <cerrno>
 #include <charconv>
@@ -46,7 +46,7 @@ cfg::Schema generate_schema() {
   cfg::Schema s;
   s.integer("seed").def(1).ge(0).doc("Random seed: sizes and placement. The same seed gives a "
                                      "bit-identical specimen.");
-  s.integer("threads").def(0).ge(0).doc("OpenMP threads; 0 uses OMP_NUM_THREADS or all cores.");
+  s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
 
   add_material_keys(s, "Particle material (spec §1). Default: alpha-alumina.");
 
@@ -302,7 +302,7 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
                  const std::string& command_line, const io::CheckpointReader* resume) {
   const auto wall0 = std::chrono::steady_clock::now();
   const std::string& src = c.source_name();
-  if (c.integer("threads") > 0) omp_set_num_threads(static_cast<int>(c.integer("threads")));
+  if (c.integer("threads") > 0) parallel::set_threads(static_cast<int>(c.integer("threads")));
 
   // ---- everything that can be checked before work ----
   specimen::PsdSpec psd;

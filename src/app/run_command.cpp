@@ -1,6 +1,6 @@
 #include "app/run_command.hpp"
 
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -84,8 +84,8 @@ int run_command(const RunOptions& opt) {
   Scene sc = build_scene(c);
   Model& m = sc.model;
   State& s = sc.state;
-  if (sc.run.threads > 0) omp_set_num_threads(sc.run.threads);
-  const int threads = omp_get_max_threads();
+  if (sc.run.threads > 0) parallel::set_threads(sc.run.threads);
+  const int threads = parallel::threads();
 
   Engine engine(m, s);
   if (sc.run.dt_auto) {

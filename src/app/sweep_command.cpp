@@ -1,6 +1,6 @@
 #include "app/sweep_command.hpp"
 
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <cctype>

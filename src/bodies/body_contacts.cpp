@@ -58,8 +58,7 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
   std::vector<double> part(nblk * stride, 0.0);
   const double dt = m.dt_s;
   const avec<double>& radius = body_contact_radii(m, s);
-#pragma omp parallel for schedule(static)
-  for (std::size_t blk = 0; blk < nblk; ++blk) {
+  parallel::for_each_block(nblk, [&](std::size_t blk) {
     double* acc = &part[blk * stride];
     const std::size_t a1 = std::min(n, (blk + 1) * kReduceBlock);
     for (std::size_t a = blk * kReduceBlock; a < a1; ++a) {
@@ -88,7 +87,7 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
         acc[6 * nbody + 1] += dot(f, bs.velocity) * dt;
       }
     }
-  }
+  });
   std::vector<double> tot(stride, 0.0);
   for (std::size_t blk = 0; blk < nblk; ++blk)
     for (std::size_t q = 0; q < stride; ++q) tot[q] += part[blk * stride + q];

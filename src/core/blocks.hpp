@@ -5,16 +5,18 @@
 #include <algorithm>
 #include <cstddef>
 
+#include "core/parallel.hpp"
+
 namespace flexdem {
 
 inline constexpr std::size_t kWorkBlock = 256;
 
-/// Calls f(begin, end) for each block of [0, n), blocks distributed over the OpenMP team.
+/// Calls f(begin, end) for each block of [0, n), blocks handed out over the thread team.
 template <class F>
 void for_blocks(std::size_t n, F&& f) {
   const std::size_t nb = (n + kWorkBlock - 1) / kWorkBlock;
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nb; ++b) f(b * kWorkBlock, std::min(n, (b + 1) * kWorkBlock));
+  parallel::for_each_block(
+      nb, [&](std::size_t b) { f(b * kWorkBlock, std::min(n, (b + 1) * kWorkBlock)); });
 }
 
 }  // namespace flexdem

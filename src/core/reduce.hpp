@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/parallel.hpp"
+
 namespace flexdem {
 
 inline constexpr std::size_t kReduceBlock = 1024;
@@ -16,13 +18,12 @@ template <std::size_t K, class F>
 std::array<double, K> deterministic_sum(std::size_t n, F&& f) {
   const std::size_t nb = (n + kReduceBlock - 1) / kReduceBlock;
   std::vector<std::array<double, K>> partial(nb);
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nb; ++b) {
+  parallel::for_each_block(nb, [&](std::size_t b) {
     std::array<double, K> acc{};
     const std::size_t end = (b + 1) * kReduceBlock < n ? (b + 1) * kReduceBlock : n;
     for (std::size_t i = b * kReduceBlock; i < end; ++i) f(i, acc);
     partial[b] = acc;
-  }
+  });
   std::array<double, K> total{};
   for (const auto& p : partial)
     for (std::size_t k = 0; k < K; ++k) total[k] += p[k];

@@ -4,6 +4,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "core/parallel.hpp"
 #include "core/reduce.hpp"
 #include "laws/hertz_mindlin.hpp"
 #include "laws/parallel_bond.hpp"
@@ -60,8 +61,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
   // contiguous block-local arrays, (2) evaluate the law in a branch-free loop over contiguous data,
   // which the compiler vectorises, (3) add the loads into the segment's records in bond order.
   // Segments may go to any thread in any order: the sums depend only on the segmentation.
-#pragma omp parallel for schedule(static)
-  for (std::size_t g = 0; g < nseg; ++g) {
+  parallel::for_each_block(nseg, [&](std::size_t g) {
     double* acc = seg.acc.data() + std::size_t{seg.first_record[g]} * R;
     std::memset(acc, 0, (seg.first_record[g + 1] - seg.first_record[g]) * R * sizeof(double));
     const std::size_t s1 = std::min(nb, (g + 1) * BondSegments::kBonds);
@@ -111,7 +111,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
         aj[3] += O[6][q], aj[4] += O[7][q], aj[5] += O[8][q];
       }
     }
-  }
+  });
 }
 
 }  // namespace
@@ -147,8 +147,7 @@ double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
   const bool core_on = s.use_contact_radius && m.core_repulsion_E_star_Pa > 0;
   const std::size_t nblocks = (nc + kPairBlock - 1) / kPairBlock;
-#pragma omp parallel for schedule(static)
-  for (std::size_t blk = 0; blk < nblocks; ++blk) {
+  parallel::for_each_block(nblocks, [&](std::size_t blk) {
     const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
     for (std::size_t k = k0; k < k1; ++k) {
       const std::uint32_t i = c.i[k], j = c.j[k];
@@ -182,7 +181,7 @@ double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
       sl[6] = out.mjx, sl[7] = out.mjy, sl[8] = out.mjz;
       w.contact_dissipated[k] = out.dissipated;
     }
-  }
+  });
   const auto d = deterministic_sum<1>(nc, [&](std::size_t k, std::array<double, 1>& acc) {
     acc[0] += w.contact_dissipated[k];
   });

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "core/parallel.hpp"
+
 namespace flexdem {
 
 Partners build_partners(std::size_t n, const avec<std::uint32_t>& i, const avec<std::uint32_t>& j,
@@ -20,8 +22,9 @@ Partners build_partners(std::size_t n, const avec<std::uint32_t>& i, const avec<
     p.entry[fill[j[k]]] = e + 1, p.partner[fill[j[k]]++] = i[k];
   }
   // Sort each particle's entries by partner id.
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t a = 0; a < n; ++a) {
+  constexpr std::size_t kChunk = 256;
+  parallel::for_each_block((n + kChunk - 1) / kChunk, [&](std::size_t blk) {
+  for (std::size_t a = blk * kChunk; a < std::min(n, (blk + 1) * kChunk); ++a) {
     const std::uint32_t b = p.offset[a], e = p.offset[a + 1];
     if (e - b < 2) continue;
     std::vector<std::pair<std::int64_t, std::uint32_t>> tmp;
@@ -34,6 +37,7 @@ Partners build_partners(std::size_t n, const avec<std::uint32_t>& i, const avec<
       p.partner[k] = (tmp[k - b].second & 1u) ? i[pair] : j[pair];
     }
   }
+  });
   return p;
 }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/blocks.hpp"
+#include "core/parallel.hpp"
 #include "neighbor/cell_grid.hpp"
 
 namespace flexdem {
@@ -50,16 +52,26 @@ bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin,
   const double room = 0.5 * (G * skin - (1.0 - G) * 2.0 * rmax);
   if (room <= 0) return true;
   const double lim2 = room * room;
+  // Largest squared displacement per block, then over blocks (a maximum is exact in any order).
+  const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
+  std::vector<double> block_worst(nblk, 0.0);
+  parallel::for_each_block(nblk, [&](std::size_t b) {
+    // Restrict pointers in the loop's own scope, so that the loop vectorises (velocity_verlet.cpp).
+    const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
+    const double *__restrict rx = c.ref_x.data(), *__restrict ry = c.ref_y.data(),
+                 *__restrict rz = c.ref_z.data();
+    const std::size_t a0 = b * kWorkBlock, a1 = std::min(n, a0 + kWorkBlock);
+    double worst = 0;
+#pragma omp simd reduction(max : worst)
+    for (std::size_t a = a0; a < a1; ++a) {
+      const double dx = x[a] - rx[a], dy = y[a] - ry[a], dz = z[a] - rz[a];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      worst = d2 > worst ? d2 : worst;
+    }
+    block_worst[b] = worst;
+  });
   double worst = 0;
-  const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
-  const double *__restrict rx = c.ref_x.data(), *__restrict ry = c.ref_y.data(),
-               *__restrict rz = c.ref_z.data();
-#pragma omp parallel for simd reduction(max : worst) schedule(static)
-  for (std::size_t a = 0; a < n; ++a) {
-    const double dx = x[a] - rx[a], dy = y[a] - ry[a], dz = z[a] - rz[a];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    worst = d2 > worst ? d2 : worst;
-  }
+  for (const double w : block_worst) worst = std::max(worst, w);
   return worst > lim2;
 }
 
@@ -73,8 +85,9 @@ void verlet_rebuild(const Particles& p, const Partners& bonded, double skin,
   // For each particle (in id order) its partners with a larger id, sorted by id. Two passes
   // (count, fill) keep the output order independent of the thread count.
   std::vector<std::vector<std::uint32_t>> nbrs(n);
-#pragma omp parallel for schedule(dynamic, 128)
-  for (std::size_t k = 0; k < n; ++k) {
+  constexpr std::size_t kChunk = 128;
+  parallel::for_each_block((n + kChunk - 1) / kChunk, [&](std::size_t blk) {
+  for (std::size_t k = blk * kChunk; k < std::min(n, (blk + 1) * kChunk); ++k) {
     const std::uint32_t a = by_id[k];
     const std::int64_t ida = p.id[a];
     const double xa = p.x[a], ya = p.y[a], za = p.z[a], ra = r[a];
@@ -89,6 +102,7 @@ void verlet_rebuild(const Particles& p, const Partners& bonded, double skin,
     });
     std::sort(out.begin(), out.end(), [&](auto u, auto v) { return p.id[u] < p.id[v]; });
   }
+  });
 
   Contacts fresh;
   std::size_t total = 0;

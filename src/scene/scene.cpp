@@ -18,7 +18,7 @@ cfg::Schema scene_schema() {
   cfg::Schema s;
   s.integer("seed").def(1).ge(0).doc("Random seed (lattice jitter and radius spread). The same "
                                      "config, seed and thread count give bit-identical results.");
-  s.integer("threads").def(0).ge(0).doc("OpenMP threads; 0 uses OMP_NUM_THREADS or all cores.");
+  s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
 
   add_material_keys(s, "Particle and support material (spec §1). Default: alpha-alumina.");
 

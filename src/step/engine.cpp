@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <fmt/format.h>
 
@@ -54,7 +54,7 @@ void Engine::set_use_contact_radius(bool on) { state_.use_contact_radius = on; }
 void Engine::step() {
   const Model& m = model_;
   State& s = state_;
-  double t0 = timing_ ? omp_get_wtime() : 0.0;
+  double t0 = timing_ ? parallel::wall_time_s() : 0.0;
   // 1. integrate: first half-kick and drift, x(t+dt), v(t+dt/2)
   const DriftReport drift = integrate_first_half(m, s);
   if (drift.max_frac > m.max_step_displacement_frac) {
@@ -66,25 +66,25 @@ void Engine::step() {
   }
   // 2. bodies: prescribed motion of supports
   move_bodies(m, s);
-  if (timing_) times_.integrate += omp_get_wtime() - t0;
+  if (timing_) times_.integrate += parallel::wall_time_s() - t0;
   // 3-7. neighbours, contacts, bonds, gather, supports, damping
   compute_forces(m.dt_s);
   // 8. integrate: second half-kick, v(t+dt)
-  if (timing_) t0 = omp_get_wtime();
+  if (timing_) t0 = parallel::wall_time_s();
   const bool finite = integrate_second_half(m, s);
   s.step += 1;
   s.time_s += m.dt_s;
   // 9. guard: NaN/Inf stops the run naming particle, step and quantity
   if (!finite) check_finite();
-  if (timing_) times_.integrate += omp_get_wtime() - t0;
+  if (timing_) times_.integrate += parallel::wall_time_s() - t0;
 }
 
 void Engine::compute_forces(double dt_hist) {
   const Model& m = model_;
   State& s = state_;
-  auto lap = [this, t = timing_ ? omp_get_wtime() : 0.0](double StageTimes::*field) mutable {
+  auto lap = [this, t = timing_ ? parallel::wall_time_s() : 0.0](double StageTimes::*field) mutable {
     if (!timing_) return;
-    const double now = omp_get_wtime();
+    const double now = parallel::wall_time_s();
     times_.*field += now - t;
     t = now;
   };

@@ -6,7 +6,7 @@
 //    sums are ordered by partner id, and candidates out of contact contribute exact zeros.
 // The hash itself is checked to be sensitive: a one-ulp change of one initial velocity changes it.
 #include <gtest/gtest.h>
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -91,14 +91,14 @@ struct Outcome {
 };
 
 Outcome run_packing(int threads, double skin, double dt, bool perturb = false) {
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(threads);
+  const int saved = parallel::threads();
+  parallel::set_threads(threads);
   Packing u = build(skin, dt, perturb);
   Engine e(u.m, u.s);
   std::size_t max_candidates = 0;
   e.run(kSteps,
         [&](const State& st) { max_candidates = std::max(max_candidates, st.contacts.size()); });
-  omp_set_num_threads(saved);
+  parallel::set_threads(saved);
   Outcome o;
   o.hash = state_hash(u.s);
   o.builds = u.s.contacts.builds;
@@ -122,8 +122,8 @@ TEST(Determinism, state_is_bit_identical_across_threads_repeats_and_neighbour_sk
   }
   const double dt = probe.m.dt_s;
 
-  // Only the runs that compare thread counts use two threads: on a shared 2-core machine OpenMP
-  // barriers can be slow, and the skin and sensitivity checks do not need them.
+  // Only the runs that compare thread counts use two threads: the skin and sensitivity checks do
+  // not need them.
   const Outcome one = run_packing(1, 2e-6, dt);
   const Outcome two = run_packing(2, 2e-6, dt);
   const Outcome again = run_packing(2, 2e-6, dt);

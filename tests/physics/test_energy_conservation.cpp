@@ -12,7 +12,7 @@
 // is as large as the excursion; at dt = tc/120 (used here) it was 2.9-5.1, mean 4.0, over 24
 // seeds. The seed below was fixed before that survey.
 #include <gtest/gtest.h>
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -129,14 +129,14 @@ GasRun run_gas(double dt, std::int64_t steps, std::int64_t sample_every) {
 TEST(EnergyConservation, elastic_frictionless_gas_conserves_energy_to_second_order_in_dt) {
   // 150 spheres: one thread is faster than two (barriers dominate); threads do not change the
   // result (test_determinism.cpp). The previous thread count is restored at the end.
-  const int saved_threads = omp_get_max_threads();
-  omp_set_num_threads(1);
+  const int saved_threads = parallel::threads();
+  parallel::set_threads(1);
   Model probe = testing::alumina_model(1.0);
   const double tc = shortest_contact_time(probe);
   const double dt = tc / 120;  // <= tc/60 as required; see the header for why not tc/60
   const GasRun coarse = run_gas(dt, 100000, 100);
   const GasRun fine = run_gas(0.5 * dt, 200000, 200);  // same simulated time, same sample times
-  omp_set_num_threads(saved_threads);
+  parallel::set_threads(saved_threads);
 
   // Many collisions happened (about one per sphere, 150-220 over the seeds surveyed), so the
   // contact law was exercised.

@@ -8,7 +8,7 @@
 // the force is read at the end of each hold. Two load levels give both the secant and the
 // incremental modulus. No mass scaling: the real masses and inertias are used.
 #include <gtest/gtest.h>
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -90,9 +90,9 @@ TEST(SimpleCubicLattice, uniaxial_tension_modulus_equals_kn_A_over_spacing) {
   // One thread: about 1000 particles, where on a shared 2-core machine OpenMP barriers cost more
   // than they save; results do not depend on the thread count (test_determinism.cpp).
   struct OneThread {
-    int saved = omp_get_max_threads();
-    OneThread() { omp_set_num_threads(1); }
-    ~OneThread() { omp_set_num_threads(saved); }
+    int saved = parallel::threads();
+    OneThread() { parallel::set_threads(1); }
+    ~OneThread() { parallel::set_threads(saved); }
   } one_thread;
   Lattice L;
   Engine e(L.m, L.s);

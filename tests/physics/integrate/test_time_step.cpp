@@ -9,7 +9,7 @@
 //    bound of an exactly integrated Verlet oscillator, and so does a run at 0.9 of the exact
 //    critical step, while 1.1x and 3x the exact critical step blow up.
 #include <gtest/gtest.h>
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -221,8 +221,8 @@ double energy_growth(double dt, std::int64_t steps, double* exact_out = nullptr,
 
 TEST(TimeStep, perturbed_lattice_is_stable_at_the_estimate_and_blows_up_above_the_exact_limit) {
   // 125 particles: one thread avoids barrier cost; restored afterwards.
-  const int saved = omp_get_max_threads();
-  omp_set_num_threads(1);
+  const int saved = parallel::threads();
+  parallel::set_threads(1);
   double exact = 0, estimate = 0;
   energy_growth(0, 0, &exact, &estimate);
   // A Verlet-integrated oscillator at omega dt keeps p^2 + omega^2 (1 - omega^2 dt^2/4) q^2, so its
@@ -235,7 +235,7 @@ TEST(TimeStep, perturbed_lattice_is_stable_at_the_estimate_and_blows_up_above_th
   const double at_09 = energy_growth(0.9 * exact, 3000);
   const double at_11 = energy_growth(1.1 * exact, 3000);
   const double at_3 = energy_growth(3.0 * exact, 3000);
-  omp_set_num_threads(saved);
+  parallel::set_threads(saved);
   EXPECT_LE(at_estimate, bound(estimate) * (1 + 1e-3));
   EXPECT_LE(at_09, bound(0.9 * exact) * (1 + 1e-3));
   EXPECT_GT(at_11, 1e6);

@@ -8,7 +8,7 @@
 //  - as the contact turns rigidly, the tangential history stays in the tangent plane with its
 //    length kept.
 #include <gtest/gtest.h>
-#include <omp.h>
+#include "core/parallel.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -121,9 +121,9 @@ Collision head_on(double e) {
   // Two particles: extra OpenMP threads only add barrier cost (thread independence is checked in
   // test_determinism.cpp). The previous thread count is restored on return.
   struct OneThread {
-    int saved = omp_get_max_threads();
-    OneThread() { omp_set_num_threads(1); }
-    ~OneThread() { omp_set_num_threads(saved); }
+    int saved = parallel::threads();
+    OneThread() { parallel::set_threads(1); }
+    ~OneThread() { parallel::set_threads(saved); }
   } one_thread;
   const double ri = 12e-6, rj = 18e-6, v0 = 1.0;
   const double mi = mass(ri), mj = mass(rj), ms = mi * mj / (mi + mj), Rs = ri * rj / (ri + rj);

@@ -1,6 +1,7 @@
 // `flexdem generate` end to end on a small specimen: bounds, bond list, reproducibility, and the
 // bad-input messages (issue "Specimen generator").
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -47,7 +48,8 @@ class Generate : public ::testing::Test {
   static fs::path dir;
   static Result first;
   static void SetUpTestSuite() {
-    dir = fs::temp_directory_path() / "flexdem-generate-test";
+    // Per process: ctest runs each test of the suite in its own process, two at a time.
+    dir = fs::temp_directory_path() / ("flexdem-generate-test-" + std::to_string(::getpid()));
     fs::remove_all(dir);
     fs::create_directories(dir);
     std::ofstream(dir / "small.toml") << kSmall;

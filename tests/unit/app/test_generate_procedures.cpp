@@ -2,6 +2,7 @@
 // (bond.target_bonds) of docs/generator.md, "Procedures": each meets the generator's bounds on a
 // small specimen and gives a bit-identical specimen on 1 and 2 threads.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -57,7 +58,9 @@ std::string generate_args(const fs::path& config, const fs::path& out, int threa
 
 class GenerateProcedure : public ::testing::Test {
  protected:
-  fs::path dir = fs::temp_directory_path() / "flexdem-generate-procedures";
+  // Per process: ctest runs each test in its own process, two at a time.
+  fs::path dir =
+      fs::temp_directory_path() / ("flexdem-generate-procedures-" + std::to_string(::getpid()));
   void SetUp() override {
     fs::remove_all(dir);
     fs::create_directories(dir);
