@@ -24,7 +24,7 @@ void update_energy(const Model& m, State& s) {
   const double hertz_on = m.bond_hertz ? 1.0 : 0.0;
   const auto eb = deterministic_sum<1>(b.size(), [&](std::size_t q, std::array<double, 1>& acc) {
     if (!b.intact[q]) return;
-    const laws::ParallelBond::Params prm{b.kn[q], b.kt[q], b.rb[q], b.hertz_k[q]};
+    const laws::ParallelBond::Params prm{b.kn[q], b.kt[q], b.rb[q], b.hertz_k[q] * hertz_on};
     const laws::ParallelBond::History h{b.tension[q], b.fsx[q], b.fsy[q], b.fsz[q],
                                         b.mn[q],      b.msx[q], b.msy[q], b.msz[q],
                                         b.nx[q],      b.ny[q],  b.nz[q]};
@@ -32,8 +32,7 @@ void update_energy(const Model& m, State& s) {
     const std::uint32_t i = b.i[q], j = b.j[q];
     const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
                                   std::pow(p.z[j] - p.z[i], 2));
-    const double ov = p.radius[i] + p.radius[j] - dist;
-    if (ov > 0) acc[0] += hertz_on * 0.4 * b.hertz_k[q] * ov * ov * std::sqrt(ov);
+    acc[0] += laws::ParallelBond::hertz_energy(prm, p.radius[i] + p.radius[j] - dist);
   });
   s.energy.bond_elastic = eb[0];
   const Contacts& c = s.contacts;

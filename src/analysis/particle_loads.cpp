@@ -2,6 +2,9 @@
 
 #include <cmath>
 
+#include "laws/hertz_mindlin.hpp"
+#include "laws/parallel_bond.hpp"
+
 namespace flexdem {
 
 std::vector<double> compressive_force(const Model& m, const State& s) {
@@ -15,9 +18,12 @@ std::vector<double> compressive_force(const Model& m, const State& s) {
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (!b.intact[k]) continue;
     const std::uint32_t i = b.i[k], j = b.j[k];
-    double fn = -b.tension[k];
-    const double ov = p.radius[i] + p.radius[j] - dist(i, j);
-    if (m.bond_hertz && ov > 0) fn += b.hertz_k[k] * ov * std::sqrt(ov);
+    const laws::ParallelBond::Params prm{b.kn[k], b.kt[k], b.rb[k],
+                                         m.bond_hertz ? b.hertz_k[k] : 0.0};
+    laws::ParallelBond::History h{};
+    h.T = b.tension[k];
+    const double fn = laws::ParallelBond::compressive_force(
+        prm, h, p.radius[i] + p.radius[j] - dist(i, j));
     out[i] += fn, out[j] += fn;
   }
   const Contacts& c = s.contacts;
@@ -27,8 +33,8 @@ std::vector<double> compressive_force(const Model& m, const State& s) {
     const double ov = r[i] + r[j] - dist(i, j);
     if (ov <= 0) continue;
     const double Rs = r[i] * r[j] / (r[i] + r[j]);
-    const double fn = 4.0 / 3.0 * m.pp(p.material[i], p.material[j]).E_star_Pa * std::sqrt(Rs) *
-                      ov * std::sqrt(ov);
+    const double fn =
+        laws::HertzMindlin::elastic_normal_force(m.pp(p.material[i], p.material[j]).E_star_Pa, Rs, ov);
     out[i] += fn, out[j] += fn;
   }
   return out;

@@ -3,8 +3,9 @@
 #include <cmath>
 #include <limits>
 #include <utility>
-#include <numbers>
 
+#include "laws/hertz_mindlin.hpp"
+#include "laws/parallel_bond.hpp"
 #include "neighbor/verlet_list.hpp"
 
 namespace flexdem {
@@ -66,14 +67,13 @@ VoigtBound voigt_bound(const Model& m, const State& s, double V) {
     const Vec3 dv = p.pos(j) - p.pos(i);
     const double L = norm(dv);
     const double n[3] = {dv.x / L, dv.y / L, dv.z / L};
-    const double A = std::numbers::pi * b.rb[k] * b.rb[k];
-    double Kn = b.kn[k] * A;
+    // The law's normal and shear springs, with the bonded-pair Hertz stiffness where the
+    // physical radii overlap.
+    const laws::ParallelBond::Params prm{b.kn[k], b.kt[k], b.rb[k],
+                                         m.bond_hertz ? b.hertz_k[k] : 0.0};
+    const laws::PairSprings sp = laws::ParallelBond::springs(prm);
     const double ov = p.radius[i] + p.radius[j] - L;
-    if (m.bond_hertz && ov > 0) {
-      const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-      Kn += 2.0 * m.pp(p.material[i], p.material[j]).E_star_Pa * std::sqrt(Rs * ov);
-    }
-    add_pair(Kn, b.kt[k] * A, L, n, C);
+    add_pair(sp.normal + laws::ParallelBond::hertz_stiffness(prm, ov), sp.shear, L, n, C);
   }
   // Unbonded pairs whose physical radii overlap: Hertz normal stiffness.
   Partners bonded = build_partners(p.size(), b.i, b.j, p.id);
@@ -87,7 +87,9 @@ VoigtBound voigt_bound(const Model& m, const State& s, double V) {
     if (ov <= 0) continue;
     const double n[3] = {dv.x / L, dv.y / L, dv.z / L};
     const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-    add_pair(2.0 * m.pp(p.material[i], p.material[j]).E_star_Pa * std::sqrt(Rs * ov), 0.0, L, n, C);
+    add_pair(laws::HertzMindlin::normal_stiffness(m.pp(p.material[i], p.material[j]).E_star_Pa, Rs,
+                                                  ov),
+             0.0, L, n, C);
   }
   VoigtBound out;
   double M[6][6];

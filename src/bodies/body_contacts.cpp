@@ -111,8 +111,7 @@ double body_elastic_energy(const Model& m, const State& s) {
       if (!body_geometry(m.bodies[k], s.bodies[k], p.x[a], p.y[a], p.z[a], radius[a], dn, nrm,
                          Re))
         continue;
-      acc[0] += (8.0 / 15.0) * m.bp(k, p.material[a]).E_star_Pa * std::sqrt(Re) * dn * dn *
-                std::sqrt(dn);
+      acc[0] += laws::HertzBody::elastic_energy(m.bp(k, p.material[a]).E_star_Pa, Re, dn);
     }
   });
   return r[0];

@@ -3,10 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <vector>
 
 #include "bodies/body_contacts.hpp"
+#include "laws/hertz_mindlin.hpp"
+#include "laws/parallel_bond.hpp"
 
 namespace flexdem {
 
@@ -19,16 +20,17 @@ TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safet
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (!b.intact[k]) continue;
     const std::uint32_t i = b.i[k], j = b.j[k];
-    const double A = std::numbers::pi * b.rb[k] * b.rb[k], Ib = 0.25 * A * b.rb[k] * b.rb[k];
-    const double knA = b.kn[k] * A, ktA = b.kt[k] * A;
+    // The law's springs (normal, shear [N/m]; bending, twisting [N m/rad]) and arms.
+    const laws::PairSprings sp = laws::ParallelBond::springs({b.kn[k], b.kt[k], b.rb[k], 0.0});
+    const double knA = sp.normal, ktA = sp.shear;
     const double kmax = std::max(knA, ktA);
     const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
                                   std::pow(p.z[j] - p.z[i], 2));
-    const double gap = dist - p.radius[i] - p.radius[j];
-    const double li = p.radius[i] + 0.5 * gap, lj = p.radius[j] + 0.5 * gap;
-    const double rot_self_i = ktA * li * li + b.kn[k] * Ib + b.kt[k] * 2 * Ib;
-    const double rot_self_j = ktA * lj * lj + b.kn[k] * Ib + b.kt[k] * 2 * Ib;
-    const double rot_cross = ktA * li * lj + b.kn[k] * Ib + b.kt[k] * 2 * Ib;
+    double li, lj;
+    laws::ParallelBond::arms(dist, p.radius[i], p.radius[j], li, lj);
+    const double rot_self_i = ktA * li * li + sp.bend + sp.twist;
+    const double rot_self_j = ktA * lj * lj + sp.bend + sp.twist;
+    const double rot_cross = ktA * li * lj + sp.bend + sp.twist;
     const double mi = p.mass(i), mj = p.mass(j), Ii = p.inertia(i), Ij = p.inertia(j);
     row_t[i] += kmax * (1 / mi + 1 / std::sqrt(mi * mj)) + ktA * (li / std::sqrt(mi * Ii) +
                                                                    lj / std::sqrt(mi * Ij));
@@ -49,8 +51,10 @@ TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safet
     const double ov = std::max(r[i] + r[j] - dist, overlap_ref_frac * std::min(r[i], r[j]));
     const PairParams& pp = m.pp(p.material[i], p.material[j]);
     const double Rs = r[i] * r[j] / (r[i] + r[j]);
-    const double a = std::sqrt(Rs * ov);
-    const double S = std::max(2 * pp.E_star_Pa * a, pp.friction > 0 ? 8 * pp.G_star_Pa * a : 0.0);
+    const double S = std::max(laws::HertzMindlin::normal_stiffness(pp.E_star_Pa, Rs, ov),
+                              pp.friction > 0
+                                  ? laws::HertzMindlin::tangential_stiffness(pp.G_star_Pa, Rs, ov)
+                                  : 0.0);
     const double mi = p.mass(i), mj = p.mass(j);
     row_c[i] += S * (1 / mi + 1 / std::sqrt(mi * mj));
     row_c[j] += S * (1 / mj + 1 / std::sqrt(mi * mj));
@@ -68,7 +72,7 @@ TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safet
       const double Re = sh.kind == BodyKind::cylinder
                             ? std::sqrt(p.radius[a] / (1 / p.radius[a] + 1 / sh.radius_m))
                             : p.radius[a];
-      const double S = 2 * m.bp(q, p.material[a]).E_star_Pa * std::sqrt(Re * ov);
+      const double S = laws::HertzBody::normal_stiffness(m.bp(q, p.material[a]).E_star_Pa, Re, ov);
       row_b[a] = std::max(row_b[a], S / p.mass(a));
     }
   }

@@ -8,6 +8,8 @@
 // Pure: geometry, parameters and history in, loads out. No I/O, no allocation, no virtual call.
 #include <cmath>
 
+#include "laws/pair_stiffness.hpp"
+
 namespace flexdem::laws {
 
 struct HertzMindlin {
@@ -118,6 +120,30 @@ struct HertzMindlin {
     h = History{tx, ty, tz};
   }
 
+  /// Normal stiffness S_n = 2 E* a of a contact with R* [m] at overlap dn [m], a = sqrt(R* dn)
+  /// the contact radius [N/m] (spec §2).
+  static inline double normal_stiffness(double E_star, double R_star, double dn) {
+    return 2.0 * E_star * std::sqrt(R_star * dn);
+  }
+  /// Tangential stiffness S_t = 8 G* a [N/m] (spec §2).
+  static inline double tangential_stiffness(double G_star, double R_star, double dn) {
+    return 8.0 * G_star * std::sqrt(R_star * dn);
+  }
+  /// Elastic normal force 4/3 E* sqrt(R*) dn^(3/2) [N]: eval's 2/3 S_n dn, to rounding.
+  static inline double elastic_normal_force(double E_star, double R_star, double dn) {
+    return 4.0 / 3.0 * E_star * std::sqrt(R_star) * dn * std::sqrt(dn);
+  }
+  /// Tangent stiffness [12][12] of a contact with unit normal n, radii ri, rj and overlap dn > 0:
+  /// S_n along n, S_t across it when there is friction (no slip), no rolling or twisting springs;
+  /// the contact point is the middle of the overlap (laws/pair_stiffness.hpp).
+  static inline void tangent_stiffness(const double (&n)[3], double ri, double rj, double dn,
+                                       const Params& p, double (&K)[12][12]) {
+    const double Rs = ri * rj / (ri + rj);
+    const PairSprings k{normal_stiffness(p.E_star, Rs, dn),
+                        p.mu > 0 ? tangential_stiffness(p.G_star, Rs, dn) : 0.0, 0.0, 0.0};
+    pair_tangent(n, ri - 0.5 * dn, rj - 0.5 * dn, k, K);
+  }
+
   /// Elastic energy of a contact [J]: 8/15 E* sqrt(R*) d^(5/2) normal, 1/2 S_t |d_t|^2 tangential.
   static inline double energy(const Geometry& g, const Params& p, const History& h) {
     const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
@@ -133,6 +159,14 @@ struct HertzMindlin {
 /// Hertz normal contact of a sphere against an analytic body (spec §2 particle–support contact):
 /// equivalent radius R_e, no tangential force (supports are frictionless rollers by default).
 struct HertzBody {
+  /// Normal stiffness 2 E* sqrt(R_e dn) [N/m].
+  static inline double normal_stiffness(double E_star, double Re, double dn) {
+    return 2.0 * E_star * std::sqrt(Re * dn);
+  }
+  /// Elastic energy 8/15 E* sqrt(R_e) dn^(5/2) [J].
+  static inline double elastic_energy(double E_star, double Re, double dn) {
+    return (8.0 / 15.0) * E_star * std::sqrt(Re) * dn * dn * std::sqrt(dn);
+  }
   static inline double normal_force(double E_star, double beta, double Re, double dn,
                                     double m, double vn, double& Sn_out) {
     const double a = std::sqrt(Re * dn);

@@ -170,8 +170,8 @@ double contact_forces(const Model& m, State& s, Workspace& w, double dt) {
         const double ov = p.radius[i] + p.radius[j] - dist;
         if (ov > 0) {
           const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-          const double f = 4.0 / 3.0 * m.core_repulsion_E_star_Pa * std::sqrt(Rs) * ov *
-                           std::sqrt(ov) / dist;
+          const double f =
+              laws::HertzMindlin::elastic_normal_force(m.core_repulsion_E_star_Pa, Rs, ov) / dist;
           out.fx += f * dx, out.fy += f * dy, out.fz += f * dz;
         }
       }

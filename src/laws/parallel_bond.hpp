@@ -10,6 +10,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "laws/pair_stiffness.hpp"
+
 namespace flexdem::laws {
 
 struct ParallelBond {
@@ -97,10 +99,9 @@ struct ParallelBond {
     const double tx = (g.wjx - g.wix) * dt, ty = (g.wjy - g.wiy) * dt, tz = (g.wjz - g.wiz) * dt;
     const double thn = tx * nx + ty * ny + tz * nz;
 
-    // Step 3: increments. A = pi rb^2, I_b = pi rb^4/4, J = pi rb^4/2.
-    const double r2 = p.rb * p.rb;
-    const double A = std::numbers::pi * r2, Ib = 0.25 * A * r2, J = 2.0 * Ib;
-    const double knA = p.kn * A, ktA = p.kt * A, ktJ = p.kt * J, knI = p.kn * Ib;
+    // Step 3: increments with the bond's springs (kn A, kt A, kt J, kn I_b).
+    const PairSprings k = springs(p);
+    const double knA = k.normal, ktA = k.shear, ktJ = k.twist, knI = k.bend;
     const double T = h.T + knA * dun;
     fsx -= ktA * (dux - dun * nx);
     fsy -= ktA * (duy - dun * ny);
@@ -130,15 +131,70 @@ struct ParallelBond {
     h.nx = nx, h.ny = ny, h.nz = nz;
   }
 
+  /// Cross-section of the bond (spec §3): area A = pi rb^2 [m^2], I_b = A rb^2/4 and
+  /// J = 2 I_b [m^4].
+  struct Section {
+    double A, Ib, J;
+  };
+  [[gnu::always_inline]] static inline Section section(double rb) {
+    const double r2 = rb * rb;
+    const double A = std::numbers::pi * r2, Ib = 0.25 * A * r2;
+    return {A, Ib, 2.0 * Ib};
+  }
+  /// The bond's springs: normal kn A and shear kt A [N/m], twisting kt J and bending kn I_b
+  /// [N m/rad] (spec §3, step 3).
+  [[gnu::always_inline]] static inline PairSprings springs(const Params& p) {
+    const Section s = section(p.rb);
+    return {p.kn * s.A, p.kt * s.A, p.kt * s.J, p.kn * s.Ib};
+  }
+  /// Arms from the centres to the bond point in the middle of the gap [m] (spec §3 geometry).
+  static inline void arms(double dist, double ri, double rj, double& li, double& lj) {
+    const double gap = dist - ri - rj;
+    li = ri + 0.5 * gap, lj = rj + 0.5 * gap;
+  }
+
+  /// Params::hertz_k of a pair: 4/3 E* sqrt(R*) [N/m^1.5] from the pair's effective modulus and
+  /// the physical radii's R* = r_i r_j/(r_i + r_j) (spec §2).
+  static inline double hertz_coefficient(double E_star, double R_star) {
+    return 4.0 / 3.0 * E_star * std::sqrt(R_star);
+  }
+  /// Bonded-pair Hertz force [N] (compressive) at physical overlap ov [m]: hertz_k ov^(3/2).
+  static inline double hertz_force(const Params& p, double ov) {
+    return ov > 0 ? p.hertz_k * ov * std::sqrt(ov) : 0.0;
+  }
+  /// Its stiffness d(force)/d(ov) = 3/2 hertz_k ov^(1/2) [N/m].
+  static inline double hertz_stiffness(const Params& p, double ov) {
+    return ov > 0 ? 1.5 * p.hertz_k * std::sqrt(ov) : 0.0;
+  }
+  /// Its elastic energy 2/5 hertz_k ov^(5/2) [J].
+  static inline double hertz_energy(const Params& p, double ov) {
+    return ov > 0 ? 0.4 * p.hertz_k * ov * ov * std::sqrt(ov) : 0.0;
+  }
+  /// Normal force of the pair [N], positive in compression, at physical overlap ov [m] (< 0 for
+  /// a gap): the Hertz force minus the tension.
+  static inline double compressive_force(const Params& p, const History& h, double ov) {
+    return -h.T + hertz_force(p, ov);
+  }
+
   /// Elastic energy stored in the bond springs [J]: T^2/(2 kn A) + |Fs|^2/(2 kt A)
-  /// + Mn^2/(2 kt J) + |Ms|^2/(2 kn I_b).
+  /// + Mn^2/(2 kt J) + |Ms|^2/(2 kn I_b). The bonded-pair Hertz energy is hertz_energy().
   static inline double energy(const Params& p, const History& h) {
-    const double r2 = p.rb * p.rb;
-    const double A = std::numbers::pi * r2, Ib = 0.25 * A * r2, J = 2.0 * Ib;
+    const Section s = section(p.rb);
+    const double A = s.A, Ib = s.Ib, J = s.J;
     const double fs2 = h.fsx * h.fsx + h.fsy * h.fsy + h.fsz * h.fsz;
     const double ms2 = h.msx * h.msx + h.msy * h.msy + h.msz * h.msz;
     return 0.5 * (h.T * h.T / (p.kn * A) + fs2 / (p.kt * A) + h.mn * h.mn / (p.kt * J) +
                   ms2 / (p.kn * Ib));
+  }
+
+  /// Tangent stiffness [12][12] of the bond at unit normal n, arms li, lj and physical overlap
+  /// ov (<= 0 when apart): its four springs plus the bonded-pair Hertz stiffness along n
+  /// (laws/pair_stiffness.hpp for the layout and the derivation).
+  static inline void tangent_stiffness(const double (&n)[3], double li, double lj,
+                                       const Params& p, double ov, double (&K)[12][12]) {
+    PairSprings k = springs(p);
+    k.normal += hertz_stiffness(p, ov);
+    pair_tangent(n, li, lj, k, K);
   }
 };
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "neighbor/verlet_list.hpp"
+#include "laws/parallel_bond.hpp"
 
 namespace flexdem {
 
@@ -54,7 +55,7 @@ std::size_t create_bonds(const Model& m, State& s, const BondSpec& spec) {
     const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
     const Vec3 n = d / dist;
     s.bonds.add(p.id[i], p.id[j], i, j, spec.kn_N_m3, spec.kt_N_m3, spec.radius_m,
-                4.0 / 3.0 * pp.E_star_Pa * std::sqrt(Rs), n.x, n.y, n.z);
+                laws::ParallelBond::hertz_coefficient(pp.E_star_Pa, Rs), n.x, n.y, n.z);
   }
   s.bonds.sort_by_ids();
   return s.bonds.size();

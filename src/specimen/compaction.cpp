@@ -11,6 +11,7 @@
 #include "integrate/time_step.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "step/engine.hpp"
+#include "laws/hertz_mindlin.hpp"
 
 namespace flexdem::specimen {
 
@@ -62,8 +63,10 @@ double dense_shell_dt(const Model& m, const State& s) {
   const double rc = rmin + shell, Rs = 0.5 * rc;
   const double ov = std::max(2.0 * shell, 0.05 * rc);
   // Shell and core springs act together; the core at 1% overlap of the smallest radius.
-  const double S = 2.0 * m.pp(0, 0).E_star_Pa * std::sqrt(Rs * ov) +
-                   2.0 * m.core_repulsion_E_star_Pa * std::sqrt(0.5 * rmin * 0.01 * rmin);
+  // The core term: R* = rmin/2 at overlap 0.01 rmin (passed as the product's two factors).
+  const double S = laws::HertzMindlin::normal_stiffness(m.pp(0, 0).E_star_Pa, Rs, ov) +
+                   laws::HertzMindlin::normal_stiffness(m.core_repulsion_E_star_Pa,
+                                                        0.5 * rmin * 0.01, rmin);
   const double w2 = 12.0 * 2.0 * S / mmin + 2.0 * S / mmin;  // 12 partners + a wall
   return 0.3 * 2.0 / std::sqrt(w2);
 }
@@ -138,8 +141,8 @@ void physical_overlaps(const Model& m, const State& s, double& max_rel, double& 
     ++touching;
     max_rel = std::max(max_rel, ov / std::min(p.radius[i], p.radius[j]));
     const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-    max_force = std::max(max_force, 4.0 / 3.0 * m.pp(p.material[i], p.material[j]).E_star_Pa *
-                                        std::sqrt(Rs) * ov * std::sqrt(ov));
+    max_force = std::max(max_force, laws::HertzMindlin::elastic_normal_force(
+                                        m.pp(p.material[i], p.material[j]).E_star_Pa, Rs, ov));
   }
 }
 
