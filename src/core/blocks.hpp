@@ -4,6 +4,7 @@
 // path (vector body or scalar tail) and results are bit-identical for any thread count.
 #include <algorithm>
 #include <cstddef>
+#include <utility>
 
 #include "core/parallel.hpp"
 
@@ -11,12 +12,18 @@ namespace flexdem {
 
 inline constexpr std::size_t kWorkBlock = 256;
 
-/// Calls f(begin, end) for each block of [0, n), blocks handed out over the thread team.
+/// Calls f(begin, end) for each block of `block` elements of [0, n), blocks handed out over the
+/// thread team.
+template <class F>
+void for_blocks(std::size_t n, std::size_t block, F&& f) {
+  const std::size_t nb = (n + block - 1) / block;
+  parallel::for_each_block(nb, [&](std::size_t b) { f(b * block, std::min(n, (b + 1) * block)); });
+}
+
+/// for_blocks with the engine's block size kWorkBlock.
 template <class F>
 void for_blocks(std::size_t n, F&& f) {
-  const std::size_t nb = (n + kWorkBlock - 1) / kWorkBlock;
-  parallel::for_each_block(
-      nb, [&](std::size_t b) { f(b * kWorkBlock, std::min(n, (b + 1) * kWorkBlock)); });
+  for_blocks(n, kWorkBlock, std::forward<F>(f));
 }
 
 }  // namespace flexdem

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "core/parallel.hpp"
+#include "core/blocks.hpp"
 
 namespace flexdem {
 
@@ -22,21 +22,20 @@ Partners build_partners(std::size_t n, const avec<std::uint32_t>& i, const avec<
     p.entry[fill[j[k]]] = e + 1, p.partner[fill[j[k]]++] = i[k];
   }
   // Sort each particle's entries by partner id.
-  constexpr std::size_t kChunk = 256;
-  parallel::for_each_block((n + kChunk - 1) / kChunk, [&](std::size_t blk) {
-  for (std::size_t a = blk * kChunk; a < std::min(n, (blk + 1) * kChunk); ++a) {
-    const std::uint32_t b = p.offset[a], e = p.offset[a + 1];
-    if (e - b < 2) continue;
-    std::vector<std::pair<std::int64_t, std::uint32_t>> tmp;
-    tmp.reserve(e - b);
-    for (std::uint32_t k = b; k < e; ++k) tmp.emplace_back(id[p.partner[k]], p.entry[k]);
-    std::sort(tmp.begin(), tmp.end());
-    for (std::uint32_t k = b; k < e; ++k) {
-      p.entry[k] = tmp[k - b].second;
-      const std::uint32_t pair = tmp[k - b].second >> 1;
-      p.partner[k] = (tmp[k - b].second & 1u) ? i[pair] : j[pair];
+  for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+    for (std::size_t a = a0; a < a1; ++a) {
+      const std::uint32_t b = p.offset[a], e = p.offset[a + 1];
+      if (e - b < 2) continue;
+      std::vector<std::pair<std::int64_t, std::uint32_t>> tmp;
+      tmp.reserve(e - b);
+      for (std::uint32_t k = b; k < e; ++k) tmp.emplace_back(id[p.partner[k]], p.entry[k]);
+      std::sort(tmp.begin(), tmp.end());
+      for (std::uint32_t k = b; k < e; ++k) {
+        p.entry[k] = tmp[k - b].second;
+        const std::uint32_t pair = tmp[k - b].second >> 1;
+        p.partner[k] = (tmp[k - b].second & 1u) ? i[pair] : j[pair];
+      }
     }
-  }
   });
   return p;
 }

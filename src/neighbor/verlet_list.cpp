@@ -85,23 +85,23 @@ void verlet_rebuild(const Particles& p, const Partners& bonded, double skin,
   // For each particle (in id order) its partners with a larger id, sorted by id. Two passes
   // (count, fill) keep the output order independent of the thread count.
   std::vector<std::vector<std::uint32_t>> nbrs(n);
-  constexpr std::size_t kChunk = 128;
-  parallel::for_each_block((n + kChunk - 1) / kChunk, [&](std::size_t blk) {
-  for (std::size_t k = blk * kChunk; k < std::min(n, (blk + 1) * kChunk); ++k) {
-    const std::uint32_t a = by_id[k];
-    const std::int64_t ida = p.id[a];
-    const double xa = p.x[a], ya = p.y[a], za = p.z[a], ra = r[a];
-    auto& out = nbrs[k];
-    g.for_each_near(xa, ya, za, [&](std::uint32_t b) {
-      if (p.id[b] <= ida) return;
-      const double dx = p.x[b] - xa, dy = p.y[b] - ya, dz = p.z[b] - za;
-      const double cut = ra + r[b] + skin;
-      if (dx * dx + dy * dy + dz * dz >= cut * cut) return;
-      if (is_bonded(bonded, a, b)) return;
-      out.push_back(b);
-    });
-    std::sort(out.begin(), out.end(), [&](auto u, auto v) { return p.id[u] < p.id[v]; });
-  }
+  // Blocks of 128 particles: the lists do not depend on the blocks, only the balance does.
+  for_blocks(n, 128, [&](std::size_t k0, std::size_t k1) {
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::uint32_t a = by_id[k];
+      const std::int64_t ida = p.id[a];
+      const double xa = p.x[a], ya = p.y[a], za = p.z[a], ra = r[a];
+      auto& out = nbrs[k];
+      g.for_each_near(xa, ya, za, [&](std::uint32_t b) {
+        if (p.id[b] <= ida) return;
+        const double dx = p.x[b] - xa, dy = p.y[b] - ya, dz = p.z[b] - za;
+        const double cut = ra + r[b] + skin;
+        if (dx * dx + dy * dy + dz * dz >= cut * cut) return;
+        if (is_bonded(bonded, a, b)) return;
+        out.push_back(b);
+      });
+      std::sort(out.begin(), out.end(), [&](auto u, auto v) { return p.id[u] < p.id[v]; });
+    }
   });
 
   Contacts fresh;
