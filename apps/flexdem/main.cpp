@@ -216,7 +216,8 @@ int main(int argc, char** argv) {
                    box[0] * 1e3, box[1] * 1e3, box[2] * 1e3);
         fmt::print("  Voigt (affine) bound along x with the stored bond parameters (kn = {:.4g} "
                    "N/m^3, kt = {:.4g} N/m^3, rb = {:.4g} um): E_voigt = {:.4g} GPa\n",
-                   f.bonds.kn[0], f.bonds.kt[0], f.bonds.rb[0] * 1e6,
+                   f.bonds.col[Bonds::Law::col_kn][0], f.bonds.col[Bonds::Law::col_kt][0],
+                   f.bonds.col[Bonds::Law::col_rb][0] * 1e6,
                    voigt_bound(m, s, V).E_x_Pa * 1e-9);
       }
       if (has_box && np > 0)

@@ -24,10 +24,9 @@ void update_energy(const Model& m, State& s) {
   const double hertz_on = m.bond_hertz ? 1.0 : 0.0;
   const auto eb = deterministic_sum<1>(b.size(), [&](std::size_t q, std::array<double, 1>& acc) {
     if (!b.intact[q]) return;
-    const laws::ParallelBond::Params prm{b.kn[q], b.kt[q], b.rb[q], b.hertz_k[q] * hertz_on};
-    const laws::ParallelBond::History h{b.tension[q], b.fsx[q], b.fsy[q], b.fsz[q],
-                                        b.mn[q],      b.msx[q], b.msy[q], b.msz[q],
-                                        b.nx[q],      b.ny[q],  b.nz[q]};
+    laws::ParallelBond::Params prm = laws::ParallelBond::params_at(b.col, q);
+    prm.hertz_k *= hertz_on;
+    const laws::ParallelBond::History h = laws::ParallelBond::history_at(b.col, q);
     acc[0] += laws::ParallelBond::energy(prm, h);
     const std::uint32_t i = b.i[q], j = b.j[q];
     const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
@@ -78,9 +77,9 @@ std::uint64_t state_hash(const State& s) {
   for (std::size_t q = 0; q < b.size(); ++q) {
     f.add(static_cast<std::uint64_t>(b.id_i[q]));
     f.add(static_cast<std::uint64_t>(b.id_j[q]));
-    for (const avec<double>* v : {&b.tension, &b.fsx, &b.fsy, &b.fsz, &b.mn, &b.msx, &b.msy,
-                                  &b.msz, &b.nx, &b.ny, &b.nz})
-      f.add((*v)[q]);
+    // The law's history columns, in their order (parameters are not state).
+    for (std::size_t col = 0; col < Bonds::fields.size(); ++col)
+      if (Bonds::fields[col].kind == laws::FieldKind::history) f.add(b.col[col][q]);
   }
   const Contacts& c = s.contacts;
   for (std::size_t q = 0; q < c.size(); ++q) {

@@ -18,10 +18,9 @@ std::vector<double> compressive_force(const Model& m, const State& s) {
   for (std::size_t k = 0; k < b.size(); ++k) {
     if (!b.intact[k]) continue;
     const std::uint32_t i = b.i[k], j = b.j[k];
-    const laws::ParallelBond::Params prm{b.kn[k], b.kt[k], b.rb[k],
-                                         m.bond_hertz ? b.hertz_k[k] : 0.0};
-    laws::ParallelBond::History h{};
-    h.T = b.tension[k];
+    laws::ParallelBond::Params prm = laws::ParallelBond::params_at(b.col, k);
+    if (!m.bond_hertz) prm.hertz_k = 0.0;
+    const laws::ParallelBond::History h = laws::ParallelBond::history_at(b.col, k);
     const double fn = laws::ParallelBond::compressive_force(
         prm, h, p.radius[i] + p.radius[j] - dist(i, j));
     out[i] += fn, out[j] += fn;

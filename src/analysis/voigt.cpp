@@ -69,8 +69,8 @@ VoigtBound voigt_bound(const Model& m, const State& s, double V) {
     const double n[3] = {dv.x / L, dv.y / L, dv.z / L};
     // The law's normal and shear springs, with the bonded-pair Hertz stiffness where the
     // physical radii overlap.
-    const laws::ParallelBond::Params prm{b.kn[k], b.kt[k], b.rb[k],
-                                         m.bond_hertz ? b.hertz_k[k] : 0.0};
+    laws::ParallelBond::Params prm = laws::ParallelBond::params_at(b.col, k);
+    if (!m.bond_hertz) prm.hertz_k = 0.0;
     const laws::PairSprings sp = laws::ParallelBond::springs(prm);
     const double ov = p.radius[i] + p.radius[j] - L;
     add_pair(sp.normal + laws::ParallelBond::hertz_stiffness(prm, ov), sp.shear, L, n, C);

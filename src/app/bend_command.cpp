@@ -324,7 +324,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       if (f.meta.count("box_m")) box = parse_box_meta(f.meta["box_m"]);
       // The bond parameters come from this config, so one specimen serves a sweep over kn.
       for (std::size_t k = 0; k < s.bonds.size(); ++k)
-        s.bonds.kn[k] = kn, s.bonds.kt[k] = kt, s.bonds.rb[k] = rb;
+        s.bonds.col[Bonds::Law::col_kn][k] = kn, s.bonds.col[Bonds::Law::col_kt][k] = kt,
+        s.bonds.col[Bonds::Law::col_rb][k] = rb;
     }
     if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
     if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))

@@ -18,10 +18,12 @@ void Bonds::add(std::int64_t pid_i, std::int64_t pid_j, std::uint32_t si, std::u
   id_i.push_back(pid_i), id_j.push_back(pid_j);
   law.push_back(BondLaw::parallel);
   i.push_back(si), j.push_back(sj);
-  kn.push_back(kn_), kt.push_back(kt_), rb.push_back(rb_), hertz_k.push_back(hertz_k_);
   intact.push_back(1);
-  for (auto* a : {&tension, &fsx, &fsy, &fsz, &mn, &msx, &msy, &msz}) a->push_back(0.0);
-  nx.push_back(n_x), ny.push_back(n_y), nz.push_back(n_z);
+  using L = Law;
+  double row[L::n_columns] = {};  // zero loads
+  row[L::col_kn] = kn_, row[L::col_kt] = kt_, row[L::col_rb] = rb_, row[L::col_hertz_k] = hertz_k_;
+  row[L::col_nx] = n_x, row[L::col_ny] = n_y, row[L::col_nz] = n_z;
+  for (std::size_t c = 0; c < L::n_columns; ++c) col[c].push_back(row[c]);
 }
 
 namespace {
@@ -40,11 +42,8 @@ void Bonds::sort_by_ids() {
     return id_i[a] != id_i[b] ? id_i[a] < id_i[b] : id_j[a] < id_j[b];
   });
   permute(id_i, order), permute(id_j, order), permute(law, order);
-  permute(i, order), permute(j, order), permute(kn, order), permute(kt, order);
-  permute(rb, order), permute(hertz_k, order), permute(intact, order);
-  permute(tension, order), permute(fsx, order), permute(fsy, order), permute(fsz, order);
-  permute(mn, order), permute(msx, order), permute(msy, order), permute(msz, order);
-  permute(nx, order), permute(ny, order), permute(nz, order);
+  permute(i, order), permute(j, order), permute(intact, order);
+  for (auto& c : col) permute(c, order);
 }
 
 void Bonds::clear() { *this = Bonds{}; }

@@ -21,7 +21,7 @@ TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safet
     if (!b.intact[k]) continue;
     const std::uint32_t i = b.i[k], j = b.j[k];
     // The law's springs (normal, shear [N/m]; bending, twisting [N m/rad]) and arms.
-    const laws::PairSprings sp = laws::ParallelBond::springs({b.kn[k], b.kt[k], b.rb[k], 0.0});
+    const laws::PairSprings sp = laws::ParallelBond::springs(laws::ParallelBond::params_at(b.col, k));
     const double knA = sp.normal, ktA = sp.shear;
     const double kmax = std::max(knA, ktA);
     const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +

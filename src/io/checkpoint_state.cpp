@@ -19,14 +19,6 @@ constexpr const char* kParticleF64Names[] = {
     "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz", "tx", "ty", "tz",
     "radius", "contact_radius", "inv_mass", "inv_inertia", "qw", "qx", "qy", "qz"};
 
-using BA = avec<double> Bonds::*;
-constexpr BA kBondF64[] = {&Bonds::kn,  &Bonds::kt,  &Bonds::rb,  &Bonds::hertz_k,
-                           &Bonds::tension, &Bonds::fsx, &Bonds::fsy, &Bonds::fsz,
-                           &Bonds::mn,  &Bonds::msx, &Bonds::msy, &Bonds::msz,
-                           &Bonds::nx,  &Bonds::ny,  &Bonds::nz};
-constexpr const char* kBondF64Names[] = {"kn",  "kt",  "rb",  "hertz_k", "tension",
-                                         "fsx", "fsy", "fsz", "mn",      "msx",
-                                         "msy", "msz", "nx",  "ny",      "nz"};
 
 using CA = avec<double> Contacts::*;
 constexpr CA kContactF64[] = {&Contacts::dtx, &Contacts::dty, &Contacts::dtz};
@@ -65,8 +57,9 @@ void save_state(CheckpointWriter& w, const State& s) {
   w.put("bonds.i", b.i);
   w.put("bonds.j", b.j);
   w.put("bonds.intact", b.intact);
-  for (std::size_t k = 0; k < std::size(kBondF64); ++k)
-    w.put(std::string("bonds.") + kBondF64Names[k], b.*kBondF64[k]);
+  // The law's columns, one section each ("bonds.<field name>").
+  for (std::size_t c = 0; c < Bonds::fields.size(); ++c)
+    w.put("bonds." + std::string(Bonds::fields[c].name), b.col[c]);
 
   const Contacts& c = s.contacts;
   w.put("contacts.i", c.i);
@@ -148,10 +141,10 @@ void load_state(const CheckpointReader& r, State& s) {
     if (b.i[k] >= n || b.j[k] >= n)
       throw CheckpointError(fmt::format("{}: bond {} refers to particle storage index {} of {}",
                                         r.name(), k, std::max(b.i[k], b.j[k]), n));
-  for (std::size_t k = 0; k < std::size(kBondF64); ++k) {
-    const std::string name = std::string("bonds.") + kBondF64Names[k];
-    r.get(name, b.*kBondF64[k]);
-    check_size(r, name, (b.*kBondF64[k]).size(), nb);
+  for (std::size_t c = 0; c < Bonds::fields.size(); ++c) {
+    const std::string name = "bonds." + std::string(Bonds::fields[c].name);
+    r.get(name, b.col[c]);
+    check_size(r, name, b.col[c].size(), nb);
   }
 
   Contacts& c = s.contacts;

@@ -105,9 +105,30 @@ constexpr std::array<std::string_view, 20> kParticleColumns = {
     "wy",       "wz",          "qw",       "qx",    "qy", "qz", "radius", "contact_radius",
     "inv_mass", "inv_inertia", "material", "motion"};
 
-constexpr std::array<std::string_view, 19> kBondColumns = {
-    "id_i", "id_j", "law", "kn",  "kt",  "rb",  "hertz_k", "intact", "tension", "fsx",
-    "fsy",  "fsz",  "mn",  "msx", "msy", "msz", "nx",      "ny",     "nz"};
+// Bond columns: id_i id_j law, the law's parameter fields, intact, the law's history fields
+// (Bonds::fields, whose parameters come first).
+constexpr std::size_t kBondLawColumns = Bonds::fields.size();
+constexpr std::size_t kBondParamCount = [] {
+  std::size_t n = 0;
+  while (n < kBondLawColumns && Bonds::fields[n].kind == laws::FieldKind::parameter) ++n;
+  return n;
+}();
+static_assert(
+    [] {
+      for (std::size_t c = kBondParamCount; c < kBondLawColumns; ++c)
+        if (Bonds::fields[c].kind != laws::FieldKind::history) return false;
+      return true;
+    }(),
+    "a bond law lists its parameter fields before its history fields");
+constexpr std::size_t kIntactColumn = 3 + kBondParamCount;
+/// File column of the law's column c.
+constexpr std::size_t file_column(std::size_t c) { return c < kBondParamCount ? 3 + c : 4 + c; }
+constexpr std::array<std::string_view, 4 + kBondLawColumns> kBondColumns = [] {
+  std::array<std::string_view, 4 + kBondLawColumns> a{};
+  a[0] = "id_i", a[1] = "id_j", a[2] = "law", a[kIntactColumn] = "intact";
+  for (std::size_t c = 0; c < kBondLawColumns; ++c) a[file_column(c)] = Bonds::fields[c].name;
+  return a;
+}();
 
 // Pointers to the double columns between `id` and `material`, in file order, so writer and
 // reader cannot disagree on it.
@@ -121,14 +142,6 @@ constexpr std::array<ParticleArray, 17> kParticleDoubles = {
     &Particles::inv_mass, &Particles::inv_inertia};
 static_assert(kParticleDoubles.size() + 3 == kParticleColumns.size());
 
-using BondArray = avec<double> Bonds::*;
-// Bond columns: id_i id_j law, then kBondParams, intact, then kBondHistory.
-constexpr std::array<BondArray, 4> kBondParams = {&Bonds::kn, &Bonds::kt, &Bonds::rb,
-                                                  &Bonds::hertz_k};
-constexpr std::array<BondArray, 11> kBondHistory = {
-    &Bonds::tension, &Bonds::fsx, &Bonds::fsy, &Bonds::fsz, &Bonds::mn, &Bonds::msx,
-    &Bonds::msy,     &Bonds::msz, &Bonds::nx,  &Bonds::ny,  &Bonds::nz};
-static_assert(3 + kBondParams.size() + 1 + kBondHistory.size() == kBondColumns.size());
 
 bool valid_meta_key(std::string_view key) {
   if (key.empty()) return false;
@@ -216,14 +229,13 @@ void check_writable(const std::string& path, const StateFile& s) {
   const Bonds& b = s.bonds;
   const std::size_t m = b.size();
   bool sizes_ok = b.id_j.size() == m && b.law.size() == m && b.intact.size() == m;
-  for (BondArray a : kBondParams) sizes_ok = sizes_ok && (b.*a).size() == m;
-  for (BondArray a : kBondHistory) sizes_ok = sizes_ok && (b.*a).size() == m;
+  for (const auto& c : b.col) sizes_ok = sizes_ok && c.size() == m;
   if (!sizes_ok) bad("bond arrays differ in length");
   auto known = [&](std::int64_t id) { return std::binary_search(ids.begin(), ids.end(), id); };
-  auto check_finite = [&](std::size_t k, BondArray a, std::string_view column) {
-    if (!std::isfinite((b.*a)[k]))
-      bad(fmt::format("bond ({}, {}) has non-finite {} ({})", b.id_i[k], b.id_j[k], column,
-                      (b.*a)[k]));
+  auto check_finite = [&](std::size_t k, std::size_t c) {
+    if (!std::isfinite(b.col[c][k]))
+      bad(fmt::format("bond ({}, {}) has non-finite {} ({})", b.id_i[k], b.id_j[k],
+                      Bonds::fields[c].name, b.col[c][k]));
   };
   for (std::size_t k = 0; k < m; ++k) {
     if (b.id_i[k] >= b.id_j[k])
@@ -236,10 +248,7 @@ void check_writable(const std::string& path, const StateFile& s) {
     if (b.intact[k] > 1)
       bad(fmt::format("bond ({}, {}) has intact = {}, expected 0 or 1", b.id_i[k], b.id_j[k],
                       static_cast<int>(b.intact[k])));
-    for (std::size_t c = 0; c < kBondParams.size(); ++c)
-      check_finite(k, kBondParams[c], kBondColumns[3 + c]);
-    for (std::size_t c = 0; c < kBondHistory.size(); ++c)
-      check_finite(k, kBondHistory[c], kBondColumns[8 + c]);
+    for (std::size_t c = 0; c < kBondLawColumns; ++c) check_finite(k, c);
   }
   std::vector<std::pair<std::int64_t, std::int64_t>> pairs(m);
   for (std::size_t k = 0; k < m; ++k) pairs[k] = {b.id_i[k], b.id_j[k]};
@@ -315,15 +324,15 @@ void write_state(const std::string& path, const StateFile& s) {
     out.num(b.id_j[k]);
     out.sp();
     out.num(static_cast<int>(b.law[k]));
-    for (BondArray a : kBondParams) {
+    for (std::size_t c = 0; c < kBondParamCount; ++c) {
       out.sp();
-      out.num((b.*a)[k]);
+      out.num(b.col[c][k]);
     }
     out.sp();
     out.num(static_cast<int>(b.intact[k]));
-    for (BondArray a : kBondHistory) {
+    for (std::size_t c = kBondParamCount; c < kBondLawColumns; ++c) {
       out.sp();
-      out.num((b.*a)[k]);
+      out.num(b.col[c][k]);
     }
     out.nl();
   }
@@ -646,14 +655,14 @@ void read_bonds(Parser& p, std::uint64_t m,
     out.law.push_back(static_cast<BondLaw>(law));
     out.i.push_back(index_of(id_i));
     out.j.push_back(index_of(id_j));
-    for (std::size_t c = 0; c < kBondParams.size(); ++c)
-      (out.*kBondParams[c]).push_back(p.to_double(t[3 + c], kBondColumns[3 + c]));
-    const auto intact = p.to_int<std::uint8_t>(t[7], kBondColumns[7]);
+    for (std::size_t c = 0; c < kBondParamCount; ++c)
+      out.col[c].push_back(p.to_double(t[file_column(c)], kBondColumns[file_column(c)]));
+    const auto intact = p.to_int<std::uint8_t>(t[kIntactColumn], kBondColumns[kIntactColumn]);
     if (intact > 1)
       p.fail(fmt::format("intact must be 0 or 1, found {}", static_cast<int>(intact)));
     out.intact.push_back(intact);
-    for (std::size_t c = 0; c < kBondHistory.size(); ++c)
-      (out.*kBondHistory[c]).push_back(p.to_double(t[8 + c], kBondColumns[8 + c]));
+    for (std::size_t c = kBondParamCount; c < kBondLawColumns; ++c)
+      out.col[c].push_back(p.to_double(t[file_column(c)], kBondColumns[file_column(c)]));
     row_line.push_back(p.line_no());
   }
 

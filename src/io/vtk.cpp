@@ -247,14 +247,29 @@ void write_bonds_vtp(const std::string& path, const Particles& p, const Bonds& b
   xml += "      </PointData>\n      <CellData Scalars=\"normal_force_N\">\n";
   data_array(xml, "id_i", b.id_i);
   data_array(xml, "id_j", b.id_j);
-  data_array(xml, "tension", b.tension);
-  std::vector<double> normal_force(m);
-  for (std::size_t k = 0; k < m; ++k) normal_force[k] = -b.tension[k];
-  data_array(xml, "normal_force_N", normal_force);
-  vector_array(xml, "shear_force", interleave(b.fsx, b.fsy, b.fsz));
-  data_array(xml, "twisting_moment", b.mn);
-  vector_array(xml, "bending_moment", interleave(b.msx, b.msy, b.msz));
-  data_array(xml, "bond_radius", b.rb);
+  // The law's columns that have a VTK name, in field order; three consecutive fields with the same
+  // name form one vector array.
+  const auto& fields = Bonds::fields;
+  for (std::size_t c = 0; c < fields.size();) {
+    const std::string_view name = fields[c].vtk;
+    if (name.empty()) {
+      ++c;
+      continue;
+    }
+    if (c + 2 < fields.size() && fields[c + 1].vtk == name && fields[c + 2].vtk == name) {
+      vector_array(xml, std::string(name), interleave(b.col[c], b.col[c + 1], b.col[c + 2]));
+      c += 3;
+    } else {
+      data_array(xml, std::string(name), b.col[c]);
+      ++c;
+    }
+    if (name == "tension") {  // and the compressive-positive normal force, -T, right after it
+      std::vector<double> normal_force(m);
+      const avec<double>& T = b.col[Bonds::Law::col_tension];
+      for (std::size_t k = 0; k < m; ++k) normal_force[k] = -T[k];
+      data_array(xml, "normal_force_N", normal_force);
+    }
+  }
   data_array(xml, "intact", b.intact);
   extra_arrays(xml, extra);
   xml += "      </CellData>\n";

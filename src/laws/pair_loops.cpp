@@ -38,21 +38,22 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
   const std::uint32_t* __restrict bj = b.j.data();
   const std::uint16_t* __restrict li = seg.li.data();
   const std::uint16_t* __restrict lj = seg.lj.data();
-  double* __restrict T = b.tension.data();
-  double* __restrict fsx = b.fsx.data();
-  double* __restrict fsy = b.fsy.data();
-  double* __restrict fsz = b.fsz.data();
-  double* __restrict mn = b.mn.data();
-  double* __restrict msx = b.msx.data();
-  double* __restrict msy = b.msy.data();
-  double* __restrict msz = b.msz.data();
-  double* __restrict bnx = b.nx.data();
-  double* __restrict bny = b.ny.data();
-  double* __restrict bnz = b.nz.data();
-  const double* __restrict kn = b.kn.data();
-  const double* __restrict kt = b.kt.data();
-  const double* __restrict rb = b.rb.data();
-  const double* __restrict hk = b.hertz_k.data();
+  using L = laws::ParallelBond;
+  double* __restrict T = b.col[L::col_tension].data();
+  double* __restrict fsx = b.col[L::col_fsx].data();
+  double* __restrict fsy = b.col[L::col_fsy].data();
+  double* __restrict fsz = b.col[L::col_fsz].data();
+  double* __restrict mn = b.col[L::col_mn].data();
+  double* __restrict msx = b.col[L::col_msx].data();
+  double* __restrict msy = b.col[L::col_msy].data();
+  double* __restrict msz = b.col[L::col_msz].data();
+  double* __restrict bnx = b.col[L::col_nx].data();
+  double* __restrict bny = b.col[L::col_ny].data();
+  double* __restrict bnz = b.col[L::col_nz].data();
+  const double* __restrict kn = b.col[L::col_kn].data();
+  const double* __restrict kt = b.col[L::col_kt].data();
+  const double* __restrict rb = b.col[L::col_rb].data();
+  const double* __restrict hk = b.col[L::col_hertz_k].data();
   const std::uint8_t* __restrict intact = b.intact.data();
   const double ukn = u.kn, ukt = u.kt, urb = u.rb;
   constexpr std::size_t R = BondSegments::kStride;
@@ -119,9 +120,11 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
 UniformBondParams uniform_bond_params(const Bonds& b) {
   UniformBondParams u;
   if (b.size() == 0) return u;
-  u.kn = b.kn[0], u.kt = b.kt[0], u.rb = b.rb[0];
+  using L = laws::ParallelBond;
+  const avec<double>&kn = b.col[L::col_kn], &kt = b.col[L::col_kt], &rb = b.col[L::col_rb];
+  u.kn = kn[0], u.kt = kt[0], u.rb = rb[0];
   for (std::size_t k = 1; k < b.size(); ++k)
-    if (b.kn[k] != u.kn || b.kt[k] != u.kt || b.rb[k] != u.rb) return UniformBondParams{};
+    if (kn[k] != u.kn || kt[k] != u.kt || rb[k] != u.rb) return UniformBondParams{};
   u.on = true;
   return u;
 }

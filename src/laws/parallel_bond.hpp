@@ -10,11 +10,41 @@
 #include <cmath>
 #include <numbers>
 
+#include <array>
+
+#include "laws/field.hpp"
 #include "laws/pair_stiffness.hpp"
 
 namespace flexdem::laws {
 
 struct ParallelBond {
+  /// The law's columns in the bond table (core/bonds.hpp), in file order: the parameters, then
+  /// the history (the loads acting on j and the previous normal). Names are those of the state
+  /// file and the checkpoint.
+  enum Column : std::size_t {
+    col_kn, col_kt, col_rb, col_hertz_k,                          // Params
+    col_tension, col_fsx, col_fsy, col_fsz, col_mn, col_msx, col_msy, col_msz,
+    col_nx, col_ny, col_nz,                                       // History
+    n_columns
+  };
+  static constexpr std::array<Field, n_columns> fields{{
+      {"kn", "N/m^3", FieldKind::parameter},
+      {"kt", "N/m^3", FieldKind::parameter},
+      {"rb", "m", FieldKind::parameter, "bond_radius"},
+      {"hertz_k", "N/m^1.5", FieldKind::parameter},
+      {"tension", "N", FieldKind::history, "tension"},
+      {"fsx", "N", FieldKind::history, "shear_force"},
+      {"fsy", "N", FieldKind::history, "shear_force"},
+      {"fsz", "N", FieldKind::history, "shear_force"},
+      {"mn", "N m", FieldKind::history, "twisting_moment"},
+      {"msx", "N m", FieldKind::history, "bending_moment"},
+      {"msy", "N m", FieldKind::history, "bending_moment"},
+      {"msz", "N m", FieldKind::history, "bending_moment"},
+      {"nx", "1", FieldKind::history},
+      {"ny", "1", FieldKind::history},
+      {"nz", "1", FieldKind::history},
+  }};
+
   /// Per-bond parameters.
   struct Params {
     double kn;       // normal stiffness per unit area [N/m^3]
@@ -38,6 +68,17 @@ struct ParallelBond {
     double msx, msy, msz;    // bending moment [N m]
     double nx, ny, nz;       // previous unit normal
   };
+  /// Params and History of row k of a table of columns (cols[c][k], c a Column).
+  template <class Cols>
+  static Params params_at(const Cols& c, std::size_t k) {
+    return {c[col_kn][k], c[col_kt][k], c[col_rb][k], c[col_hertz_k][k]};
+  }
+  template <class Cols>
+  static History history_at(const Cols& c, std::size_t k) {
+    return {c[col_tension][k], c[col_fsx][k], c[col_fsy][k], c[col_fsz][k], c[col_mn][k],
+            c[col_msx][k],     c[col_msy][k], c[col_msz][k], c[col_nx][k],  c[col_ny][k],
+            c[col_nz][k]};
+  }
   /// Force on j (force on i is its negative) and moments on i and j.
   struct Load {
     double fx, fy, fz;        // F_j [N]

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "support/cli.hpp"
 
 namespace fs = std::filesystem;
@@ -42,7 +43,7 @@ std::string hash_in(const fs::path& json) {
 }
 
 void expect_golden(int threads) {
-  const fs::path out = fs::temp_directory_path() / ("flexdem-golden-" + std::to_string(threads));
+  const fs::path out = flexdem::test::temp_dir("flexdem-golden-" + std::to_string(threads));
   fs::remove_all(out);
   const auto r = run_flexdem("bend " + (kGolden / "bend.toml").string() + " -o " + out.string() +
                              " --threads " + std::to_string(threads));

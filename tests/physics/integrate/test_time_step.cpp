@@ -52,7 +52,7 @@ double exact_critical_step(const State& s) {
     const Vec3 nv = d / dist;
     const double gap = dist - p.radius[i] - p.radius[j];
     const double li = p.radius[i] + 0.5 * gap, lj = p.radius[j] + 0.5 * gap;
-    const double A = std::numbers::pi * b.rb[q] * b.rb[q], Ib = A * b.rb[q] * b.rb[q] / 4;
+    const double A = std::numbers::pi * b.col[Bonds::Law::col_rb][q] * b.col[Bonds::Law::col_rb][q], Ib = A * b.col[Bonds::Law::col_rb][q] * b.col[Bonds::Law::col_rb][q] / 4;
     const double J = 2 * Ib;
     const Eigen::Vector3d nn(nv.x, nv.y, nv.z);
     const Eigen::Matrix3d P = nn * nn.transpose(), Q = Eigen::Matrix3d::Identity() - P;
@@ -63,8 +63,8 @@ double exact_critical_step(const State& s) {
     Bu.block<3, 3>(0, 0) = -I3, Bu.block<3, 3>(0, 3) = li * S;
     Bu.block<3, 3>(0, 6) = I3, Bu.block<3, 3>(0, 9) = lj * S;
     Bt.block<3, 3>(0, 3) = -I3, Bt.block<3, 3>(0, 9) = I3;
-    const Eigen::Matrix3d Du = b.kn[q] * A * P + b.kt[q] * A * Q;
-    const Eigen::Matrix3d Dt = b.kt[q] * J * P + b.kn[q] * Ib * Q;
+    const Eigen::Matrix3d Du = b.col[Bonds::Law::col_kn][q] * A * P + b.col[Bonds::Law::col_kt][q] * A * Q;
+    const Eigen::Matrix3d Dt = b.col[Bonds::Law::col_kt][q] * J * P + b.col[Bonds::Law::col_kn][q] * Ib * Q;
     const Eigen::Matrix<double, 12, 12> Kb = Bu.transpose() * Du * Bu + Bt.transpose() * Dt * Bt;
     const Eigen::Index dof[2] = {6 * static_cast<Eigen::Index>(i),
                                  6 * static_cast<Eigen::Index>(j)};

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "support/cli.hpp"
 #include "support/sweep_csv.hpp"
 
@@ -63,7 +64,7 @@ void write(const fs::path& p, const std::string& text) { std::ofstream(p) << tex
 // Runs a sweep of kBend over `params` (TOML [[param]] tables) with `set`, returns its rows.
 Rows sweep(const std::string& name, const std::string& set, const std::string& params,
            const std::string& bend = kBend) {
-  const fs::path dir = fs::temp_directory_path() / ("flexdem-random-beam-" + name);
+  const fs::path dir = flexdem::test::temp_dir("flexdem-random-beam-" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   write(dir / "generator.toml", kGenerator);
@@ -98,7 +99,7 @@ values = ["4 mm/s", "8 mm/s"]
               e2 / e1);
   EXPECT_NEAR(e2 / e1, 1.0, 0.02);
   // Both cases bent one shared specimen.
-  const fs::path out = fs::temp_directory_path() / "flexdem-random-beam-speed" / "out";
+  const fs::path out = flexdem::test::temp_dir("flexdem-random-beam-speed") / "out";
   EXPECT_TRUE(fs::exists(out / "specimen01" / "specimen.state"));
   EXPECT_FALSE(fs::exists(out / "specimen02"));
 }

@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support/temp_dir.hpp"
 #include "app/interrupt.hpp"
 #include "io/checkpoint.hpp"
 #include "support/cli.hpp"
@@ -67,7 +68,7 @@ std::string result_without_wall_clock(const fs::path& dir) {
 }
 
 fs::path setup(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("flexdem-resume-test-" + name);
+  const fs::path d = flexdem::test::temp_dir("flexdem-resume-test-" + name);
   fs::remove_all(d);
   fs::create_directories(d);
   std::ofstream(d / "bend.toml") << kConfig;

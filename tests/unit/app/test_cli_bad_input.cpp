@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "support/cli.hpp"
 
 namespace {
@@ -23,8 +24,9 @@ class CliBadInput : public ::testing::Test {
  protected:
   fs::path dir;
   void SetUp() override {
-    dir = fs::temp_directory_path() /
-          ("flexdem-cli-" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir = flexdem::test::temp_dir("flexdem-cli-" + std::string(::testing::UnitTest::GetInstance()
+                                                          ->current_test_info()
+                                                          ->name()));
     fs::remove_all(dir);
     fs::create_directories(dir);
   }

@@ -1,7 +1,6 @@
 // `flexdem generate` end to end on a small specimen: bounds, bond list, reproducibility, and the
 // bad-input messages (issue "Specimen generator").
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -12,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "io/state_file.hpp"
 
 #include "support/cli.hpp"
@@ -48,8 +48,7 @@ class Generate : public ::testing::Test {
   static fs::path dir;
   static Result first;
   static void SetUpTestSuite() {
-    // Per process: ctest runs each test of the suite in its own process, two at a time.
-    dir = fs::temp_directory_path() / ("flexdem-generate-test-" + std::to_string(::getpid()));
+    dir = flexdem::test::temp_dir("flexdem-generate-test");
     fs::remove_all(dir);
     fs::create_directories(dir);
     std::ofstream(dir / "small.toml") << kSmall;

@@ -2,7 +2,6 @@
 // (bond.target_bonds) of docs/generator.md, "Procedures": each meets the generator's bounds on a
 // small specimen and gives a bit-identical specimen on 1 and 2 threads.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -10,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "support/cli.hpp"
 
 namespace fs = std::filesystem;
@@ -58,9 +58,8 @@ std::string generate_args(const fs::path& config, const fs::path& out, int threa
 
 class GenerateProcedure : public ::testing::Test {
  protected:
-  // Per process: ctest runs each test in its own process, two at a time.
   fs::path dir =
-      fs::temp_directory_path() / ("flexdem-generate-procedures-" + std::to_string(::getpid()));
+      flexdem::test::temp_dir("flexdem-generate-procedures");
   void SetUp() override {
     fs::remove_all(dir);
     fs::create_directories(dir);

@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "support/temp_dir.hpp"
 #include "io/checkpoint.hpp"
 #include "io/state_file.hpp"
 #include "support/cli.hpp"
@@ -44,7 +45,7 @@ every_wall = 0
 )";
 
 fs::path setup(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("flexdem-generate-resume-" + name);
+  const fs::path d = flexdem::test::temp_dir("flexdem-generate-resume-" + name);
   fs::remove_all(d);
   fs::create_directories(d);
   std::ofstream(d / "small.toml") << kSmall;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "support/temp_dir.hpp"
 #include "app/sweep_command.hpp"
 #include "core/errors.hpp"
 #include "support/cli.hpp"
@@ -34,7 +35,7 @@ record_every = 20
 )";
 
 fs::path make_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("flexdem-sweep-test-" + name);
+  const fs::path d = flexdem::test::temp_dir("flexdem-sweep-test-" + name);
   fs::remove_all(d);
   fs::create_directories(d);
   std::ofstream(d / "base.toml") << kBase;

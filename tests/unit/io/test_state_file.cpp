@@ -99,7 +99,7 @@ StateFile random_state(std::size_t n, std::size_t m, std::uint64_t seed) {
     b.add(ids[si], ids[sj], si, sj, rnd(), rnd(), rnd(), rnd(), rnd(), rnd(), rnd());
     const std::size_t k = b.size() - 1;
     b.intact[k] = static_cast<std::uint8_t>(rnd.bits() % 2);
-    for (auto* a : {&b.tension, &b.fsx, &b.fsy, &b.fsz, &b.mn, &b.msx, &b.msy, &b.msz})
+    for (auto* a : {&b.col[Bonds::Law::col_tension], &b.col[Bonds::Law::col_fsx], &b.col[Bonds::Law::col_fsy], &b.col[Bonds::Law::col_fsz], &b.col[Bonds::Law::col_mn], &b.col[Bonds::Law::col_msx], &b.col[Bonds::Law::col_msy], &b.col[Bonds::Law::col_msz]})
       (*a)[k] = rnd();
   }
   b.sort_by_ids();
@@ -157,22 +157,10 @@ void expect_same_state(const StateFile& want, const StateFile& got) {
   FLEXDEM_EXPECT_FIELD(b, c, law);
   FLEXDEM_EXPECT_FIELD(b, c, i);
   FLEXDEM_EXPECT_FIELD(b, c, j);
-  FLEXDEM_EXPECT_FIELD(b, c, kn);
-  FLEXDEM_EXPECT_FIELD(b, c, kt);
-  FLEXDEM_EXPECT_FIELD(b, c, rb);
-  FLEXDEM_EXPECT_FIELD(b, c, hertz_k);
+  // Every column of the law, by its field list.
+  for (std::size_t col = 0; col < Bonds::fields.size(); ++col)
+    expect_bits_equal(b.col[col], c.col[col], std::string(Bonds::fields[col].name).c_str());
   FLEXDEM_EXPECT_FIELD(b, c, intact);
-  FLEXDEM_EXPECT_FIELD(b, c, tension);
-  FLEXDEM_EXPECT_FIELD(b, c, fsx);
-  FLEXDEM_EXPECT_FIELD(b, c, fsy);
-  FLEXDEM_EXPECT_FIELD(b, c, fsz);
-  FLEXDEM_EXPECT_FIELD(b, c, mn);
-  FLEXDEM_EXPECT_FIELD(b, c, msx);
-  FLEXDEM_EXPECT_FIELD(b, c, msy);
-  FLEXDEM_EXPECT_FIELD(b, c, msz);
-  FLEXDEM_EXPECT_FIELD(b, c, nx);
-  FLEXDEM_EXPECT_FIELD(b, c, ny);
-  FLEXDEM_EXPECT_FIELD(b, c, nz);
 #undef FLEXDEM_EXPECT_FIELD
   EXPECT_EQ(want.meta, got.meta);
   EXPECT_EQ(std::bit_cast<std::uint64_t>(want.time_s), std::bit_cast<std::uint64_t>(got.time_s));
@@ -244,7 +232,7 @@ TEST_F(StateFileTest, bonds_are_sorted_by_ids_and_storage_indices_resolved_on_re
   ASSERT_EQ(b.size(), 3u);
   EXPECT_EQ(b.id_i, (std::vector<std::int64_t>{10, 10, 30}));
   EXPECT_EQ(b.id_j, (std::vector<std::int64_t>{20, 30, 40}));
-  EXPECT_EQ(b.kn[0], 2.0);
+  EXPECT_EQ(b.col[Bonds::Law::col_kn][0], 2.0);
   for (std::size_t k = 0; k < b.size(); ++k) {
     EXPECT_EQ(r.particles.id[b.i[k]], b.id_i[k]);
     EXPECT_EQ(r.particles.id[b.j[k]], b.id_j[k]);
@@ -304,7 +292,7 @@ TEST_F(StateFileTest, write_rejects_content_the_reader_would_reject) {
   s.particles.vy[2] = std::nan("");
   expect_rejected(s, "non-finite vy");
   s = good;
-  s.bonds.kn[1] = -INFINITY;
+  s.bonds.col[Bonds::Law::col_kn][1] = -INFINITY;
   expect_rejected(s, "non-finite kn");
   s = good;
   s.particles.id[1] = s.particles.id[0];
@@ -360,8 +348,8 @@ TEST_F(StateFileTest, hand_written_file_in_documented_format_is_read) {
   EXPECT_EQ(s.particles.material[1], 3);
   EXPECT_EQ(s.particles.motion[1], Motion::prescribed);
   ASSERT_EQ(s.bonds.size(), 1u);
-  EXPECT_EQ(s.bonds.tension[0], -2.5);
-  EXPECT_EQ(s.bonds.kt[0], 4e8);
+  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tension][0], -2.5);
+  EXPECT_EQ(s.bonds.col[Bonds::Law::col_kt][0], 4e8);
   EXPECT_EQ(s.bonds.j[0], 1u);
 }
 

@@ -58,10 +58,10 @@ Bonds sample_bonds(const Particles& p) {
   const std::uint32_t pairs[][2] = {{0, 1}, {1, 2}, {2, 3}, {0, 4}};
   for (const auto& ij : pairs)
     b.add(p.id[ij[0]], p.id[ij[1]], ij[0], ij[1], 1e9, 4e8, 4e-4 + ij[0] * 1e-5, 1e3, 1, 0, 0);
-  b.tension = {1.25, -3.5, 0.0, 1e-12};
-  b.fsx = {1, 2, 3, 4};
-  b.fsy = {-1, -2, -3, -4};
-  b.fsz = {0.5, 0.25, 0.125, 1.0 / 3};
+  b.col[Bonds::Law::col_tension] = {1.25, -3.5, 0.0, 1e-12};
+  b.col[Bonds::Law::col_fsx] = {1, 2, 3, 4};
+  b.col[Bonds::Law::col_fsy] = {-1, -2, -3, -4};
+  b.col[Bonds::Law::col_fsz] = {0.5, 0.25, 0.125, 1.0 / 3};
   b.intact = {1, 0, 1, 1};
   b.sort_by_ids();
   return b;
@@ -107,7 +107,7 @@ TEST_F(VtkTest, particles_bonds_and_pvd_read_back_in_vtk_with_exact_values) {
   std::vector<std::int64_t> lines;
   for (std::size_t k = 0; k < b.size(); ++k) lines.insert(lines.end(), {b.i[k], b.j[k]});
   std::vector<double> normal_force;
-  for (double t : b.tension) normal_force.push_back(-t);
+  for (double t : b.col[Bonds::Law::col_tension]) normal_force.push_back(-t);
   std::vector<double> times;
   std::string files;
   for (const auto& e : series) {
@@ -130,11 +130,11 @@ TEST_F(VtkTest, particles_bonds_and_pvd_read_back_in_vtk_with_exact_values) {
        << ", \"n\": " << b.size() << ", \"lines\": " << json_list(lines) << ",\n  \"cell_data\": {"
        << "\"id_i\": {\"components\": 1, \"values\": " << json_list(b.id_i) << "},\n"
        << "  \"id_j\": {\"components\": 1, \"values\": " << json_list(b.id_j) << "},\n"
-       << "  \"tension\": {\"components\": 1, \"values\": " << json_list(b.tension) << "},\n"
+       << "  \"tension\": {\"components\": 1, \"values\": " << json_list(b.col[Bonds::Law::col_tension]) << "},\n"
        << "  \"normal_force_N\": {\"components\": 1, \"values\": " << json_list(normal_force)
        << "},\n  \"shear_force\": {\"components\": 3, \"values\": "
-       << json_vec3(b.fsx, b.fsy, b.fsz) << "},\n"
-       << "  \"bond_radius\": {\"components\": 1, \"values\": " << json_list(b.rb) << "},\n"
+       << json_vec3(b.col[Bonds::Law::col_fsx], b.col[Bonds::Law::col_fsy], b.col[Bonds::Law::col_fsz]) << "},\n"
+       << "  \"bond_radius\": {\"components\": 1, \"values\": " << json_list(b.col[Bonds::Law::col_rb]) << "},\n"
        << "  \"intact\": {\"components\": 1, \"values\": " << json_list(b.intact) << "},\n  "
        << json_field(damage) << "}},\n"
        << "\"empty\": [\"empty_particles.vtp\", \"empty_bonds.vtp\"],\n"

@@ -107,9 +107,9 @@ TEST(BondSegments, forces_and_torques_equal_the_sum_of_each_bonds_loads_across_s
                                          p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i],
                                          p.wy[i],         p.wz[i],         p.wx[j],
                                          p.wy[j],         p.wz[j]};
-    const laws::ParallelBond::Params prm{b.kn[k], b.kt[k], b.rb[k], b.hertz_k[k]};
-    laws::ParallelBond::History h{b.tension[k], b.fsx[k], b.fsy[k], b.fsz[k], b.mn[k], b.msx[k],
-                                  b.msy[k],     b.msz[k], b.nx[k],  b.ny[k],  b.nz[k]};
+    const laws::ParallelBond::Params prm{b.col[Bonds::Law::col_kn][k], b.col[Bonds::Law::col_kt][k], b.col[Bonds::Law::col_rb][k], b.col[Bonds::Law::col_hertz_k][k]};
+    laws::ParallelBond::History h{b.col[Bonds::Law::col_tension][k], b.col[Bonds::Law::col_fsx][k], b.col[Bonds::Law::col_fsy][k], b.col[Bonds::Law::col_fsz][k], b.col[Bonds::Law::col_mn][k], b.col[Bonds::Law::col_msx][k],
+                                  b.col[Bonds::Law::col_msy][k],     b.col[Bonds::Law::col_msz][k], b.col[Bonds::Law::col_nx][k],  b.col[Bonds::Law::col_ny][k],  b.col[Bonds::Law::col_nz][k]};
     laws::ParallelBond::Load o;
     laws::ParallelBond::eval(g, prm, h, 0.0, o);
     const double fi[6] = {-o.fx, -o.fy, -o.fz, o.mix, o.miy, o.miz};
