@@ -7,10 +7,10 @@
 //
 // Pure: geometry, parameters and history in, loads out. No I/O, no allocation, no virtual call.
 // Written so that a loop over bonds in struct-of-arrays form vectorises (no branches).
-#include <cmath>
-#include <numbers>
-
 #include <array>
+#include <cmath>
+#include <cstdint>
+#include <numbers>
 
 #include "laws/field.hpp"
 #include "laws/pair_stiffness.hpp"
@@ -226,6 +226,32 @@ struct ParallelBond {
     const double ms2 = h.msx * h.msx + h.msy * h.msy + h.msz * h.msz;
     return 0.5 * (h.T * h.T / (p.kn * A) + fs2 / (p.kt * A) + h.mn * h.mn / (p.kt * J) +
                   ms2 / (p.kn * Ib));
+  }
+
+  /// Largest normal and shear stress at the rim of the bond [Pa], tension-positive (spec §8):
+  ///   sigma_max = T/A + |Ms| rb / I_b,   tau_max = |Fs|/A + |Mn| rb / J.
+  struct RimStress {
+    double sigma_max, tau_max;
+  };
+  static inline RimStress rim_stress(const Params& p, const History& h) {
+    const Section s = section(p.rb);
+    const double fs = std::sqrt(h.fsx * h.fsx + h.fsy * h.fsy + h.fsz * h.fsz);
+    const double ms = std::sqrt(h.msx * h.msx + h.msy * h.msy + h.msz * h.msz);
+    return {h.T / s.A + ms * p.rb / s.Ib, fs / s.A + std::fabs(h.mn) * p.rb / s.J};
+  }
+  /// Normal and shear strength of a bond [Pa].
+  struct Strength {
+    double sigma_c, tau_c;
+  };
+  /// How a bond fails; the values are those written to breaks.csv and the state.
+  enum class Failure : std::uint8_t { none = 0, tension = 1, shear = 2 };
+  /// The failure check (spec §8): the bond breaks when sigma_max >= sigma_c or tau_max >= tau_c;
+  /// when both hold, the mode is tension. A bond in compression (T < 0) fails only through its
+  /// bending or shear terms, since compressive failure is not modelled.
+  static inline Failure failure(const RimStress& r, const Strength& c) {
+    if (r.sigma_max >= c.sigma_c) return Failure::tension;
+    if (r.tau_max >= c.tau_c) return Failure::shear;
+    return Failure::none;
   }
 
   /// Tangent stiffness [12][12] of the bond at unit normal n, arms li, lj and physical overlap
