@@ -9,7 +9,7 @@ for the variants that were bent, a folder bend_<variant> written by `flexdem ben
   structure_table.md   one row per variant: bonds, CN overall/inner/surface, bulk and overall
                        density, fabric, largest overlap, generation time, E_voigt and E
   e_vs_structure.png   E against n_bonds and against the inner CN, with least-squares lines
-and prints the fits (E per 1,000 bonds, E per unit of inner CN).
+and prints the fits (E per 1,000 bonds, E per unit of inner CN) over the quasi-static runs.
 """
 
 import json
@@ -111,15 +111,23 @@ def main():
         f.write(table)
     print(table)
 
-    bent = [(n, s, r) for n, s, r in rows if r]
+    # The fits use the quasi-static runs only (result.json "quasi_static": kinetic/elastic below
+    # 0.01 over the fit window, docs/bending.md); the others are plotted as open circles.
+    bent_all = [(n, s, r) for n, s, r in rows if r]
+    bent = [(n, s, r) for n, s, r in bent_all if r.get("quasi_static", True)]
+    others = [(n, s, r) for n, s, r in bent_all if not r.get("quasi_static", True)]
+    if others:
+        print("not quasi-static, left out of the fits: " + ", ".join(
+            f"{n} (kinetic/elastic {r['kinetic_to_elastic_max']:.3g})" for n, _, r in others))
     if len(bent) < 2:
-        print(f"{PROG}: fewer than two bent variants: no fit, no plot")
+        print(f"{PROG}: fewer than two quasi-static bent variants: no fit, no plot")
         return
     nb = [s["n_bonds"] / 1000 for _, s, _ in bent]
     cn = [s["coordination_number_inner"] for _, s, _ in bent]
     e = [r["E_Pa"] * 1e-9 for _, _, r in bent]
     a1, b1, se1 = fit(nb, e)
     a2, b2, se2 = fit(cn, e)
+    print(f"over {len(bent)} quasi-static bent specimens:")
     print(f"E = {a1:.2f} GPa + {b1:.3f} GPa per 1,000 bonds (standard error {se1:.3f})")
     print(f"E = {a2:.2f} GPa + {b2:.3f} GPa per unit of inner CN (standard error {se2:.3f})")
 
@@ -129,9 +137,18 @@ def main():
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
     for k, (xs, a, b, lab) in enumerate(((nb, a1, b1, "bonds [thousands]"),
                                           (cn, a2, b2, "inner coordination number"))):
-        ax[k].plot(xs, e, "o", color="C0")
+        ax[k].plot(xs, e, "o", color="C0", label="quasi-static")
         for (name, _, _), x, y in zip(bent, xs, e):
             ax[k].annotate(name, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+        if others:
+            key = "n_bonds" if k == 0 else "coordination_number_inner"
+            scale = 1e-3 if k == 0 else 1.0
+            ox = [s[key] * scale for _, s, _ in others]
+            oy = [r["E_Pa"] * 1e-9 for _, _, r in others]
+            ax[k].plot(ox, oy, "o", mfc="none", color="C3", label="not quasi-static (not fitted)")
+            for (name, _, _), x, y in zip(others, ox, oy):
+                ax[k].annotate(name, (x, y), textcoords="offset points", xytext=(4, -10),
+                               fontsize=7, color="C3")
         lo, hi = min(xs), max(xs)
         ax[k].plot([lo, hi], [a + b * lo, a + b * hi], "-", color="C1",
                    label=f"fit: {b:.3g} GPa per unit")
