@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <memory>
@@ -29,12 +30,18 @@ std::int64_t now_ns() {
       .count();
 }
 
+/// A positive count from the environment, 0 when unset. A value that is not a count (or, for
+/// OMP_NUM_THREADS, a list starting with one) is ignored with a warning naming it.
 int env_int(const char* name) {
   const char* v = std::getenv(name);
   if (v == nullptr || *v == '\0') return 0;
   char* end = nullptr;
   const long n = std::strtol(v, &end, 10);  // OMP_NUM_THREADS may be a list: take its first entry
-  if (end == v || n <= 0 || n > 4096) return 0;
+  if (end == v || n <= 0 || n > 4096) {
+    std::fprintf(stderr, "flexdem: warning: ignoring %s=\"%s\" (expected a count from 1 to 4096)\n",
+                 name, v);
+    return 0;
+  }
   return static_cast<int>(n);
 }
 
@@ -84,8 +91,7 @@ struct Team {
   std::mutex error_mutex;
 
   Team() {
-    const int us = env_int("FLEXDEM_SPIN_US");
-    if (std::getenv("FLEXDEM_SPIN_US") != nullptr) spin_ns = std::int64_t{us} * 1000;
+    if (const int us = env_int("FLEXDEM_SPIN_US")) spin_ns = std::int64_t{us} * 1000;
   }
   ~Team() { stop_workers(); }
 

@@ -12,7 +12,7 @@
 // count, so results stay bit-identical for any team size (ARCHITECTURE.md, "Determinism"). Each
 // thread that is running claims the next block not yet started; the caller claims blocks too and
 // returns as soon as every block has finished. A thread that wakes too late finds nothing to do
-// and does not hold anyone up. Waiting threads spin only briefly (FLEXDEM_SPIN_US, default 50 us)
+// and does not hold anyone up. Waiting threads spin only briefly (FLEXDEM_SPIN_US, 1 to 4096 us, default 50)
 // and then sleep on a futex, so they give their core to whoever needs it.
 //
 // The team is a process-wide resource, like OpenMP's thread count: it holds no physics state.
