@@ -169,15 +169,22 @@ int run_engine_bench(const EngineBenchOptions& opt) {
   m.neighbor_skin_m = 1e-6;
   m.finalize_pairs(0.9, 0.5);
   const auto tb0 = std::chrono::steady_clock::now();
-  const State s = opt.specimen.empty() ? make_bench_beam(m, opt.seed, opt.particles)
-                                        : load_bench_specimen(m, opt.specimen, opt.seed);
+  State s = opt.specimen.empty() ? make_bench_beam(m, opt.seed, opt.particles)
+                                  : load_bench_specimen(m, opt.specimen, opt.seed);
+  if (opt.failure_check) {
+    // Finite strengths far beyond any load: the bond stage checks every bond every step (the
+    // cost being measured) and none breaks, so the run is the same as without.
+    using L = Bonds::Law;
+    s.bonds.col[L::col_sigma_c].assign(s.bonds.size(), 1e30);
+    s.bonds.col[L::col_tau_c].assign(s.bonds.size(), 1e30);
+  }
   const double build_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count();
   const std::size_t np = s.particles.size(), nb = s.bonds.size();
   fmt::print("flexdem bench engine: {} particles, {} bonds ({:.2f} per particle), dt = {:.3g} s, "
-             "{} timed steps after {} warm-up (built in {:.2f} s)\n",
+             "{} timed steps after {} warm-up (built in {:.2f} s){}\n",
              np, nb, static_cast<double>(nb) / static_cast<double>(np), m.dt_s, opt.steps,
-             opt.warmup, build_s);
+             opt.warmup, build_s, opt.failure_check ? "; bond failure check on" : "");
   const int max_threads = parallel::available_cpus();
   const Timing t1 = time_steps(m, s, 1, opt.warmup, opt.steps);
   const Timing t2 = time_steps(m, s, std::min(2, max_threads), opt.warmup, opt.steps);

@@ -13,6 +13,7 @@ struct EngineBenchOptions {
   std::size_t particles = 9500; // beam size (the cross-section stays the reference one)
   std::string specimen;        // optional: a state file to bond by the 12 um gap rule instead
   std::string json_path;       // optional: also write the JSON line here
+  bool failure_check = false;  // give every bond a finite strength no load reaches (spec §8)
 };
 
 /// Prints figures and, as the last line, one JSON object with n_particles, n_bonds,

@@ -118,6 +118,9 @@ int main(int argc, char** argv) {
       ->default_val(9500);
   bench_engine->add_option("--specimen", bopt.specimen,
                            "Time this specimen (a state file) instead, bonded by the 12 um gap rule");
+  bench_engine->add_flag("--failure-check", bopt.failure_check,
+                         "Give every bond a finite strength that no load reaches, so the bond "
+                         "stage runs its failure check (spec §8) without breaking anything");
 
   CLI::App* cref = app.add_subcommand(
       "config-reference", "Print the reference of every config key (Markdown)");

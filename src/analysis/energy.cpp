@@ -80,6 +80,9 @@ std::uint64_t state_hash(const State& s) {
     // The law's history columns, in their order (parameters are not state).
     for (std::size_t col = 0; col < Bonds::fields.size(); ++col)
       if (Bonds::fields[col].kind == laws::FieldKind::history) f.add(b.col[col][q]);
+    // A broken bond is marked; all intact (every run without failure) adds nothing, so those
+    // hashes are the ones they were before bonds could break.
+    if (!b.intact[q]) f.add(std::uint64_t{0xb20c});
   }
   const Contacts& c = s.contacts;
   for (std::size_t q = 0; q < c.size(); ++q) {

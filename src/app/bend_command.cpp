@@ -35,6 +35,7 @@
 #include "io/csv_series.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
+#include "scene/bond_strength.hpp"
 #include "scene/bonding.hpp"
 #include "scene/material_config.hpp"
 #include "step/engine.hpp"
@@ -80,6 +81,8 @@ cfg::Schema bend_schema() {
   s.real("bond.radius", Dim::length).def(11e-6).gt(0).doc("Bond radius rb.");
   s.real("bond.lattice_max_gap", Dim::length).def(3e-6).ge(0)
       .doc("Lattice beams: bond every pair whose surface gap is at most this.");
+
+  add_strength_keys(s);
 
   s.table("test", "The bending test (spec §5).");
   s.real("test.span", Dim::length).def(3.6e-3).gt(0).doc("Span L of the lower supports.");
@@ -229,6 +232,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                                    "of test.dz_max between 0 and 1",
                                    src, f));
 
+  const StrengthSpec strength = read_strength(c);
+
   Model m;
   m.materials.push_back(read_material(c));
   State s;
@@ -327,6 +332,12 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
         s.bonds.col[Bonds::Law::col_kn][k] = kn, s.bonds.col[Bonds::Law::col_kt][k] = kt,
         s.bonds.col[Bonds::Law::col_rb][k] = rb;
     }
+    if (strength.distribution == StrengthSpec::Distribution::file &&
+        c.string("specimen.source") == "lattice")
+      throw InputError(fmt::format("{}: strength.distribution = \"file\" needs a specimen file; "
+                                   "a lattice beam has no stored strengths",
+                                   src));
+    assign_strengths(strength, static_cast<std::uint64_t>(c.integer("strength.seed")), s.bonds);
     if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
     if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
       throw InputError(fmt::format("{}: the nominal specimen size is unknown: give specimen.box "
@@ -403,6 +414,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   for (const char* q : {"F_upper_N", "flexural_stress_Pa", "flexural_strain", "kinetic_J",
                         "elastic_J"})
     cols.push_back(q);
+  // With failure: the bonds broken so far, and the energy they took with them.
+  const bool failure = e.workspace().bond_failure ||
+                       std::any_of(s.bonds.intact.begin(), s.bonds.intact.end(),
+                                   [](std::uint8_t v) { return v == 0; });
+  if (failure) cols.push_back("broken_bonds"), cols.push_back("fracture_J");
   std::optional<io::CsvSeries> csv_opt;
   if (resume) csv_opt.emplace(dir + "/force_displacement.csv", cols.size(), csv_bytes);
   else csv_opt.emplace(dir + "/force_displacement.csv", cols);
@@ -415,6 +431,25 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   std::FILE* net = std::fopen(net_path.c_str(), resume ? "a" : "w");
   if (!net) throw std::runtime_error("cannot write " + net_path);
   if (!resume) std::fprintf(net, "dz_m,cell,x_centre_m,lower_N,middle_N,upper_N\n");
+  // One line per broken bond (docs/failure.md), written as the bonds break.
+  const std::string breaks_path = dir + "/breaks.csv";
+  std::FILE* brk = nullptr;
+  if (failure) {
+    if (resume) io::truncate_file(breaks_path, resume->scalar_i64("bend.breaks_bytes"));
+    brk = std::fopen(breaks_path.c_str(), resume ? "a" : "w");
+    if (!brk) throw std::runtime_error("cannot write " + breaks_path);
+    if (!resume)
+      std::fprintf(brk, "step,time_s,id_i,id_j,x_m,y_m,z_m,mode,sigma_max_Pa,tau_max_Pa,"
+                        "energy_J\n");
+  }
+  auto write_breaks = [&] {
+    for (const BondBreak& br : e.last_breaks())
+      std::fprintf(brk, "%lld,%.17g,%lld,%lld,%.10g,%.10g,%.10g,%s,%.10g,%.10g,%.10g\n",
+                   static_cast<long long>(br.step), br.time_s, static_cast<long long>(br.id_i),
+                   static_cast<long long>(br.id_j), br.x, br.y, br.z,
+                   br.mode == laws::ParallelBond::Failure::tension ? "tension" : "shear",
+                   br.sigma_max_Pa, br.tau_max_Pa, br.energy_J);
+  };
   auto snapshot = [&](double dz) {
     const ForceNetwork fnw = force_network(m, s, box);
     for (int ix = 0; ix < fnw.nx; ++ix)
@@ -479,6 +514,10 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     cw.put_scalar("bend.csv_bytes", csv.sync());
     if (std::fflush(net) != 0) throw std::runtime_error("cannot write " + net_path);
     cw.put_scalar("bend.net_bytes", static_cast<std::int64_t>(std::ftell(net)));
+    if (brk) {
+      if (std::fflush(brk) != 0) throw std::runtime_error("cannot write " + breaks_path);
+      cw.put_scalar("bend.breaks_bytes", static_cast<std::int64_t>(std::ftell(brk)));
+    }
     cw.put_scalar("bend.wall_s",
                   wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() -
                                                               wall0).count());
@@ -486,6 +525,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   };
   int stopped_by = 0;  // signal number, or -1 for a requested stop
   auto after_step = [&](const bending::Progress& pr) {
+    if (brk && !e.last_breaks().empty()) write_breaks();
     if (pr.phase == bending::Progress::done) return true;
     const auto act = policy.at(s.step);
     if (act != CheckpointPolicy::none) write_checkpoint(pr);
@@ -514,6 +554,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     std::vector<double> row = {r.time_s, r.dz_m};
     for (double f : r.support_fz_N) row.push_back(f);
     for (double q : {r.f_upper_N, sigma, eps, r.kinetic_J, r.elastic_J}) row.push_back(q);
+    if (failure) {
+      row.push_back(static_cast<double>(
+          std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0})));
+      row.push_back(s.energy.fracture);
+    }
     csv.row(row);
     if (next_snap < snaps.size() && r.dz_m >= snaps[next_snap] * spec.dz_max_m * (1 - 1e-9)) {
       snapshot(r.dz_m);
@@ -540,6 +585,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     }
   }, progress, after_step);
   if (tty) fmt::print("\n");
+  if (brk) std::fclose(brk);
   if (stopped_by != 0) {
     csv.close();
     std::fclose(net);
@@ -583,6 +629,16 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                             "  \"steps_per_s\": {:.1f},\n  \"threads\": {},\n  \"stage_seconds\": {}",
                             io::state_bits_hash(s), wall_steps, static_cast<double>(steps_here) / wall_steps,
                             parallel::threads(), stage_json));
+  if (failure) {
+    const auto n_broken =
+        std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0});
+    result.insert(result.rfind("\n}"),
+                  fmt::format(",\n  \"strength_distribution\": \"{}\",\n  \"sigma_c_Pa\": {:.10g},\n"
+                              "  \"tau_c_Pa\": {:.10g},\n  \"n_broken_bonds\": {},\n"
+                              "  \"fracture_energy_J\": {:.10g}",
+                              to_string(strength.distribution), strength.sigma_c_Pa,
+                              strength.tau_c_Pa, n_broken, s.energy.fracture));
+  }
   write_text_atomic(dir + "/result.json", result);
   fmt::print("E_voigt (affine upper bound) = {:.4g} GPa\n", E_voigt * 1e-9);
   fmt::print("E = {:.4g} GPa (+- {:.2g}), slope {:.4g} N/m, r2 = {:.6f}, kinetic/elastic max "
@@ -597,9 +653,9 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
              100 * st.bonds / wall_steps, 100 * st.gather / wall_steps,
              100 * st.supports / wall_steps, 100 * other / wall_steps);
   const bool plotted = c.boolean("output.plots") && run_plot_script("plot_bending.py", {dir});
-  fmt::print("outputs in {}/: result.json, force_displacement.csv, force_network.csv, "
+  fmt::print("outputs in {}/: result.json, force_displacement.csv, force_network.csv, {}"
              "particles.pvd, bonds.pvd, config.resolved.toml\n",
-             dir);
+             dir, failure ? "breaks.csv, " : "");
   if (plotted)
     fmt::print("plots in {}/: force_displacement.png, stress_strain.png, force_network.png, "
                "positions_xz.png\n",

@@ -50,8 +50,9 @@ std::vector<double> series_row(const State& s) {
   v.push_back(e.contact_elastic);
   v.push_back(e.dissipated);
   v.push_back(e.body_work);
-  // Stored + dissipated - work done on the system: zero up to the integration error.
-  v.push_back(e.total() + e.dissipated - e.body_work);
+  // Stored + dissipated (+ taken by broken bonds) - work done on the system: zero up to the
+  // integration error.
+  v.push_back(e.total() + e.dissipated + e.fracture - e.body_work);
   return v;
 }
 

@@ -1,6 +1,7 @@
 #include "core/bonds.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 
@@ -22,6 +23,8 @@ void Bonds::add(std::int64_t pid_i, std::int64_t pid_j, std::uint32_t si, std::u
   using L = Law;
   double row[L::n_columns] = {};  // zero loads
   row[L::col_kn] = kn_, row[L::col_kt] = kt_, row[L::col_rb] = rb_, row[L::col_hertz_k] = hertz_k_;
+  // No failure unless strengths are assigned (scene/bond_strength.hpp).
+  row[L::col_sigma_c] = row[L::col_tau_c] = std::numeric_limits<double>::infinity();
   row[L::col_nx] = n_x, row[L::col_ny] = n_y, row[L::col_nz] = n_z;
   for (std::size_t c = 0; c < L::n_columns; ++c) col[c].push_back(row[c]);
 }

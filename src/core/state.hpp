@@ -20,6 +20,9 @@ struct Energy {
   double contact_elastic = 0;
   double dissipated = 0;   // damping, friction slip and viscous damping, integrated
   double body_work = 0;    // work done on the particles by prescribed bodies and particles
+  /// Elastic energy the bond springs held when they broke (spec §8), integrated: it leaves the
+  /// system with the bond. The balance is total() + dissipated + fracture = body_work + E(0).
+  double fracture = 0;
   double total() const {
     return kinetic_translational + kinetic_rotational + bond_elastic + contact_elastic;
   }

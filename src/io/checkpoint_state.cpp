@@ -1,5 +1,7 @@
 #include "io/checkpoint_state.hpp"
 
+#include <algorithm>
+
 #include <cstring>
 
 #include <fmt/format.h>
@@ -57,9 +59,17 @@ void save_state(CheckpointWriter& w, const State& s) {
   w.put("bonds.i", b.i);
   w.put("bonds.j", b.j);
   w.put("bonds.intact", b.intact);
-  // The law's columns, one section each ("bonds.<field name>").
-  for (std::size_t c = 0; c < Bonds::fields.size(); ++c)
-    w.put("bonds." + std::string(Bonds::fields[c].name), b.col[c]);
+  // The law's columns, one section each ("bonds.<field name>"). A column added after the first
+  // format (Field::since_version > 1) that holds only its absent value is left out, so the
+  // checkpoint of a run that does not use it has the bytes (and the state_bits_hash) it had
+  // before the column existed; load_state fills it back in.
+  for (std::size_t c = 0; c < Bonds::fields.size(); ++c) {
+    const laws::Field& f = Bonds::fields[c];
+    if (f.since_version > 1 &&
+        std::all_of(b.col[c].begin(), b.col[c].end(), [&](double v) { return v == f.absent_value; }))
+      continue;
+    w.put("bonds." + std::string(f.name), b.col[c]);
+  }
 
   const Contacts& c = s.contacts;
   w.put("contacts.i", c.i);
@@ -85,6 +95,8 @@ void save_state(CheckpointWriter& w, const State& s) {
   w.put("energy", std::vector<double>{e.kinetic_translational, e.kinetic_rotational,
                                       e.bond_elastic, e.contact_elastic, e.dissipated,
                                       e.body_work});
+  // Written only once a bond has broken, for the same reason as the late bond columns.
+  if (e.fracture != 0) w.put_scalar("energy.fracture", e.fracture);
   w.put_scalar("step", s.step);
   w.put_scalar("time_s", s.time_s);
   w.put_scalar("use_contact_radius", static_cast<std::int64_t>(s.use_contact_radius));
@@ -143,6 +155,10 @@ void load_state(const CheckpointReader& r, State& s) {
                                         r.name(), k, std::max(b.i[k], b.j[k]), n));
   for (std::size_t c = 0; c < Bonds::fields.size(); ++c) {
     const std::string name = "bonds." + std::string(Bonds::fields[c].name);
+    if (Bonds::fields[c].since_version > 1 && !r.has(name)) {
+      b.col[c].assign(nb, Bonds::fields[c].absent_value);
+      continue;
+    }
     r.get(name, b.col[c]);
     check_size(r, name, b.col[c].size(), nb);
   }
@@ -184,6 +200,7 @@ void load_state(const CheckpointReader& r, State& s) {
   r.get("energy", e);
   check_size(r, "energy", e.size(), 6);
   s.energy = {e[0], e[1], e[2], e[3], e[4], e[5]};
+  s.energy.fracture = r.has("energy.fracture") ? r.scalar_f64("energy.fracture") : 0.0;
   s.step = r.scalar_i64("step");
   s.time_s = r.scalar_f64("time_s");
   s.use_contact_radius = r.scalar_i64("use_contact_radius") != 0;

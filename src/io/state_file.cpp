@@ -106,29 +106,51 @@ constexpr std::array<std::string_view, 20> kParticleColumns = {
     "inv_mass", "inv_inertia", "material", "motion"};
 
 // Bond columns: id_i id_j law, the law's parameter fields, intact, the law's history fields
-// (Bonds::fields, whose parameters come first).
+// (Bonds::fields, whose parameters come first). A file of an older version lacks the fields that
+// came later (Field::since_version); their rows get Field::absent_value.
 constexpr std::size_t kBondLawColumns = Bonds::fields.size();
-constexpr std::size_t kBondParamCount = [] {
-  std::size_t n = 0;
-  while (n < kBondLawColumns && Bonds::fields[n].kind == laws::FieldKind::parameter) ++n;
-  return n;
-}();
 static_assert(
     [] {
-      for (std::size_t c = kBondParamCount; c < kBondLawColumns; ++c)
+      std::size_t c = 0;
+      while (c < kBondLawColumns && Bonds::fields[c].kind == laws::FieldKind::parameter) ++c;
+      for (; c < kBondLawColumns; ++c)
         if (Bonds::fields[c].kind != laws::FieldKind::history) return false;
       return true;
     }(),
     "a bond law lists its parameter fields before its history fields");
-constexpr std::size_t kIntactColumn = 3 + kBondParamCount;
-/// File column of the law's column c.
-constexpr std::size_t file_column(std::size_t c) { return c < kBondParamCount ? 3 + c : 4 + c; }
-constexpr std::array<std::string_view, 4 + kBondLawColumns> kBondColumns = [] {
-  std::array<std::string_view, 4 + kBondLawColumns> a{};
-  a[0] = "id_i", a[1] = "id_j", a[2] = "law", a[kIntactColumn] = "intact";
-  for (std::size_t c = 0; c < kBondLawColumns; ++c) a[file_column(c)] = Bonds::fields[c].name;
-  return a;
-}();
+static_assert(
+    [] {
+      for (const auto& f : Bonds::fields)
+        if (f.since_version < 1 || f.since_version > kStateFileVersion) return false;
+      return true;
+    }(),
+    "a field's since_version lies between 1 and the current state file version");
+
+/// The bond columns of one file version: names[k] is file column k; law_col[k] the law's column
+/// it holds, or one of the fixed columns below.
+struct BondLayout {
+  static constexpr std::size_t kIdI = 1000, kIdJ = 1001, kLaw = 1002, kIntact = 1003;
+  std::array<std::string_view, 4 + kBondLawColumns> names{};
+  std::array<std::size_t, 4 + kBondLawColumns> law_col{};
+  std::size_t count = 0;
+};
+constexpr BondLayout bond_layout(int version) {
+  BondLayout l;
+  auto push = [&](std::string_view name, std::size_t c) {
+    l.names[l.count] = name, l.law_col[l.count] = c, ++l.count;
+  };
+  push("id_i", BondLayout::kIdI), push("id_j", BondLayout::kIdJ), push("law", BondLayout::kLaw);
+  bool intact_done = false;
+  for (std::size_t c = 0; c < kBondLawColumns; ++c) {
+    if (!intact_done && Bonds::fields[c].kind == laws::FieldKind::history)
+      push("intact", BondLayout::kIntact), intact_done = true;
+    if (Bonds::fields[c].since_version <= version) push(Bonds::fields[c].name, c);
+  }
+  if (!intact_done) push("intact", BondLayout::kIntact);
+  return l;
+}
+constexpr BondLayout kBondColumns = bond_layout(kStateFileVersion);
+static_assert(kBondColumns.count == 4 + kBondLawColumns, "the current layout holds every field");
 
 // Pointers to the double columns between `id` and `material`, in file order, so writer and
 // reader cannot disagree on it.
@@ -233,7 +255,8 @@ void check_writable(const std::string& path, const StateFile& s) {
   if (!sizes_ok) bad("bond arrays differ in length");
   auto known = [&](std::int64_t id) { return std::binary_search(ids.begin(), ids.end(), id); };
   auto check_finite = [&](std::size_t k, std::size_t c) {
-    if (!std::isfinite(b.col[c][k]))
+    const double v = b.col[c][k];
+    if (!std::isfinite(v) && !(Bonds::fields[c].infinite_ok && v > 0))
       bad(fmt::format("bond ({}, {}) has non-finite {} ({})", b.id_i[k], b.id_j[k],
                       Bonds::fields[c].name, b.col[c][k]));
   };
@@ -317,22 +340,21 @@ void write_state(const std::string& path, const StateFile& s) {
   out.text("bonds ");
   out.num(b.size());
   out.nl();
-  write_columns(out, kBondColumns);
+  for (std::size_t c = 0; c < kBondColumns.count; ++c) {
+    if (c > 0) out.sp();
+    out.text(kBondColumns.names[c]);
+  }
+  out.nl();
   for (std::size_t k = 0; k < b.size(); ++k) {
-    out.num(b.id_i[k]);
-    out.sp();
-    out.num(b.id_j[k]);
-    out.sp();
-    out.num(static_cast<int>(b.law[k]));
-    for (std::size_t c = 0; c < kBondParamCount; ++c) {
-      out.sp();
-      out.num(b.col[c][k]);
-    }
-    out.sp();
-    out.num(static_cast<int>(b.intact[k]));
-    for (std::size_t c = kBondParamCount; c < kBondLawColumns; ++c) {
-      out.sp();
-      out.num(b.col[c][k]);
+    for (std::size_t f = 0; f < kBondColumns.count; ++f) {
+      if (f > 0) out.sp();
+      switch (const std::size_t c = kBondColumns.law_col[f]) {
+        case BondLayout::kIdI: out.num(b.id_i[k]); break;
+        case BondLayout::kIdJ: out.num(b.id_j[k]); break;
+        case BondLayout::kLaw: out.num(static_cast<int>(b.law[k])); break;
+        case BondLayout::kIntact: out.num(static_cast<int>(b.intact[k])); break;
+        default: out.num(b.col[c][k]);
+      }
     }
     out.nl();
   }
@@ -461,7 +483,7 @@ class Parser {
   }
   std::int64_t line_no() const { return in_.line_no(); }
 
-  double to_double(std::string_view tok, std::string_view column) const {
+  double to_double(std::string_view tok, std::string_view column, bool inf_ok = false) const {
     double v = 0;
     const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
     if (r.ec == std::errc::result_out_of_range)
@@ -469,8 +491,9 @@ class Parser {
                        column));
     if (r.ec != std::errc() || r.ptr != tok.data() + tok.size())
       fail(fmt::format("malformed number '{}' in column '{}'", shorten(tok), column));
-    if (!std::isfinite(v))
-      fail(fmt::format("non-finite value '{}' in column '{}'", shorten(tok), column));
+    if (!std::isfinite(v) && !(inf_ok && v > 0))
+      fail(fmt::format("non-finite value '{}' in column '{}'{}", shorten(tok), column,
+                       inf_ok ? " (only +inf is allowed here)" : ""));
     return v;
   }
 
@@ -495,15 +518,16 @@ class Parser {
   }
 
   template <std::size_t N>
-  void header_row(const std::array<std::string_view, N>& columns, std::string_view section) {
+  void header_row(const std::array<std::string_view, N>& columns, std::string_view section,
+                  std::size_t n = N) {
     std::string_view line;
     if (!next(line)) fail_eof(fmt::format("the {} header row", section));
     std::array<std::string_view, N> t;
-    if (split(line, t) != N || !std::equal(t.begin(), t.end(), columns.begin())) {
+    if (split(line, t) != n || !std::equal(t.begin(), t.begin() + n, columns.begin())) {
       std::string expected;
-      for (auto c : columns) {
+      for (std::size_t c = 0; c < n; ++c) {
         if (!expected.empty()) expected += ' ';
-        expected += c;
+        expected += columns[c];
       }
       fail(fmt::format("{} header row must be '{}'", section, expected));
     }
@@ -514,7 +538,7 @@ class Parser {
   LineReader in_;
 };
 
-void read_magic(Parser& p) {
+int read_magic(Parser& p) {
   std::string_view line;
   if (!p.raw_next(line))
     p.fail_at(1, fmt::format("empty file; expected first line '{} <version>'", kMagic));
@@ -522,9 +546,10 @@ void read_magic(Parser& p) {
   if (split(line, t) != 2 || t[0] != kMagic)
     p.fail(fmt::format("not a flexdem state file: first line must be '{} <version>'", kMagic));
   const int version = p.to_int<int>(t[1], "version");
-  if (version != kStateFileVersion)
-    p.fail(fmt::format("unsupported state file version {} (this build reads version {})", version,
-                       kStateFileVersion));
+  if (version < 1 || version > kStateFileVersion)
+    p.fail(fmt::format("unsupported state file version {} (this build reads versions 1 to {})",
+                       version, kStateFileVersion));
+  return version;
 }
 
 // Reads the scalar and metadata lines up to and including "particles <n>"; returns n.
@@ -625,9 +650,10 @@ std::vector<std::pair<std::int64_t, std::uint32_t>> read_particles(Parser& p, st
   return by_id;
 }
 
-void read_bonds(Parser& p, std::uint64_t m,
+void read_bonds(Parser& p, int version, std::uint64_t m,
                 const std::vector<std::pair<std::int64_t, std::uint32_t>>& by_id, Bonds& out) {
-  p.header_row(kBondColumns, "bond");
+  const BondLayout layout = bond_layout(version);
+  p.header_row(layout.names, "bond", layout.count);
   for (auto* v : {&out.id_i, &out.id_j}) v->reserve(reserve_hint(m));
   std::vector<std::int64_t> row_line;
   row_line.reserve(reserve_hint(m));
@@ -637,32 +663,48 @@ void read_bonds(Parser& p, std::uint64_t m,
       p.fail(fmt::format("bond refers to unknown particle id {}", id));
     return it->second;
   };
-  std::array<std::string_view, kBondColumns.size()> t;
+  // Columns this version lacks hold their absent value.
+  std::array<bool, kBondLawColumns> present{};
+  for (std::size_t f = 0; f < layout.count; ++f)
+    if (layout.law_col[f] < kBondLawColumns) present[layout.law_col[f]] = true;
+  std::array<std::string_view, kBondColumns.names.size()> t;
   std::string_view line;
   for (std::uint64_t k = 0; k < m; ++k) {
     if (!p.next(line)) p.fail_eof(fmt::format("{} bond rows, found {}", m, k));
     const std::size_t count = split(line, t);
-    if (count != t.size())
-      p.fail(fmt::format("bond row has {} columns, expected {}", count, t.size()));
-    const auto id_i = p.to_int<std::int64_t>(t[0], kBondColumns[0]);
-    const auto id_j = p.to_int<std::int64_t>(t[1], kBondColumns[1]);
+    if (count != layout.count)
+      p.fail(fmt::format("bond row has {} columns, expected {}", count, layout.count));
+    std::int64_t id_i = 0, id_j = 0;
+    for (std::size_t f = 0; f < layout.count; ++f) {
+      const std::size_t c = layout.law_col[f];
+      const std::string_view name = layout.names[f];
+      switch (c) {
+        case BondLayout::kIdI: id_i = p.to_int<std::int64_t>(t[f], name); break;
+        case BondLayout::kIdJ: id_j = p.to_int<std::int64_t>(t[f], name); break;
+        case BondLayout::kLaw: {
+          const auto law = p.to_int<std::uint8_t>(t[f], name);
+          if (law != static_cast<std::uint8_t>(BondLaw::parallel))
+            p.fail(fmt::format("unknown bond law {} (0 = parallel)", static_cast<int>(law)));
+          out.law.push_back(static_cast<BondLaw>(law));
+          break;
+        }
+        case BondLayout::kIntact: {
+          const auto intact = p.to_int<std::uint8_t>(t[f], name);
+          if (intact > 1)
+            p.fail(fmt::format("intact must be 0 or 1, found {}", static_cast<int>(intact)));
+          out.intact.push_back(intact);
+          break;
+        }
+        default: out.col[c].push_back(p.to_double(t[f], name, Bonds::fields[c].infinite_ok));
+      }
+    }
     if (id_i >= id_j) p.fail(fmt::format("bond needs id_i < id_j, found {} >= {}", id_i, id_j));
-    const auto law = p.to_int<std::uint8_t>(t[2], kBondColumns[2]);
-    if (law != static_cast<std::uint8_t>(BondLaw::parallel))
-      p.fail(fmt::format("unknown bond law {} (0 = parallel)", static_cast<int>(law)));
+    for (std::size_t c = 0; c < kBondLawColumns; ++c)
+      if (!present[c]) out.col[c].push_back(Bonds::fields[c].absent_value);
     out.id_i.push_back(id_i);
     out.id_j.push_back(id_j);
-    out.law.push_back(static_cast<BondLaw>(law));
     out.i.push_back(index_of(id_i));
     out.j.push_back(index_of(id_j));
-    for (std::size_t c = 0; c < kBondParamCount; ++c)
-      out.col[c].push_back(p.to_double(t[file_column(c)], kBondColumns[file_column(c)]));
-    const auto intact = p.to_int<std::uint8_t>(t[kIntactColumn], kBondColumns[kIntactColumn]);
-    if (intact > 1)
-      p.fail(fmt::format("intact must be 0 or 1, found {}", static_cast<int>(intact)));
-    out.intact.push_back(intact);
-    for (std::size_t c = kBondParamCount; c < kBondLawColumns; ++c)
-      out.col[c].push_back(p.to_double(t[file_column(c)], kBondColumns[file_column(c)]));
     row_line.push_back(p.line_no());
   }
 
@@ -686,10 +728,10 @@ void read_bonds(Parser& p, std::uint64_t m,
 StateFile read_state(const std::string& path) {
   Parser p(path);
   StateFile s;
-  read_magic(p);
+  const int version = read_magic(p);
   const std::uint64_t n = read_header(p, s);
   const auto by_id = read_particles(p, n, s.particles);
-  read_bonds(p, p.count_line("bonds"), by_id, s.bonds);
+  read_bonds(p, version, p.count_line("bonds"), by_id, s.bonds);
   std::string_view line;
   if (!p.next(line)) p.fail_eof("'end'");
   std::array<std::string_view, 1> t;

@@ -14,9 +14,11 @@
 
 namespace flexdem::io {
 
-/// Version written to the magic line. Bump it on any change a version-1 reader cannot parse
-/// (new or reordered columns, new sections); readers reject versions they do not know.
-inline constexpr int kStateFileVersion = 1;
+/// Version written to the magic line. Bump it on any change an older reader cannot parse (new or
+/// reordered columns, new sections); readers reject versions they do not know and read every
+/// older one. Version 2 added the bond strengths sigma_c and tau_c (a version-1 file reads with
+/// +inf, bonds that never break).
+inline constexpr int kStateFileVersion = 2;
 
 struct StateFile {
   Particles particles;  // forces and torques are not stored; read back as zero

@@ -18,6 +18,12 @@ struct Field {
   /// Name of the VTK cell array that shows it (empty: not shown). Three consecutive fields with
   /// the same name are the x, y, z components of one vector array.
   std::string_view vtk = {};
+  /// File format version (state file) that introduced the column; a file of an older version
+  /// lacks it and its rows get `absent_value`.
+  int since_version = 1;
+  double absent_value = 0;
+  /// +inf is a legal value (a strength that is never reached); NaN never is.
+  bool infinite_ok = false;
 };
 
 }  // namespace flexdem::laws

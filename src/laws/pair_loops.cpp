@@ -14,8 +14,11 @@ namespace flexdem {
 namespace {
 
 /// The bond loop over segments of blocks. With `Uniform`, kn, kt and rb come from `u` instead of
-/// the per-bond arrays (same values, so the same results bit for bit).
-template <bool Uniform>
+/// the per-bond arrays (same values, so the same results bit for bit). With `Fail`, each bond's
+/// updated loads are checked against its strength (the law's failure()) and the bonds past it
+/// are flagged in w.bond_pending for the failure stage at the end of the step; without, the
+/// strength columns are not read at all.
+template <bool Uniform, bool Fail>
 void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const UniformBondParams& u) {
   const Particles& p = s.particles;
   Bonds& b = s.bonds;
@@ -55,6 +58,10 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
   const double* __restrict rb = b.col[L::col_rb].data();
   const double* __restrict hk = b.col[L::col_hertz_k].data();
   const std::uint8_t* __restrict intact = b.intact.data();
+  const double* __restrict sigc = b.col[L::col_sigma_c].data();
+  const double* __restrict tauc = b.col[L::col_tau_c].data();
+  std::uint8_t* __restrict pending = w.bond_pending.data();
+  std::uint8_t* __restrict block_pending = w.block_pending.data();
   const double ukn = u.kn, ukt = u.kt, urb = u.rb;
   constexpr std::size_t R = BondSegments::kStride;
 
@@ -69,7 +76,7 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
     for (std::size_t k0 = g * BondSegments::kBonds; k0 < s1; k0 += kPairBlock) {
       const std::size_t len = std::min(s1, k0 + kPairBlock) - k0;
       alignas(64) double G[15][kPairBlock];
-      alignas(64) double O[9][kPairBlock];
+      alignas(64) double O[11][kPairBlock];
       for (std::size_t q = 0; q < len; ++q) {
         const std::uint32_t i = bi[k0 + q], j = bj[k0 + q];
         G[0][q] = px[j] - px[i], G[1][q] = py[j] - py[i], G[2][q] = pz[j] - pz[i];
@@ -94,13 +101,31 @@ void bond_blocks(const Model& m, State& s, Workspace& w, double dt, const Unifor
                                       msy[k], msz[k], bnx[k], bny[k], bnz[k]};
         laws::ParallelBond::Load out;
         laws::ParallelBond::eval(gm, prm, h, dt, out);
-        // Room for failure: a broken bond (intact = 0) carries nothing.
+        // A broken bond (intact = 0) carries nothing; its history runs on but means nothing.
         const double on = G[14][q];
         T[k] = h.T, fsx[k] = h.fsx, fsy[k] = h.fsy, fsz[k] = h.fsz, mn[k] = h.mn;
         msx[k] = h.msx, msy[k] = h.msy, msz[k] = h.msz, bnx[k] = h.nx, bny[k] = h.ny, bnz[k] = h.nz;
         O[0][q] = out.fx * on, O[1][q] = out.fy * on, O[2][q] = out.fz * on;
         O[3][q] = out.mix * on, O[4][q] = out.miy * on, O[5][q] = out.miz * on;
         O[6][q] = out.mjx * on, O[7][q] = out.mjy * on, O[8][q] = out.mjz * on;
+        if constexpr (Fail) {
+          // The law's failure check on the loads just computed (spec §8), as two margins.
+          const laws::ParallelBond::Margins mg = laws::ParallelBond::failure_margins(
+              laws::ParallelBond::rim_stress(prm, h), {sigc[k], tauc[k]});
+          O[9][q] = mg.normal, O[10][q] = mg.shear;
+        }
+      }
+      if constexpr (Fail) {
+        // Intact bonds with a margin >= 0 break at the end of the step (step/bond_breaks.hpp).
+        int any = 0;
+        for (std::size_t q = 0; q < len; ++q)
+          any |= (G[14][q] > 0) & ((O[9][q] >= 0) | (O[10][q] >= 0));
+        block_pending[k0 / kPairBlock] = static_cast<std::uint8_t>(any);
+        if (any)  // rare: the block's modes, for the failure stage
+          for (std::size_t q = 0; q < len; ++q)
+            pending[k0 + q] = G[14][q] > 0 ? static_cast<std::uint8_t>(
+                                                 laws::ParallelBond::failure_mode(O[9][q], O[10][q]))
+                                           : std::uint8_t{0};
       }
       // (3) In bond order: i gets -F_j and M_i, j gets F_j and M_j.
       for (std::size_t q = 0; q < len; ++q) {
@@ -133,10 +158,14 @@ void bond_forces(const Model& m, State& s, Workspace& w, double dt) {
   if (w.bond_segments.li.size() != s.bonds.size())
     throw std::logic_error(
         "bond_forces: bond segments are stale (Engine::refresh after changing bonds)");
-  if (w.uniform_bonds.on)
-    bond_blocks<true>(m, s, w, dt, w.uniform_bonds);
+  if (w.bond_failure && (w.bond_pending.size() != s.bonds.size() ||
+                         w.block_pending.size() != (s.bonds.size() + kPairBlock - 1) / kPairBlock))
+    throw std::logic_error("bond_forces: failure flags are stale (Engine::refresh)");
+  const UniformBondParams& u = w.uniform_bonds;
+  if (w.bond_failure)
+    u.on ? bond_blocks<true, true>(m, s, w, dt, u) : bond_blocks<false, true>(m, s, w, dt, u);
   else
-    bond_blocks<false>(m, s, w, dt, w.uniform_bonds);
+    u.on ? bond_blocks<true, false>(m, s, w, dt, u) : bond_blocks<false, false>(m, s, w, dt, u);
 }
 
 double contact_forces(const Model& m, State& s, Workspace& w, double dt) {

@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 
 #include "laws/field.hpp"
@@ -23,6 +24,7 @@ struct ParallelBond {
   /// file and the checkpoint.
   enum Column : std::size_t {
     col_kn, col_kt, col_rb, col_hertz_k,                          // Params
+    col_sigma_c, col_tau_c,                                       // Strength
     col_tension, col_fsx, col_fsy, col_fsz, col_mn, col_msx, col_msy, col_msz,
     col_nx, col_ny, col_nz,                                       // History
     n_columns
@@ -32,6 +34,11 @@ struct ParallelBond {
       {"kt", "N/m^3", FieldKind::parameter},
       {"rb", "m", FieldKind::parameter, "bond_radius"},
       {"hertz_k", "N/m^1.5", FieldKind::parameter},
+      // Strengths (spec §8); +inf never breaks. State files before version 2 lack them.
+      {.name = "sigma_c", .unit = "Pa", .kind = FieldKind::parameter, .since_version = 2,
+       .absent_value = std::numeric_limits<double>::infinity(), .infinite_ok = true},
+      {.name = "tau_c", .unit = "Pa", .kind = FieldKind::parameter, .since_version = 2,
+       .absent_value = std::numeric_limits<double>::infinity(), .infinite_ok = true},
       {"tension", "N", FieldKind::history, "tension"},
       {"fsx", "N", FieldKind::history, "shear_force"},
       {"fsy", "N", FieldKind::history, "shear_force"},
@@ -233,7 +240,7 @@ struct ParallelBond {
   struct RimStress {
     double sigma_max, tau_max;
   };
-  static inline RimStress rim_stress(const Params& p, const History& h) {
+  [[gnu::always_inline]] static inline RimStress rim_stress(const Params& p, const History& h) {
     const Section s = section(p.rb);
     const double fs = std::sqrt(h.fsx * h.fsx + h.fsy * h.fsy + h.fsz * h.fsz);
     const double ms = std::sqrt(h.msx * h.msx + h.msy * h.msy + h.msz * h.msz);
@@ -243,15 +250,34 @@ struct ParallelBond {
   struct Strength {
     double sigma_c, tau_c;
   };
+  template <class Cols>
+  static Strength strength_of(const Cols& c, std::size_t k) {
+    return {c[col_sigma_c][k], c[col_tau_c][k]};
+  }
   /// How a bond fails; the values are those written to breaks.csv and the state.
   enum class Failure : std::uint8_t { none = 0, tension = 1, shear = 2 };
   /// The failure check (spec §8): the bond breaks when sigma_max >= sigma_c or tau_max >= tau_c;
   /// when both hold, the mode is tension. A bond in compression (T < 0) fails only through its
   /// bending or shear terms, since compressive failure is not modelled.
   static inline Failure failure(const RimStress& r, const Strength& c) {
-    if (r.sigma_max >= c.sigma_c) return Failure::tension;
-    if (r.tau_max >= c.tau_c) return Failure::shear;
-    return Failure::none;
+    const Margins g = failure_margins(r, c);
+    return failure_mode(g.normal, g.shear);
+  }
+  /// The two tests of failure() as margins sigma_max - sigma_c and tau_max - tau_c [Pa]: a test
+  /// holds where its margin is >= 0, exactly when sigma_max >= sigma_c (tau_max >= tau_c), since
+  /// the difference of two finite doubles is 0 only when they are equal, and an infinite
+  /// strength gives -inf. Used inside the vectorised bond loop, hence no branch, and arguments
+  /// and result by value: with reference arguments GCC 12 stopped vectorising that loop
+  /// (-fopt-info-vec), which made the step three times slower.
+  struct Margins {
+    double normal, shear;  // [Pa]
+  };
+  [[gnu::always_inline]] static inline Margins failure_margins(RimStress r, Strength c) {
+    return {r.sigma_max - c.sigma_c, r.tau_max - c.tau_c};
+  }
+  /// The mode from the two margins: tension when the normal test holds, else shear, else none.
+  static inline Failure failure_mode(double normal, double shear) {
+    return normal >= 0 ? Failure::tension : shear >= 0 ? Failure::shear : Failure::none;
   }
 
   /// Tangent stiffness [12][12] of the bond at unit normal n, arms li, lj and physical overlap

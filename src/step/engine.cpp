@@ -1,5 +1,6 @@
 #include "step/engine.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/parallel.hpp"
@@ -11,6 +12,7 @@
 #include "integrate/velocity_verlet.hpp"
 #include "laws/pair_loops.hpp"
 #include "neighbor/verlet_list.hpp"
+#include "step/bond_breaks.hpp"
 #include "step/gather.hpp"
 
 namespace flexdem {
@@ -33,11 +35,32 @@ Engine::Engine(const Model& model, State& state, Resume) : model_(model), state_
 }
 
 void Engine::derive_bond_topology() {
-  ws_.bond_partners = build_partners(state_.particles.size(), state_.bonds.i, state_.bonds.j,
-                                     state_.particles.id);
-  ws_.bond_segments =
-      build_bond_segments(state_.particles.size(), state_.bonds.i, state_.bonds.j);
-  ws_.uniform_bonds = uniform_bond_params(state_.bonds);
+  derive_bond_exclusions();
+  const Bonds& b = state_.bonds;
+  ws_.bond_segments = build_bond_segments(state_.particles.size(), b.i, b.j);
+  ws_.uniform_bonds = uniform_bond_params(b);
+  // The failure check runs only if some intact bond can break (finite strength).
+  using L = Bonds::Law;
+  ws_.bond_failure = false;
+  for (std::size_t k = 0; k < b.size() && !ws_.bond_failure; ++k)
+    ws_.bond_failure = b.intact[k] && (std::isfinite(b.col[L::col_sigma_c][k]) ||
+                                       std::isfinite(b.col[L::col_tau_c][k]));
+  ws_.bond_pending.assign(ws_.bond_failure ? b.size() : 0, 0);
+  ws_.block_pending.assign(ws_.bond_failure ? (b.size() + kPairBlock - 1) / kPairBlock : 0, 0);
+  ws_.breaks.clear();
+}
+
+void Engine::derive_bond_exclusions() {
+  // Intact bonds only: a broken bond's pair is an ordinary contact candidate (spec §8).
+  const Bonds& b = state_.bonds;
+  if (std::all_of(b.intact.begin(), b.intact.end(), [](std::uint8_t v) { return v != 0; })) {
+    ws_.bond_partners = build_partners(state_.particles.size(), b.i, b.j, state_.particles.id);
+    return;
+  }
+  avec<std::uint32_t> i, j;
+  for (std::size_t k = 0; k < b.size(); ++k)
+    if (b.intact[k]) i.push_back(b.i[k]), j.push_back(b.j[k]);
+  ws_.bond_partners = build_partners(state_.particles.size(), i, j, state_.particles.id);
 }
 
 void Engine::refresh() {
@@ -77,6 +100,24 @@ void Engine::step() {
   // 9. guard: NaN/Inf stops the run naming particle, step and quantity
   if (!finite) check_finite();
   if (timing_) times_.integrate += parallel::wall_time_s() - t0;
+  // 10. failure: bonds found past their strength in stage 5 break now, in bond-id order; their
+  // pairs leave the Verlet exclusions and the list is rebuilt at once, so the state at the end of
+  // the step (and a checkpoint of it) is complete (step/bond_breaks.hpp)
+  if (ws_.bond_failure) {
+    if (timing_) t0 = parallel::wall_time_s();
+    ws_.breaks.clear();
+    if (break_bonds(m, s, ws_) > 0) {
+      derive_bond_exclusions();
+      verlet_rebuild(s.particles, ws_.bond_partners, m.neighbor_skin_m, s.use_contact_radius,
+                     s.contacts);
+      // The forces of x(t+dt) again, without the broken bonds (history is not advanced), so the
+      // next half-kick does not apply a load that no longer exists: the run continues as
+      // velocity Verlet of the new system, and the energy balance closes (half a kick of the
+      // broken bonds' force would not).
+      compute_forces(0.0);
+    }
+    if (timing_) times_.bonds += parallel::wall_time_s() - t0;
+  }
 }
 
 void Engine::compute_forces(double dt_hist) {

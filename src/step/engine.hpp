@@ -42,6 +42,8 @@ class Engine {
   State& state() { return state_; }
   const State& state() const { return state_; }
   const Workspace& workspace() const { return ws_; }
+  /// Bonds broken at the end of the last step, in bond order (empty without failure).
+  const std::vector<BondBreak>& last_breaks() const { return ws_.breaks; }
   /// Stage timing (off by default; costs a clock read per stage when on).
   void enable_timing(bool on) { timing_ = on; }
   const StageTimes& stage_times() const { return times_; }
@@ -51,6 +53,8 @@ class Engine {
   /// Workspace parts that follow from the bond list alone: partner lists (Verlet exclusions),
   /// segments (bond sums) and the shared parameters. Called whenever the bond list may change.
   void derive_bond_topology();
+  /// The Verlet exclusions alone: the partner lists of the intact bonds.
+  void derive_bond_exclusions();
   void check_finite() const;
 
   const Model& model_;

@@ -6,6 +6,7 @@
 
 #include "core/aligned.hpp"
 #include "neighbor/partners.hpp"
+#include "step/bond_breaks.hpp"
 #include "step/bond_segments.hpp"
 
 namespace flexdem {
@@ -38,6 +39,12 @@ struct Workspace {
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
   std::int64_t contact_builds_seen = -1;
   UniformBondParams uniform_bonds;  // from the bond list; rebuilt when bonds change
+  // ---- failure (step/bond_breaks.hpp) ----
+  bool bond_failure = false;  // some intact bond has a finite strength: the bond stage checks
+  avec<std::uint8_t> bond_pending;         // [n_bonds] Failure mode found by the last evaluation,
+                                           // valid only in blocks flagged in block_pending
+  std::vector<std::uint8_t> block_pending; // [n_bond_blocks of kPairBlock] some bond flagged
+  std::vector<BondBreak> breaks;           // broken at the end of the last step, bond order
 };
 
 }  // namespace flexdem

@@ -6,6 +6,8 @@
 
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "scene/bonding.hpp"
+#include "scene/lattice.hpp"
 
 namespace flexdem::testing {
 
@@ -34,6 +36,20 @@ inline void bond(const Model& m, State& s, std::uint32_t a, std::uint32_t b, dou
   const Vec3 n = d / norm(d);
   s.bonds.add(p.id[a], p.id[b], a, b, kn, kt, rb, hertz_k(m, p.radius[a], p.radius[b]), n.x, n.y,
               n.z);
+}
+
+/// A simple-cubic lattice of n[0] x n[1] x n[2] spheres of radius r at centre distance d, centred
+/// at the origin, every pair with a surface gap of at most max_gap bonded with kn, kt, rb.
+inline void bonded_lattice(const Model& m, State& s, std::array<std::int64_t, 3> n, double d,
+                           double r, double kn, double kt, double rb, double max_gap) {
+  LatticeSpec ls;
+  ls.n = n;
+  ls.spacing_m = d;
+  ls.radius_m = r;
+  add_lattice(ls, s.particles);
+  BondSpec bs;
+  bs.kn_N_m3 = kn, bs.kt_N_m3 = kt, bs.radius_m = rb, bs.rule = "gap", bs.max_gap_m = max_gap;
+  create_bonds(m, s, bs);
 }
 
 }  // namespace flexdem::testing

@@ -36,15 +36,7 @@ struct Outcome {
 Outcome bend(double a_over_L) {
   Model m = testing::alumina_model(0.0, 0.9, 0.0, 2e-6);
   State s;
-  LatticeSpec ls;
-  ls.n = {kNx, kNw, kNw};
-  ls.spacing_m = kL;
-  ls.radius_m = kR;
-  add_lattice(ls, s.particles);
-  BondSpec bs;
-  bs.kn_N_m3 = kKn, bs.kt_N_m3 = kKn / kRatio, bs.radius_m = kRb, bs.rule = "gap";
-  bs.max_gap_m = 3e-6;
-  create_bonds(m, s, bs);
+  testing::bonded_lattice(m, s, {kNx, kNw, kNw}, kL, kR, kKn, kKn / kRatio, kRb, 3e-6);
   bending::Spec spec;
   spec.span_m = 112 * kL;
   spec.a_m = a_over_L * spec.span_m;

@@ -3,10 +3,12 @@
 // all its output files apart from wall-clock fields; SIGINT checkpoints and says how to resume.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -118,6 +120,66 @@ TEST_P(BendResume, stopped_half_way_and_resumed_ends_bit_identical_to_an_uninter
 
 INSTANTIATE_TEST_SUITE_P(Threads, BendResume, ::testing::Values(1, 2));
 
+// Bond failure on (spec §8): normally distributed strengths low enough that bonds break from
+// about a third of the way on, so the stop at half way falls in the middle of the fracture.
+const std::string kFracture =
+    " --set strength.distribution=normal --set strength.sigma_c=2MPa --set strength.tau_c=2MPa"
+    " --set strength.cv=0.2";
+
+std::size_t lines_of(const fs::path& f) {
+  const std::string t = slurp(f);
+  return static_cast<std::size_t>(std::count(t.begin(), t.end(), '\n'));
+}
+
+TEST_P(BendResume, with_bonds_breaking_a_run_stopped_half_way_ends_bit_identical_to_an_uninterrupted_one) {
+  const int threads = GetParam();
+  const fs::path d = setup("fracture-" + std::to_string(threads));
+  const std::string cfg = (d / "bend.toml").string();
+  const std::string t = " --threads " + std::to_string(threads) + kFracture;
+  const auto straight = run_flexdem("bend " + cfg + " -o " + (d / "straight").string() + t);
+  ASSERT_EQ(straight.status, 0) << straight.output;
+  const std::int64_t n = steps_of(d / "straight");
+  // Bonds broke before and after the stop.
+  const std::string breaks = slurp(d / "straight" / "breaks.csv");
+  ASSERT_GT(lines_of(d / "straight" / "breaks.csv"), 10u) << breaks;
+  const auto first_step = std::stoll(breaks.substr(breaks.find('\n') + 1));
+  ASSERT_LT(first_step, n / 2) << "no break before the stop";
+  const auto last_line = breaks.rfind('\n', breaks.size() - 2);
+  ASSERT_GT(std::stoll(breaks.substr(last_line + 1)), n / 2) << "no break after the stop";
+  const auto first = run_flexdem("bend " + cfg + " -o " + (d / "split").string() + t +
+                                 " --set checkpoint.stop_at_step=" + std::to_string(n / 2));
+  ASSERT_EQ(first.status, 75) << first.output;
+  const auto second = run_flexdem("resume " + (d / "split").string() + " --threads " +
+                                  std::to_string(threads));
+  ASSERT_EQ(second.status, 0) << second.output;
+  expect_same_outputs(d / "straight", d / "split");  // breaks.csv among them
+}
+
+TEST(BendFracture, one_and_two_threads_break_the_same_bonds_at_the_same_steps) {
+  const fs::path d = setup("fracture-threads");
+  const std::string cfg = (d / "bend.toml").string();
+  for (int th : {1, 2}) {
+    const auto r = run_flexdem("bend " + cfg + " -o " + (d / std::to_string(th)).string() +
+                               " --threads " + std::to_string(th) + kFracture);
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  ASSERT_GT(lines_of(d / "1" / "breaks.csv"), 10u);
+  EXPECT_TRUE(slurp(d / "1" / "breaks.csv") == slurp(d / "2" / "breaks.csv"));
+  EXPECT_TRUE(slurp(d / "1" / "force_displacement.csv") ==
+              slurp(d / "2" / "force_displacement.csv"));
+  auto hash = [&](const std::string& th) {
+    const std::string r = slurp(d / th / "result.json");
+    return r.substr(r.find("\"state_hash\""), 40);
+  };
+  EXPECT_EQ(hash("1"), hash("2"));
+  // The result records the failure settings and the count of broken bonds.
+  const std::string r = slurp(d / "1" / "result.json");
+  EXPECT_NE(r.find("\"strength_distribution\": \"normal\""), std::string::npos) << r;
+  EXPECT_NE(r.find("\"n_broken_bonds\": " + std::to_string(lines_of(d / "1" / "breaks.csv") - 1)),
+            std::string::npos)
+      << r;
+}
+
 TEST(BendInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run_matches) {
   const fs::path d = setup("sigint");
   const std::string cfg = (d / "bend.toml").string();
@@ -144,35 +206,54 @@ TEST(BendInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run_mat
   expect_same_outputs(d / "straight", out);
 }
 
-TEST(BendKill, twenty_sigkills_at_random_moments_and_resumes_end_like_an_uninterrupted_run) {
-  const fs::path d = setup("kill");
+// Runs the bend config of `d` straight, then again killed `kills` times with SIGKILL at moments
+// drawn from `seed` (50 to 450 ms into each start) and resumed each time; both end alike.
+// `set` holds the extra arguments of both runs; `check_straight` looks at the straight run.
+void expect_kills_change_nothing(const fs::path& d, const std::vector<std::string>& set,
+                                 unsigned seed, int kills,
+                                 const std::function<void(const fs::path&)>& check_straight) {
   const std::string cfg = (d / "bend.toml").string();
-  // Checkpoints every 100 steps, so each kill loses little; unscaled masses and 10x the
-  // displacement give a run of several seconds, time to be killed 20 times.
-  const std::vector<std::string> set = {"--threads", "1", "--set", "test.density_scale=1",
-                                        "--set", "test.dz_max=3um", "--set",
-                                        "checkpoint.every_steps=100"};
   std::vector<std::string> straight_args = {"bend", cfg, "-o", (d / "straight").string()};
   straight_args.insert(straight_args.end(), set.begin(), set.end());
   const pid_t sp = spawn_flexdem(straight_args, (d / "straight.log").string());
   int st = 0;
   waitpid(sp, &st, 0);
   ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << slurp(d / "straight.log");
+  check_straight(d / "straight");
 
   const std::string out = (d / "killed").string(), log = (d / "killed.log").string();
   std::vector<std::string> fresh = {"bend", cfg, "-o", out, "--force"};
   fresh.insert(fresh.end(), set.begin(), set.end());
-  // Fixed seed: the same 20 moments every time, 50 to 450 ms into each start.
-  const auto rep = flexdem::testing::kill_and_resume(fresh, out, log, 12345, 50000, 400000, 20,
+  const auto rep = flexdem::testing::kill_and_resume(fresh, out, log, seed, 50000, 400000, kills,
                                                      [&] { expect_outputs_complete_or_absent(out); });
   std::printf("%d SIGKILLs in %d starts\n", rep.kills, rep.starts);
   ASSERT_FALSE(rep.failed) << slurp(log);
-  EXPECT_EQ(rep.kills, 20);
+  EXPECT_EQ(rep.kills, kills);
   if (!rep.finished) {
     const auto last = run_flexdem("resume " + out + " --threads 1");
     ASSERT_EQ(last.status, 0) << last.output;
   }
   expect_same_outputs(d / "straight", out);
+}
+
+// Checkpoints every 100 steps, so each kill loses little; unscaled masses and 10x the
+// displacement give a run of several seconds, time to be killed many times.
+const std::vector<std::string> kLongRun = {"--threads", "1", "--set", "test.density_scale=1",
+                                           "--set", "test.dz_max=3um", "--set",
+                                           "checkpoint.every_steps=100"};
+
+TEST(BendKill, twenty_sigkills_at_random_moments_and_resumes_end_like_an_uninterrupted_run) {
+  expect_kills_change_nothing(setup("kill"), kLongRun, 12345, 20, [](const fs::path&) {});
+}
+
+TEST(BendKill, eight_sigkills_during_fracture_and_resumes_end_like_an_uninterrupted_run) {
+  std::vector<std::string> set = kLongRun;
+  for (const char* kv : {"strength.distribution=weibull", "strength.sigma_c=2MPa",
+                         "strength.tau_c=2MPa", "strength.weibull_m=5"})
+    set.push_back("--set"), set.push_back(kv);
+  expect_kills_change_nothing(setup("kill-fracture"), set, 777, 8, [](const fs::path& straight) {
+    EXPECT_GT(lines_of(straight / "breaks.csv"), 10u) << "bonds should break during the run";
+  });
 }
 
 TEST(BendNumericalFault, a_time_step_too_large_stops_naming_step_and_cause_and_keeps_the_checkpoint) {

@@ -119,4 +119,41 @@ TEST(Checkpoint, engine_state_round_trips_and_the_resumed_engine_steps_identical
   EXPECT_EQ(flexdem::io::state_bits_hash(s), flexdem::io::state_bits_hash(t));
 }
 
+TEST(Checkpoint, strengths_broken_flags_and_fracture_energy_round_trip_and_are_absent_without_failure) {
+  using L = flexdem::Bonds::Law;
+  flexdem::Model m = flexdem::testing::alumina_model(1e-9, 0.9, 0.5, 2e-6);
+  flexdem::State s;
+  for (int k = 0; k < 4; ++k) s.particles.add(k, {32e-6 * k, 0, 0}, 15e-6, 15e-6, 3980.0);
+  for (std::uint32_t k = 0; k + 1 < 4; ++k)
+    flexdem::testing::bond(m, s, k, k + 1, 1e15, 1e15 / 1.16, 11e-6);
+  // Without finite strengths the checkpoint has no strength or fracture sections (its bytes are
+  // those of a build before failure existed), and they read back as +inf and 0.
+  {
+    CheckpointWriter w;
+    flexdem::io::save_state(w, s);
+    const CheckpointReader r = CheckpointReader::parse(w.bytes(), "mem");
+    EXPECT_FALSE(r.has("bonds.sigma_c"));
+    EXPECT_FALSE(r.has("energy.fracture"));
+    flexdem::State t;
+    flexdem::io::load_state(r, t);
+    EXPECT_EQ(t.bonds.col[L::col_sigma_c][2], INFINITY);
+    EXPECT_EQ(t.bonds.col[L::col_tau_c][0], INFINITY);
+    EXPECT_EQ(t.energy.fracture, 0.0);
+  }
+  s.bonds.col[L::col_sigma_c][1] = 3e7;
+  s.bonds.col[L::col_tau_c][2] = 2e7;
+  s.bonds.intact[1] = 0;
+  s.energy.fracture = 1.5e-12;
+  CheckpointWriter w;
+  flexdem::io::save_state(w, s);
+  flexdem::State t;
+  flexdem::io::load_state(CheckpointReader::parse(w.bytes(), "mem"), t);
+  EXPECT_EQ(t.bonds.col[L::col_sigma_c][1], 3e7);
+  EXPECT_EQ(t.bonds.col[L::col_sigma_c][0], INFINITY);
+  EXPECT_EQ(t.bonds.col[L::col_tau_c][2], 2e7);
+  EXPECT_EQ(t.bonds.intact[1], 0);
+  EXPECT_EQ(t.energy.fracture, 1.5e-12);
+  EXPECT_EQ(flexdem::io::state_bits_hash(s), flexdem::io::state_bits_hash(t));
+}
+
 }  // namespace

@@ -351,7 +351,37 @@ TEST_F(StateFileTest, hand_written_file_in_documented_format_is_read) {
   EXPECT_EQ(s.bonds.col[Bonds::Law::col_tension][0], -2.5);
   EXPECT_EQ(s.bonds.col[Bonds::Law::col_kt][0], 4e8);
   EXPECT_EQ(s.bonds.j[0], 1u);
+  // A version-1 file has no strengths: its bonds never break.
+  EXPECT_EQ(s.bonds.col[Bonds::Law::col_sigma_c][0], INFINITY);
+  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tau_c][0], INFINITY);
 }
+
+// Version 2 adds the strengths sigma_c and tau_c after hertz_k; +inf (never breaks) is legal there.
+std::vector<std::string> example_lines_v2() {
+  auto lines = example_lines();
+  lines[0] = "flexdem-state 2";
+  lines[11] = "id_i id_j law kn kt rb hertz_k sigma_c tau_c intact tension fsx fsy fsz mn msx msy "
+              "msz nx ny nz";
+  lines[12] = "1 2 0 1e9 4e8 0.4 1e3 3e7 inf 0 -2.5 0 0 0 0 0 0 0 1 0 0";
+  return lines;
+}
+
+TEST_F(StateFileTest, version_2_file_carries_bond_strengths_and_broken_state) {
+  spit(path("v2.state"), join(example_lines_v2()));
+  const StateFile s = read_state(path("v2.state"));
+  ASSERT_EQ(s.bonds.size(), 1u);
+  EXPECT_EQ(s.bonds.col[Bonds::Law::col_sigma_c][0], 3e7);
+  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tau_c][0], INFINITY);
+  EXPECT_EQ(s.bonds.intact[0], 0);
+  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tension][0], -2.5);
+  // Written back, it reads the same (a finite and an infinite strength survive the round trip).
+  write_state(path("v2b.state"), s);
+  const StateFile t = read_state(path("v2b.state"));
+  EXPECT_EQ(t.bonds.col[Bonds::Law::col_sigma_c][0], 3e7);
+  EXPECT_EQ(t.bonds.col[Bonds::Law::col_tau_c][0], INFINITY);
+  EXPECT_EQ(t.bonds.intact[0], 0);
+}
+
 
 // Expects read_state to fail with "<file>:<line>: ..." containing `problem`.
 void expect_read_error(const std::string& file, const std::string& text, int line,
@@ -375,14 +405,30 @@ std::string with_line(int line, const std::string& replacement) {
   return join(lines);
 }
 
+TEST_F(StateFileTest, only_strengths_may_be_infinite_and_only_positive) {
+  auto lines = example_lines_v2();
+  lines[12] = "1 2 0 1e9 4e8 0.4 1e3 -inf 1e7 1 -2.5 0 0 0 0 0 0 0 1 0 0";
+  expect_read_error(path("a"), join(lines), 13,
+                    "non-finite value '-inf' in column 'sigma_c' (only +inf is allowed here)");
+  lines[12] = "1 2 0 inf 4e8 0.4 1e3 1e7 1e7 1 -2.5 0 0 0 0 0 0 0 1 0 0";
+  expect_read_error(path("b"), join(lines), 13, "non-finite value 'inf' in column 'kn'");
+  // A version-2 header row in a version-1 file is named as wrong.
+  lines = example_lines_v2();
+  lines[0] = "flexdem-state 1";
+  expect_read_error(path("c"), join(lines), 12,
+                    "bond header row must be 'id_i id_j law kn kt rb hertz_k intact tension");
+}
+
 TEST_F(StateFileTest, wrong_magic_is_reported_with_file_and_line) {
   expect_read_error(path("a"), with_line(1, "flexdem-stat 1"), 1, "not a flexdem state file");
   expect_read_error(path("b"), "", 1, "empty file");
 }
 
 TEST_F(StateFileTest, unsupported_version_is_reported_with_file_and_line) {
-  expect_read_error(path("a"), with_line(1, "flexdem-state 2"), 1,
-                    "unsupported state file version 2 (this build reads version 1)");
+  expect_read_error(path("a"), with_line(1, "flexdem-state 3"), 1,
+                    "unsupported state file version 3 (this build reads versions 1 to 2)");
+  expect_read_error(path("b"), with_line(1, "flexdem-state 0"), 1,
+                    "unsupported state file version 0");
 }
 
 TEST_F(StateFileTest, truncated_file_is_reported_with_file_and_line) {
