@@ -10,6 +10,9 @@ snapshot of DIR/particles.pvd, and writes into DIR:
   force_network.png       compressive force per cell along x for the three zones
   positions_xz.png        particle centres in the x-z plane before and during loading, the
                           displacement magnified M times (default: so the largest is 2 diameters)
+  crack_path.png          with bond failure on (DIR/breaks.csv): the broken bonds in the x-z
+                          plane, coloured by the step at which they broke (docs/failure.md)
+With bond failure on, force_displacement.png also marks the peak force and the first break.
 """
 import argparse
 import json
@@ -63,11 +66,23 @@ def main():
     ax.plot(dz, F * 1e3, lw=1.2, label="simulation")
     # The same least-squares line as flexdem's fit, over the same window.
     win = (dz >= lo * (1 - 1e-9)) & (dz <= hi * (1 + 1e-9))
-    slope, intercept = np.polyfit(dz[win], F[win], 1) if win.sum() >= 2 else (0.0, 0.0)
-    xs = np.array([lo, hi])
-    ax.plot(xs, (slope * xs + intercept) * 1e3, "r--", lw=1.5,
-            label=f"fit: E = {res['E_Pa'] * 1e-9:.3g} GPa, r$^2$ = {res['fit_r2']:.4f}")
-    ax.axvspan(lo, hi, color="0.9", zorder=0, label="fit window")
+    first_break = res.get("first_break_m")
+    if first_break is not None:  # with failure on, E is fitted before the first break
+        win &= dz < first_break * 1e6
+        hi = min(hi, first_break * 1e6)
+    if res.get("E_Pa") is not None and win.sum() >= 2:
+        slope, intercept = np.polyfit(dz[win], F[win], 1)
+        xs = np.array([max(lo, dz[win].min()), hi])
+        ax.plot(xs, (slope * xs + intercept) * 1e3, "r--", lw=1.5,
+                label=f"fit: E = {res['E_Pa'] * 1e-9:.3g} GPa, r$^2$ = {res['fit_r2']:.4f}")
+        ax.axvspan(lo, hi, color="0.9", zorder=0, label="fit window")
+    if "F_max_N" in res:
+        ax.plot([res["dz_at_F_max_m"] * 1e6], [res["F_max_N"] * 1e3], "kv", ms=7,
+                label=f"peak: {res['F_max_N'] * 1e3:.3g} mN, "
+                      f"$\\sigma_f$ = {res['flexural_strength_Pa'] * 1e-6:.3g} MPa")
+    if first_break is not None:
+        ax.axvline(first_break * 1e6, color="tab:orange", lw=1, ls=":",
+                   label=f"first break ({res['n_broken_bonds']} broken in all)")
     style(ax, r"displacement $dz$ [µm]", r"force $F_\mathrm{tot}$ [mN]",
           f"{res['test']} bending, v = {res['v_load_m_per_s'] * 1e3:g} mm/s")
     ax.legend(fontsize=9)
@@ -83,7 +98,10 @@ def main():
     fig.savefig(os.path.join(d, "stress_strain.png"))
     plt.close(fig)
 
-    net = read_csv(os.path.join(d, "force_network.csv"))
+    net = np.atleast_1d(np.genfromtxt(os.path.join(d, "force_network.csv"), delimiter=",",
+                                      names=True))
+    if net.size == 0:
+        fail(f"{os.path.join(d, 'force_network.csv')} holds no rows")
     last = net["dz_m"].max()
     sel = net[net["dz_m"] == last]
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -127,8 +145,36 @@ def main():
         fig.tight_layout()
         fig.savefig(os.path.join(d, "positions_xz.png"))
         plt.close(fig)
+    bpath = os.path.join(d, "breaks.csv")
+    wrote_crack = False
+    if os.path.exists(bpath):
+        br = np.genfromtxt(bpath, delimiter=",", names=True, dtype=None, encoding="utf-8")
+        br = np.atleast_1d(br)
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        L, h = res["span_m"] * 1e3, res["h_m"] * 1e3
+        ax.plot([-L / 2, L / 2, L / 2, -L / 2, -L / 2], [-h / 2, -h / 2, h / 2, h / 2, -h / 2],
+                color="0.6", lw=0.8, label="span x nominal height")
+        if br.size > 0 and "x_m" in br.dtype.names:
+            sc = None
+            for mode, marker in (("tension", "o"), ("shear", "^")):
+                sel = br[br["mode"] == mode]
+                if sel.size == 0:
+                    continue
+                sc = ax.scatter(sel["x_m"] * 1e3, sel["z_m"] * 1e3, c=sel["step"], s=10,
+                                marker=marker, cmap="viridis", vmin=br["step"].min(),
+                                vmax=br["step"].max(), label=f"{mode} ({sel.size})")
+            if sc is not None:
+                fig.colorbar(sc, ax=ax, label="step of the break")
+        ax.set_aspect("equal")
+        style(ax, "x [mm]", "z [mm]", f"broken bonds ({br.size}): the crack path")
+        ax.legend(fontsize=8, loc="upper right")
+        fig.tight_layout()
+        fig.savefig(os.path.join(d, "crack_path.png"))
+        plt.close(fig)
+        wrote_crack = True
     print(f"plot_bending.py: wrote force_displacement.png, stress_strain.png, force_network.png"
-          f"{', positions_xz.png' if os.path.exists(pvd) else ''} in {d}")
+          f"{', positions_xz.png' if os.path.exists(pvd) else ''}"
+          f"{', crack_path.png' if wrote_crack else ''} in {d}")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,11 @@ DIR:
   E_vs_<key>.png              E (with the fit's standard error) against each swept key; with two
                               or more swept keys, one line per combination of the others. For a
                               single numeric key the least-squares line is drawn too.
+  weibull.png                 with bond failure on (DIR/weibull.json): the Weibull probability
+                              plot of the flexural strengths, ln ln(1/(1 - P_f)) against ln sigma_f
+                              with P_f = (rank - 0.5)/N, and the maximum-likelihood line
 """
+import json
 import csv
 import math
 import os
@@ -25,7 +29,9 @@ import plot_common  # noqa: E402  (scripts/plot_common.py)
 
 FIXED = {"case", "dir", "E_Pa", "E_std_err_Pa", "E_voigt_Pa", "fit_r2", "slope_N_per_m",
          "kinetic_to_elastic_max", "quasi_static", "test", "a_over_L", "v_load_m_per_s",
-         "kn_N_per_m3", "kt_N_per_m3", "dt_s", "density_scale", "steps", "wall_time_s", "status"}
+         "kn_N_per_m3", "kt_N_per_m3", "dt_s", "density_scale", "steps", "wall_time_s", "status",
+         "F_max_N", "flexural_strength_Pa", "strain_at_peak", "n_broken_bonds",
+         "work_of_fracture_J_per_m2"}
 
 # How a swept key reads on an axis: label, factor from SI.
 AXES = {"bond.kn": ("bond stiffness $k_n$ (N/m$^3$)", 1.0),
@@ -124,6 +130,37 @@ def main():
         fig.savefig(out)
         plt.close(fig)
         print(f"wrote {out}")
+    weibull_plot(d)
+
+
+def weibull_plot(d):
+    path = os.path.join(d, "weibull.json")
+    if not os.path.exists(path):
+        return
+    with open(path) as f:
+        w = json.load(f)
+    s = np.sort(np.array(w["strengths_Pa"]))
+    if s.size < 2:
+        return
+    n = s.size
+    p = (np.arange(1, n + 1) - 0.5) / n
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.plot(np.log(s * 1e-6), np.log(np.log(1 / (1 - p))), "o", label=f"{n} specimens")
+    if "m" in w:
+        m, s0 = w["m"], w["sigma0_Pa"] * 1e-6
+        xs = np.linspace(np.log(s.min() * 1e-6) - 0.05, np.log(s.max() * 1e-6) + 0.05, 50)
+        ax.plot(xs, m * (xs - np.log(s0)), "k--", lw=1,
+                label=(f"ML fit: m = {m:.3g} [{w['m_lower']:.3g}, {w['m_upper']:.3g}], "
+                       f"$\\sigma_0$ = {s0:.4g} MPa [{w['sigma0_lower_Pa'] * 1e-6:.4g}, "
+                       f"{w['sigma0_upper_Pa'] * 1e-6:.4g}]"))
+    style(ax, r"ln($\sigma_f$ / MPa)", r"ln ln(1/(1 $-$ $P_f$))",
+          "Weibull plot of the flexural strength (90 % bounds)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    out = os.path.join(d, "weibull.png")
+    fig.savefig(out)
+    plt.close(fig)
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

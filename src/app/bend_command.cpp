@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <limits>
 #include <numbers>
 #include <optional>
 
@@ -48,6 +49,12 @@ using cfg::Dim;
 cfg::Schema bend_schema() {
   cfg::Schema s;
   s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
+  s.integer("seed").ge(0)
+      .doc("One seed for the whole test: when given, it seeds the bond strengths (in place of "
+           "strength.seed) and, with specimen.source = \"generate\", the specimen's generation "
+           "(in place of the generator config's seed), or a lattice's jitter, so a sweep over seed "
+           "gives one specimen "
+           "and one set of strengths per value (the Weibull statistics of docs/failure.md).");
   add_material_keys(s, "Particle and support material (spec §1). Default: alpha-alumina.");
   s.table("contact", "Hertz–Mindlin contacts between unbonded particles (spec §2).");
   s.real("contact.restitution", Dim::none).def(0.9).gt(0).le(1).doc("Coefficient of restitution.");
@@ -106,6 +113,14 @@ cfg::Schema bend_schema() {
   s.real_list("test.snapshots", Dim::none).def(std::vector<double>{0.5, 1.0})
       .doc("Displacements, as fractions of test.dz_max, at which the force network and VTK "
            "snapshots are written (the first recorded point at or beyond each).");
+  s.real("test.stop_drop", Dim::none).def(0.3).ge(0).lt(1)
+      .doc("With bond failure on ([strength]): the test ends once bonds have broken and the "
+           "force has stayed below this fraction of its peak over a further test.stop_hold times "
+           "the displacement at the peak, or at test.dz_max; 0 always runs to test.dz_max.");
+  s.real("test.stop_hold", Dim::none).def(0.1).ge(0)
+      .doc("See test.stop_drop: how long (as a fraction of the displacement at the peak force) "
+           "the force must stay low, so that a momentary dip (the beam springing off a support "
+           "as a break releases a stress wave) does not end the test.");
   s.real("test.density_scale", Dim::none).def(1.0).gt(0)
       .doc("Multiplies every particle's mass and inertia (density scaling for quasi-static "
            "runs); the result records it.");
@@ -127,6 +142,11 @@ cfg::Schema bend_schema() {
 }
 
 namespace {
+
+/// A number for JSON: null when it is not finite (JSON has no NaN).
+std::string json_number(double v, int digits) {
+  return std::isfinite(v) ? fmt::format("{:.{}g}", v, digits) : "null";
+}
 
 std::array<double, 3> parse_box_meta(const std::string& v) {
   std::array<double, 3> b{0, 0, 0};
@@ -161,6 +181,7 @@ std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
     g.config_path = required_path(c, "specimen.generator", "specimen.source = \"generate\"");
     g.out_dir = dir;
     g.overrides = c.string_list("specimen.generator_set");
+    if (c.present("seed")) g.overrides.push_back(fmt::format("seed={}", c.integer("seed")));
     // The bending run's checkpoint policy covers its generation too (a step there is a FIRE
     // iteration; checkpoint.stop_at_step counts bending steps only).
     g.overrides.push_back(fmt::format("checkpoint.every_wall={:.17g}", c.real("checkpoint.every_wall")));
@@ -251,6 +272,28 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   std::size_t next_snap = 0;
   std::vector<io::PvdEntry> pvd_p, pvd_b;
   std::int64_t csv_bytes = 0, net_bytes = 0;
+  // Fracture observer (docs/failure.md): the peak of the force on the upper supports and where
+  // it was, the work of the supports on the beam (trapezoid of F dz over every loading step),
+  // and the first break.
+  struct Fracture {
+    double f_max = 0, dz_at_f_max = 0, work = 0, f_prev = 0, dz_prev = 0;
+    double first_break_dz = -1, first_x = 0, first_y = 0, first_z = 0;
+    double n_broken = 0, ke_max_to_end = 0, stopped_by_drop = 0;
+    double below_since_dz = -1;  // where the force last fell below the stop level, or -1
+    double elastic_max = 0;      // largest elastic energy recorded so far [J]
+    std::vector<double> pack() const {
+      return {f_max,         dz_at_f_max,     work,           f_prev,  dz_prev,
+              first_break_dz, first_x,        first_y,        first_z, n_broken,
+              ke_max_to_end,  stopped_by_drop, below_since_dz, elastic_max};
+    }
+    void unpack(const std::vector<double>& v) {
+      if (v.size() != 14) throw io::CheckpointError("section 'bend.fracture' is malformed");
+      f_max = v[0], dz_at_f_max = v[1], work = v[2], f_prev = v[3], dz_prev = v[4];
+      first_break_dz = v[5], first_x = v[6], first_y = v[7], first_z = v[8], n_broken = v[9];
+      ke_max_to_end = v[10], stopped_by_drop = v[11], below_since_dz = v[12];
+      elastic_max = v[13];
+    }
+  } frac;
   if (resume) {
     // Everything that depends on the specimen as it was at the start comes from the checkpoint.
     const io::CheckpointReader& r = *resume;
@@ -290,6 +333,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     csv_bytes = r.scalar_i64("bend.csv_bytes");
     net_bytes = r.scalar_i64("bend.net_bytes");
     wall_before = r.scalar_f64("bend.wall_s");
+    if (r.has("bend.fracture")) {
+      std::vector<double> fv;
+      r.get("bend.fracture", fv);
+      frac.unpack(fv);
+    }
     bending::add_support_shapes(spec, m, support_length);
     if (m.bodies.size() != s.bodies.size())
       throw io::CheckpointError(r.name() + ": the checkpoint's supports do not match test.a");
@@ -299,6 +347,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     if (c.string("specimen.source") == "lattice") {
       LatticeSpec ls = read_lattice(c);
       ls.density_kg_m3 = m.materials[0].density_kg_m3;
+      if (c.present("seed")) ls.seed = static_cast<std::uint64_t>(c.integer("seed"));  // jitter
       add_lattice(ls, s.particles);
       for (int k = 0; k < 3; ++k) box[k] = static_cast<double>(ls.n[k]) * ls.spacing_m;
       BondSpec bs;
@@ -337,7 +386,9 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       throw InputError(fmt::format("{}: strength.distribution = \"file\" needs a specimen file; "
                                    "a lattice beam has no stored strengths",
                                    src));
-    assign_strengths(strength, static_cast<std::uint64_t>(c.integer("strength.seed")), s.bonds);
+    const std::int64_t strength_seed =
+        c.present("seed") ? c.integer("seed") : c.integer("strength.seed");
+    assign_strengths(strength, static_cast<std::uint64_t>(strength_seed), s.bonds);
     if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
     if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
       throw InputError(fmt::format("{}: the nominal specimen size is unknown: give specimen.box "
@@ -518,14 +569,33 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       if (std::fflush(brk) != 0) throw std::runtime_error("cannot write " + breaks_path);
       cw.put_scalar("bend.breaks_bytes", static_cast<std::int64_t>(std::ftell(brk)));
     }
+    if (failure) cw.put("bend.fracture", frac.pack());
     cw.put_scalar("bend.wall_s",
                   wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() -
                                                               wall0).count());
     cw.write_atomic(dir + "/checkpoint.bin");
   };
   int stopped_by = 0;  // signal number, or -1 for a requested stop
+  const std::size_t first_upper = 2;
+  auto upper_force = [&] {
+    double f = 0;
+    for (std::size_t k = first_upper; k < s.bodies.size(); ++k) f += s.bodies[k].force.z;
+    return f;
+  };
+  auto upper_dz = [&](const bending::Progress& pr) {
+    return pr.z0.empty() ? 0.0 : pr.z0[first_upper] - s.bodies[first_upper].position.z;
+  };
+  const double stop_drop = c.real("test.stop_drop"), stop_hold = c.real("test.stop_hold");
   auto after_step = [&](const bending::Progress& pr) {
-    if (brk && !e.last_breaks().empty()) write_breaks();
+    if (brk && !e.last_breaks().empty()) {
+      write_breaks();
+      if (frac.n_broken == 0) {
+        const BondBreak& b0 = e.last_breaks().front();
+        frac.first_break_dz = upper_dz(pr);
+        frac.first_x = b0.x, frac.first_y = b0.y, frac.first_z = b0.z;
+      }
+      frac.n_broken += static_cast<double>(e.last_breaks().size());
+    }
     if (pr.phase == bending::Progress::done) return true;
     const auto act = policy.at(s.step);
     if (act != CheckpointPolicy::none) write_checkpoint(pr);
@@ -544,13 +614,9 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
           "\"auto\" or a smaller run.dt_safety), or overlapping input. The last checkpoint, if "
           "any, is kept",
           r.step, r.kinetic_J, s.energy.body_work, energy0, m.dt_s));
-    // Flexural stress and strain as materials testers report them: 3-point sigma = 3FL/(2wh^2),
-    // eps = 6 h dz / L^2; 4-point (loads at a from the supports) sigma = 3Fa/(wh^2),
-    // eps = 12 h dz / (a (3L - 4a)) (the outer-fibre strain at the load-point deflection).
-    const double sigma = spec.three_point() ? 3 * r.f_upper_N * L / (2 * w * h * h)
-                                            : 3 * r.f_upper_N * a / (w * h * h);
-    const double eps = spec.three_point() ? 6 * h * r.dz_m / (L * L)
-                                          : 12 * h * r.dz_m / (a * (3 * L - 4 * a));
+    // Flexural stress and strain as materials testers report them (tests_virtual/bending.hpp).
+    const double sigma = bending::flexural_stress(spec, r.f_upper_N, w, h);
+    const double eps = bending::flexural_strain(spec, r.dz_m, h);
     std::vector<double> row = {r.time_s, r.dz_m};
     for (double f : r.support_fz_N) row.push_back(f);
     for (double q : {r.f_upper_N, sigma, eps, r.kinetic_J, r.elastic_J}) row.push_back(q);
@@ -565,8 +631,17 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       while (next_snap < snaps.size() && r.dz_m >= snaps[next_snap] * spec.dz_max_m * (1 - 1e-9))
         ++next_snap;
     }
+    // Past the peak the elastic energy falls towards zero as the beam breaks, so the kinetic
+    // energy is measured against the largest elastic energy the beam has held so far.
+    if (failure) {
+      frac.elastic_max = std::max(frac.elastic_max, r.elastic_J);
+      if (frac.elastic_max > 0)
+        frac.ke_max_to_end = std::max(frac.ke_max_to_end, r.kinetic_J / frac.elastic_max);
+    }
+    // With failure on, E is the modulus of the undamaged beam: the fit takes the points of its
+    // window recorded before the first break.
     if (r.dz_m >= win[0] * spec.dz_max_m * (1 - 1e-9) &&
-        r.dz_m <= win[1] * spec.dz_max_m * (1 + 1e-9)) {
+        r.dz_m <= win[1] * spec.dz_max_m * (1 + 1e-9) && !(failure && frac.n_broken > 0)) {
       fit_dz.push_back(r.dz_m), fit_f.push_back(r.f_upper_N);
       if (r.elastic_J > 0) ke_max = std::max(ke_max, r.kinetic_J / r.elastic_J);
     }
@@ -583,8 +658,31 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       std::fflush(stdout);
       last_print = now;
     }
-  }, progress, after_step);
+  }, progress, after_step, [&] {
+    if (!failure) return false;
+    const double f = upper_force(), dz = upper_dz(progress);
+    frac.work += 0.5 * (f + frac.f_prev) * (dz - frac.dz_prev);
+    frac.f_prev = f, frac.dz_prev = dz;
+    if (f > frac.f_max) frac.f_max = f, frac.dz_at_f_max = dz;
+    // Broken through: bonds have broken and the force has stayed below the stop level over a
+    // further stop_hold times the displacement at the peak. The hold keeps a momentary dip (the
+    // beam springing off the support as a break releases a stress wave) from ending the test.
+    if (!(stop_drop > 0 && frac.n_broken > 0 && f < stop_drop * frac.f_max)) {
+      frac.below_since_dz = -1;
+      return false;
+    }
+    if (frac.below_since_dz < 0) frac.below_since_dz = dz;
+    const bool dropped = dz - frac.below_since_dz >= stop_hold * frac.dz_at_f_max;
+    if (dropped) frac.stopped_by_drop = 1;
+    return dropped;
+  });
   if (tty) fmt::print("\n");
+  // A beam broken through before dz_max gets a last snapshot (force network and VTK) of its
+  // broken state, where the remaining test.snapshots would have come.
+  if (stopped_by == 0 && frac.stopped_by_drop > 0 && next_snap < snaps.size()) {
+    snapshot(upper_dz(progress));
+    next_snap = snaps.size();
+  }
   if (brk) std::fclose(brk);
   if (stopped_by != 0) {
     csv.close();
@@ -594,12 +692,21 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   csv.close();
   std::fclose(net);
   const bending::Fit fit = bending::fit_line(fit_dz, fit_f);
-  if (fit.n < 3)
+  if (fit.n < 3 && !failure)
     throw InputError(fmt::format("{}: the fit window holds {} recorded points; record more "
                                  "often (run.record_every) or widen test.fit_window",
                                  src, fit.n));
-  const double E = bending::modulus_from_slope(spec, fit.slope, w, h);
-  const double E_err = bending::modulus_from_slope(spec, fit.slope_std_err, w, h);
+  if (fit.n < 3)
+    fmt::print(stderr, "flexdem bend: warning: only {} recorded points lie in test.fit_window "
+                       "before the first break, too few for E (E_Pa is null); record more often "
+                       "(run.record_every) or start the window earlier\n",
+               fit.n);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // Over the fit window; without fit points nothing was judged.
+  const bool quasi_static = fit.n >= 3 && ke_max < 0.01;
+  const double E = fit.n < 3 ? nan : bending::modulus_from_slope(spec, fit.slope, w, h);
+  const double E_err =
+      fit.n < 3 ? nan : bending::modulus_from_slope(spec, fit.slope_std_err, w, h);
   const auto t_end = std::chrono::steady_clock::now();
   const double wall = wall_before + std::chrono::duration<double>(t_end - wall0).count();
   const double wall_steps = std::chrono::duration<double>(t_end - t_load).count();
@@ -612,7 +719,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       "\"gather\": {:.3f}, \"supports\": {:.3f}, \"drift_records_other\": {:.3f}}}",
       st.integrate, st.neighbors, st.contacts, st.bonds, st.gather, st.supports, other);
   std::string result = fmt::format(
-      "{{\n  \"E_Pa\": {:.10g},\n  \"E_std_err_Pa\": {:.6g},\n  \"E_voigt_Pa\": {:.10g},\n  \"fit_window_m\": [{:.10g}, "
+      "{{\n  \"E_Pa\": {},\n  \"E_std_err_Pa\": {},\n  \"E_voigt_Pa\": {:.10g},\n  \"fit_window_m\": [{:.10g}, "
       "{:.10g}],\n  \"fit_r2\": {:.8g},\n  \"slope_N_per_m\": {:.10g},\n"
       "  \"kinetic_to_elastic_max\": {:.6g},\n  \"quasi_static\": {},\n  \"a_m\": {:.10g},\n"
       "  \"span_m\": {:.10g},\n  \"test\": \"{}-point\",\n  \"v_load_m_per_s\": {:.10g},\n"
@@ -620,8 +727,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       "  \"w_m\": {:.10g},\n  \"h_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n"
       "  \"steps\": {},\n  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n"
       "  \"wall_time_s\": {:.3f}\n}}\n",
-      E, E_err, E_voigt, win[0] * spec.dz_max_m, win[1] * spec.dz_max_m, fit.r2, fit.slope, ke_max,
-      ke_max < 0.01 ? "true" : "false", a, L, spec.three_point() ? 3 : 4, spec.v_load_m_s, kn, kt,
+      json_number(E, 10), json_number(E_err, 6), E_voigt, win[0] * spec.dz_max_m, win[1] * spec.dz_max_m, fit.r2, fit.slope, ke_max,
+      quasi_static ? "true" : "false", a, L, spec.three_point() ? 3 : 4, spec.v_load_m_s, kn, kt,
       rb, w, h, ds, m.dt_s, s.step, version(), git_commit(), wall);
   // Where the time went (approach and loading steps), before the closing brace.
   result.insert(result.rfind("\n}"),
@@ -632,18 +739,46 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   if (failure) {
     const auto n_broken =
         std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0});
-    result.insert(result.rfind("\n}"),
-                  fmt::format(",\n  \"strength_distribution\": \"{}\",\n  \"sigma_c_Pa\": {:.10g},\n"
-                              "  \"tau_c_Pa\": {:.10g},\n  \"n_broken_bonds\": {},\n"
-                              "  \"fracture_energy_J\": {:.10g}",
-                              to_string(strength.distribution), strength.sigma_c_Pa,
-                              strength.tau_c_Pa, n_broken, s.energy.fracture));
+    // Flexural strength from the peak force (spec §8) and the outer-fibre strain at the peak,
+    // with the formulas of the recorded curve.
+    const double sigma_f = bending::flexural_stress(spec, frac.f_max, w, h);
+    const double eps_peak = bending::flexural_strain(spec, frac.dz_at_f_max, h);
+    const bool from_file = strength.distribution == StrengthSpec::Distribution::file;
+    auto num = [&](double v) { return from_file ? std::string("null") : json_number(v, 10); };
+    const bool broke = frac.first_break_dz >= 0;
+    result.insert(
+        result.rfind("\n}"),
+        fmt::format(",\n  \"strength_distribution\": \"{}\",\n  \"sigma_c_Pa\": {},\n"
+                    "  \"tau_c_Pa\": {},\n  \"F_max_N\": {:.10g},\n  \"dz_at_F_max_m\": {:.10g},\n"
+                    "  \"flexural_strength_Pa\": {:.10g},\n  \"strain_at_peak\": {:.10g},\n"
+                    "  \"n_broken_bonds\": {},\n  \"first_break_m\": {},\n"
+                    "  \"first_break_position_m\": {},\n  \"work_of_fracture_J_per_m2\": {:.10g},\n"
+                    "  \"fracture_energy_J\": {:.10g},\n  \"kinetic_to_elastic_max_to_end\": {:.6g},\n"
+                    "  \"stopped_by\": \"{}\"",
+                    to_string(strength.distribution), num(strength.sigma_c_Pa),
+                    num(strength.tau_c_Pa), frac.f_max, frac.dz_at_f_max, sigma_f, eps_peak,
+                    n_broken, broke ? fmt::format("{:.10g}", frac.first_break_dz) : "null",
+                    broke ? fmt::format("[{:.10g}, {:.10g}, {:.10g}]", frac.first_x, frac.first_y,
+                                        frac.first_z)
+                          : "null",
+                    frac.work / (w * h), s.energy.fracture, frac.ke_max_to_end,
+                    frac.stopped_by_drop > 0 ? "force_drop" : "dz_max"));
   }
   write_text_atomic(dir + "/result.json", result);
   fmt::print("E_voigt (affine upper bound) = {:.4g} GPa\n", E_voigt * 1e-9);
+  if (failure)
+    fmt::print("fracture: F_max = {:.4g} N at dz = {:.4g} um, flexural strength {:.4g} MPa; {} "
+               "bonds broken{}; stopped at {}\n",
+               frac.f_max, frac.dz_at_f_max * 1e6,
+               bending::flexural_stress(spec, frac.f_max, w, h) * 1e-6,
+               static_cast<std::int64_t>(frac.n_broken),
+               frac.first_break_dz >= 0
+                   ? fmt::format(", the first at dz = {:.4g} um", frac.first_break_dz * 1e6)
+                   : std::string(),
+               frac.stopped_by_drop > 0 ? "the force drop" : "test.dz_max");
   fmt::print("E = {:.4g} GPa (+- {:.2g}), slope {:.4g} N/m, r2 = {:.6f}, kinetic/elastic max "
              "{:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
-             E * 1e-9, E_err * 1e-9, fit.slope, fit.r2, ke_max, ke_max < 0.01 ? "" : "NOT ",
+             E * 1e-9, E_err * 1e-9, fit.slope, fit.r2, ke_max, quasi_static ? "" : "NOT ",
              s.step, wall);
   fmt::print("time per step {:.1f} us on {} thread(s): integrate {:.0f} %, neighbours {:.0f} %, "
              "contacts {:.0f} %, bonds {:.0f} %, gather {:.0f} %, supports and damping {:.0f} %, "
@@ -658,18 +793,26 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
              dir, failure ? "breaks.csv, " : "");
   if (plotted)
     fmt::print("plots in {}/: force_displacement.png, stress_strain.png, force_network.png, "
-               "positions_xz.png\n",
-               dir);
+               "positions_xz.png{}\n",
+               dir, failure ? ", crack_path.png" : "");
   else
     fmt::print("plots: {}\n", plot_command("plot_bending.py", {dir}));
   BendResult res;
   res.E_Pa = E, res.E_std_err_Pa = E_err, res.E_voigt_Pa = E_voigt, res.fit_r2 = fit.r2;
   res.slope_N_per_m = fit.slope, res.kinetic_to_elastic_max = ke_max;
-  res.quasi_static = ke_max < 0.01;
+  res.quasi_static = quasi_static;
   res.a_m = a, res.span_m = L, res.v_load_m_per_s = spec.v_load_m_s;
   res.kn_N_per_m3 = kn, res.kt_N_per_m3 = kt, res.rb_m = rb, res.dt_s = m.dt_s;
   res.density_scale = ds, res.wall_time_s = wall, res.steps = s.step;
   res.three_point = spec.three_point();
+  if (failure) {
+    res.fracture = true;
+    res.F_max_N = frac.f_max;
+    res.flexural_strength_Pa = bending::flexural_stress(spec, frac.f_max, w, h);
+    res.strain_at_peak = bending::flexural_strain(spec, frac.dz_at_f_max, h);
+    res.work_of_fracture_J_per_m2 = frac.work / (w * h);
+    res.n_broken_bonds = std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0});
+  }
   return res;
 }
 
@@ -702,6 +845,13 @@ BendResult read_bend_result(const std::string& path) {
   r.dt_s = num("dt_s"), r.density_scale = num("density_scale"), r.wall_time_s = num("wall_time_s");
   r.steps = static_cast<std::int64_t>(num("steps"));
   r.three_point = j.find("\"test\": \"3-point\"") != std::string::npos;
+  if (j.find("\"F_max_N\": ") != std::string::npos) {
+    r.fracture = true;
+    r.F_max_N = num("F_max_N"), r.flexural_strength_Pa = num("flexural_strength_Pa");
+    r.strain_at_peak = num("strain_at_peak");
+    r.work_of_fracture_J_per_m2 = num("work_of_fracture_J_per_m2");
+    r.n_broken_bonds = static_cast<std::int64_t>(num("n_broken_bonds"));
+  }
   return r;
 }
 

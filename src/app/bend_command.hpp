@@ -30,6 +30,10 @@ struct BendResult {
   double dt_s = 0, density_scale = 1, wall_time_s = 0;
   std::int64_t steps = 0;
   bool three_point = true;
+  // With bond failure on (docs/failure.md); `fracture` false and the rest 0 otherwise.
+  bool fracture = false;
+  double F_max_N = 0, flexural_strength_Pa = 0, strain_at_peak = 0, work_of_fracture_J_per_m2 = 0;
+  std::int64_t n_broken_bonds = 0;
 };
 
 cfg::Schema bend_schema();

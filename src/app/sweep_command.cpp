@@ -1,5 +1,7 @@
 #include "app/sweep_command.hpp"
 
+#include "analysis/weibull.hpp"
+
 #include "core/parallel.hpp"
 
 #include <algorithm>
@@ -97,13 +99,75 @@ struct CaseRow {
   BendResult r;
 };
 
+/// The flexural strengths of the finished fracture cases, ranked, with their Weibull fit (ASTM
+/// C1239: maximum likelihood, unbiased modulus, 90 % bounds; analysis/weibull.hpp), for sweep.md;
+/// also written to DIR/weibull.json for the probability plot.
+std::string weibull_section(const std::vector<CaseRow>& rows, const std::string& out) {
+  std::vector<std::pair<double, std::size_t>> s;
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (rows[i].status == "ok" && rows[i].r.fracture && rows[i].r.flexural_strength_Pa > 0)
+      s.push_back({rows[i].r.flexural_strength_Pa, i + 1});
+  std::sort(s.begin(), s.end());
+  std::string md = "\n## Flexural strength\n\n| rank | case | sigma_f (MPa) | F_max (mN) | broken "
+                   "bonds | P_f = (rank - 0.5)/N |\n|---|---|---|---|---|---|\n";
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const BendResult& r = rows[s[k].second - 1].r;
+    md += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} | {:.3f} |\n", k + 1, s[k].second,
+                      s[k].first * 1e-6, r.F_max_N * 1e3, r.n_broken_bonds,
+                      weibull_plot_probability(k + 1, s.size()));
+  }
+  std::vector<double> v;
+  for (const auto& e : s) v.push_back(e.first);
+  double mean = 0;
+  for (double x : v) mean += x / static_cast<double>(v.size());
+  double sd = 0;
+  for (double x : v) sd += (x - mean) * (x - mean);
+  sd = v.size() > 1 ? std::sqrt(sd / static_cast<double>(v.size() - 1)) : 0.0;
+  md += fmt::format("\nMean {:.4g} MPa, standard deviation {:.3g} MPa over {} cases.\n",
+                    mean * 1e-6, sd * 1e-6, v.size());
+  std::string json = fmt::format("{{\n  \"n\": {}", v.size());
+  bool fitted = false;
+  try {
+    const WeibullFit f = weibull_fit(v, 0.9);
+    fitted = true;
+    md += fmt::format(
+        "\nWeibull fit (maximum likelihood as in ASTM C1239, 90 % confidence bounds): modulus m = "
+        "{:.3g} ({:.3g} to {:.3g}), unbiased {:.3g}; characteristic strength sigma_0 = {:.4g} MPa "
+        "({:.4g} to {:.4g} MPa). The bounds come from the pivots of Thoman, Bain and Antle "
+        "(1969), computed by Monte Carlo for N = {}.\n",
+        f.m, f.m_lower, f.m_upper, f.m_unbiased, f.sigma0_Pa * 1e-6, f.sigma0_lower_Pa * 1e-6,
+        f.sigma0_upper_Pa * 1e-6, v.size());
+    json += fmt::format(",\n  \"m\": {:.10g},\n  \"m_lower\": {:.10g},\n  \"m_upper\": {:.10g},\n"
+                        "  \"m_unbiased\": {:.10g},\n  \"sigma0_Pa\": {:.10g},\n"
+                        "  \"sigma0_lower_Pa\": {:.10g},\n  \"sigma0_upper_Pa\": {:.10g},\n"
+                        "  \"confidence\": 0.9",
+                        f.m, f.m_lower, f.m_upper, f.m_unbiased, f.sigma0_Pa, f.sigma0_lower_Pa,
+                        f.sigma0_upper_Pa);
+  } catch (const std::invalid_argument& e) {
+    md += fmt::format("\nNo Weibull fit: {}.\n", e.what());
+  }
+  json += ",\n  \"strengths_Pa\": [";
+  for (std::size_t k = 0; k < v.size(); ++k) json += fmt::format("{}{:.10g}", k ? ", " : "", v[k]);
+  json += "]\n}\n";
+  if (fitted || !v.empty()) write_text_atomic(out + "/weibull.json", json);
+  return md;
+}
+
 void write_tables(const std::string& out, const SweepSpec& spec, const std::string& sweep_path,
                   const std::vector<CaseRow>& rows) {
+  // With bond failure on in any finished case, the fracture columns and the Weibull statistics
+  // of the flexural strength (docs/failure.md) are added.
+  const bool fracture = std::any_of(rows.begin(), rows.end(), [](const CaseRow& c) {
+    return c.status == "ok" && c.r.fracture;
+  });
   std::string csv = "case,dir";
   for (const auto& p : spec.params) csv += "," + p.key + "," + p.key + "_SI";
   csv += ",E_Pa,E_std_err_Pa,E_voigt_Pa,fit_r2,slope_N_per_m,kinetic_to_elastic_max,quasi_static,"
          "test,a_over_L,v_load_m_per_s,kn_N_per_m3,kt_N_per_m3,dt_s,density_scale,steps,"
-         "wall_time_s,status\n";
+         "wall_time_s,";
+  if (fracture)
+    csv += "F_max_N,flexural_strength_Pa,strain_at_peak,n_broken_bonds,work_of_fracture_J_per_m2,";
+  csv += "status\n";
   std::string md = fmt::format("# flexdem sweep\n\nSweep file: `{}` (base config `{}`)", sweep_path,
                                spec.base_path);
   if (!spec.set.empty()) {
@@ -123,15 +187,23 @@ void write_tables(const std::string& out, const SweepSpec& spec, const std::stri
     csv += fmt::format("{},{}", i + 1, csv_field(c.dir));
     for (std::size_t k = 0; k < c.text.size(); ++k)
       csv += fmt::format(",{},{:.10g}", csv_field(c.text[k]), c.si[k]);
-    if (ok)
+    if (ok) {
       csv += fmt::format(",{:.10g},{:.6g},{:.10g},{:.8g},{:.10g},{:.6g},{},{}-point,{:.6g},{:.10g},"
-                         "{:.10g},{:.10g},{:.10g},{:.6g},{},{:.3f},ok\n",
+                         "{:.10g},{:.10g},{:.10g},{:.6g},{},{:.3f},",
                          r.E_Pa, r.E_std_err_Pa, r.E_voigt_Pa, r.fit_r2, r.slope_N_per_m,
                          r.kinetic_to_elastic_max, r.quasi_static ? "true" : "false",
                          r.three_point ? 3 : 4, r.a_m / r.span_m, r.v_load_m_per_s, r.kn_N_per_m3,
                          r.kt_N_per_m3, r.dt_s, r.density_scale, r.steps, r.wall_time_s);
-    else
-      csv += ",,,,,,,,,,,,,,,,," + csv_field(c.status) + "\n";
+      if (fracture && r.fracture)
+        csv += fmt::format("{:.10g},{:.10g},{:.10g},{},{:.10g},", r.F_max_N,
+                           r.flexural_strength_Pa, r.strain_at_peak, r.n_broken_bonds,
+                           r.work_of_fracture_J_per_m2);
+      else if (fracture)
+        csv += ",,,,,";
+      csv += "ok\n";
+    } else {
+      csv += std::string(fracture ? 22 : 17, ',') + csv_field(c.status) + "\n";
+    }
     md += fmt::format("| {} |", i + 1);
     for (const auto& t : c.text) md += fmt::format(" {} |", t);
     if (ok)
@@ -167,6 +239,7 @@ void write_tables(const std::string& out, const SweepSpec& spec, const std::stri
                         100 * (ymax - ymin) / my);
     }
   }
+  if (fracture) md += weibull_section(rows, out);
   write_text_atomic(out + "/sweep.csv", csv);
   write_text_atomic(out + "/sweep.md", md);
 }
@@ -334,6 +407,8 @@ int sweep_command(const SweepOptions& opt) {
             required_path(c, "specimen.generator", "specimen.source = \"generate\"")).string();
         std::string sig = gen;
         for (const auto& g : c.string_list("specimen.generator_set")) sig += "\n" + g;
+        // The bend config's own seed seeds the generation too (after generator_set).
+        if (c.present("seed")) sig += fmt::format("\nseed={}", c.integer("seed"));
         auto it = specimens.find(sig);
         if (it == specimens.end()) {
           const std::string sdir = fmt::format("{}/specimen{:02d}", out, specimens.size() + 1);

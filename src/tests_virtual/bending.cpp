@@ -92,7 +92,8 @@ std::int64_t loading_steps(const Spec& spec, double dt_s) {
 
 void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
          const std::function<void(const Record&)>& record, Progress& pr,
-         const std::function<bool(const Progress&)>& after_step) {
+         const std::function<bool(const Progress&)>& after_step,
+         const std::function<bool()>& finished) {
   const std::size_t nb = s.bodies.size(), first_upper = 2;
   Particles& p = s.particles;
   auto remove_drift = [&] {
@@ -187,11 +188,22 @@ void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_ev
     e.step();
     remove_drift();
     pr.load_steps = k;
-    if (k % record_every == 0 || k == steps) record(make_record());
-    if (k == steps) pr.phase = Progress::done;
+    const bool last = k == steps || (finished && finished());
+    if (k % record_every == 0 || last) record(make_record());
+    if (last) pr.phase = Progress::done;
     if (after_step && !after_step(pr)) return;
+    if (last) break;
   }
   pr.phase = Progress::done;
+}
+
+double flexural_stress(const Spec& spec, double F, double w, double h) {
+  return spec.three_point() ? 3 * F * spec.span_m / (2 * w * h * h) : 3 * F * spec.a_m / (w * h * h);
+}
+
+double flexural_strain(const Spec& spec, double dz, double h) {
+  const double L = spec.span_m, a = spec.a_m;
+  return spec.three_point() ? 6 * h * dz / (L * L) : 12 * h * dz / (a * (3 * L - 4 * a));
 }
 
 double modulus_from_slope(const Spec& spec, double k, double w, double h) {

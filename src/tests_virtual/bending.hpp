@@ -67,10 +67,13 @@ struct Progress {
 /// Runs approach and loading from `progress` (fresh: default-constructed). `record` is called at
 /// the start of loading, after every `record_every` loading steps and at the end. `after_step`
 /// (if set) is called after every step with the progress so far; when it returns false the run
-/// stops there (interruption, checkpoint-and-stop) with `progress` telling where.
+/// stops there (interruption, checkpoint-and-stop) with `progress` telling where. `finished`
+/// (if set) is asked after every loading step whether the test is over before dz_max (a beam
+/// broken through); when it says so, that step is recorded and the run ends as at dz_max.
 void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
          const std::function<void(const Record&)>& record, Progress& progress,
-         const std::function<bool(const Progress&)>& after_step = {});
+         const std::function<bool(const Progress&)>& after_step = {},
+         const std::function<bool()>& finished = {});
 
 /// A fresh run without interruption.
 inline void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_every,
@@ -87,6 +90,14 @@ std::int64_t loading_steps(const Spec& spec, double dt_s);
 double modulus_from_slope(const Spec& spec, double slope_N_m, double w_m, double h_m);
 
 /// Least-squares line y = slope x + b; r2 and the standard error of the slope.
+/// Flexural stress [Pa] at total upper force F [N] as materials testers report it: 3-point
+/// 3 F L / (2 w h^2), 4-point (loads at a from the supports) 3 F a / (w h^2); at the peak force it
+/// is the flexural strength (spec §8).
+double flexural_stress(const Spec& spec, double F_N, double w_m, double h_m);
+/// Outer-fibre strain at the load-point deflection dz: 3-point 6 h dz / L^2, 4-point
+/// 12 h dz / (a (3 L - 4 a)).
+double flexural_strain(const Spec& spec, double dz_m, double h_m);
+
 struct Fit {
   double slope = 0, intercept = 0, r2 = 0, slope_std_err = 0;
   std::size_t n = 0;

@@ -139,15 +139,18 @@ TEST_P(BendResume, with_bonds_breaking_a_run_stopped_half_way_ends_bit_identical
   const auto straight = run_flexdem("bend " + cfg + " -o " + (d / "straight").string() + t);
   ASSERT_EQ(straight.status, 0) << straight.output;
   const std::int64_t n = steps_of(d / "straight");
-  // Bonds broke before and after the stop.
+  // The stop falls between the first and the last break (the run itself ends on the force drop).
   const std::string breaks = slurp(d / "straight" / "breaks.csv");
   ASSERT_GT(lines_of(d / "straight" / "breaks.csv"), 10u) << breaks;
   const auto first_step = std::stoll(breaks.substr(breaks.find('\n') + 1));
-  ASSERT_LT(first_step, n / 2) << "no break before the stop";
   const auto last_line = breaks.rfind('\n', breaks.size() - 2);
-  ASSERT_GT(std::stoll(breaks.substr(last_line + 1)), n / 2) << "no break after the stop";
+  const auto last_step = std::stoll(breaks.substr(last_line + 1));
+  const std::int64_t stop = (first_step + last_step) / 2;
+  ASSERT_LT(first_step, stop) << "no break before the stop";
+  ASSERT_GT(last_step, stop) << "no break after the stop";
+  ASSERT_LT(stop, n);
   const auto first = run_flexdem("bend " + cfg + " -o " + (d / "split").string() + t +
-                                 " --set checkpoint.stop_at_step=" + std::to_string(n / 2));
+                                 " --set checkpoint.stop_at_step=" + std::to_string(stop));
   ASSERT_EQ(first.status, 75) << first.output;
   const auto second = run_flexdem("resume " + (d / "split").string() + " --threads " +
                                   std::to_string(threads));

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "support/temp_dir.hpp"
 #include "app/sweep_command.hpp"
@@ -197,6 +198,61 @@ values = [5e14, 1e15]
   ASSERT_EQ(third.status, 0) << third.output;
   EXPECT_NE(third.output.find("finished before"), std::string::npos) << third.output;
   EXPECT_EQ(without_wall_time(d / "straight" / "sweep.csv"), without_wall_time(fs::path(out) / "sweep.csv"));
+}
+
+// Fracture statistics (docs/failure.md): a sweep over the bend config's `seed` regenerates the
+// specimen per value (its own generation seed) and draws other strengths, and tabulates the
+// flexural strengths with their Weibull fit.
+TEST(SweepCommand, a_sweep_over_seed_generates_one_specimen_per_value_and_fits_weibull_to_the_strengths) {
+  const fs::path d = make_dir("weibull");
+  // The default (reference) size distribution.
+  std::ofstream(d / "generator.toml") << "[specimen]\nn = 420\nsolid_volume = 6.55e-12\n"
+                                         "box = [\"0.65 mm\", \"140 um\", \"140 um\"]\n";
+  std::ofstream(d / "bend.toml") << R"(
+[specimen]
+source = "generate"
+generator = "generator.toml"
+[strength]
+distribution = "normal"
+sigma_c = "5 MPa"
+tau_c = "5 MPa"
+[test]
+span = "0.55 mm"
+dz_max = "0.05 um"
+density_scale = 100
+[output]
+plots = false
+[run]
+record_every = 20
+)";
+  const std::string f = write_sweep(d, "base = \"bend.toml\"\n[[param]]\nkey = \"seed\"\n"
+                                       "values = [3, 4, 5]\n");
+  const auto r = run_flexdem("sweep " + f + " -o " + (d / "out").string() + " --threads 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  // One specimen per seed, generated with that seed.
+  for (int k = 1; k <= 3; ++k) {
+    const fs::path summary = d / "out" / ("specimen0" + std::to_string(k)) / "summary.json";
+    ASSERT_TRUE(fs::exists(summary)) << summary;
+    std::ifstream in(summary);
+    const std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(t.find("\"seed\": " + std::to_string(k + 2)), std::string::npos) << t;
+  }
+  const auto rows = flexdem::testing::read_sweep_csv((d / "out" / "sweep.csv").string());
+  ASSERT_EQ(rows.size(), 3u);
+  std::vector<double> sf;
+  for (const auto& row : rows) {
+    ASSERT_EQ(row.at("status"), "ok");
+    sf.push_back(std::stod(row.at("flexural_strength_Pa")));
+    EXPECT_GT(sf.back(), 0);
+  }
+  EXPECT_NE(sf[0], sf[1]);
+  EXPECT_NE(sf[1], sf[2]);
+  std::ifstream md(d / "out" / "sweep.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("## Flexural strength"), std::string::npos) << text;
+  EXPECT_NE(text.find("Weibull fit (maximum likelihood as in ASTM C1239"), std::string::npos) << text;
+  EXPECT_TRUE(fs::exists(d / "out" / "weibull.json"));
+  EXPECT_TRUE(fs::exists(d / "out" / "weibull.png"));
 }
 
 }  // namespace
