@@ -150,7 +150,7 @@ def main():
     if os.path.exists(bpath):
         br = np.genfromtxt(bpath, delimiter=",", names=True, dtype=None, encoding="utf-8")
         br = np.atleast_1d(br)
-        fig, ax = plt.subplots(figsize=(8, 3.2))
+        fig, ax = plt.subplots(figsize=(10, 3.6))
         L, h = res["span_m"] * 1e3, res["h_m"] * 1e3
         ax.plot([-L / 2, L / 2, L / 2, -L / 2, -L / 2], [-h / 2, -h / 2, h / 2, h / 2, -h / 2],
                 color="0.6", lw=0.8, label="span x nominal height")
@@ -164,10 +164,16 @@ def main():
                                 marker=marker, cmap="viridis", vmin=br["step"].min(),
                                 vmax=br["step"].max(), label=f"{mode} ({sel.size})")
             if sc is not None:
-                fig.colorbar(sc, ax=ax, label="step of the break")
-        ax.set_aspect("equal")
-        style(ax, "x [mm]", "z [mm]", f"broken bonds ({br.size}): the crack path")
-        ax.legend(fontsize=8, loc="upper right")
+                fig.colorbar(sc, ax=ax, label="step of the break", fraction=0.04, pad=0.01)
+        # True aspect for a short beam; a long one is stretched in z to show the crack.
+        stretch = max(1.0, (L / h) / 4.0)
+        ax.set_aspect(stretch)
+        ax.set_ylim(-0.75 * h, 0.75 * h)
+        title = f"broken bonds ({br.size}): the crack path"
+        if stretch > 1:
+            title += f" (z stretched {stretch:.1f} times)"
+        style(ax, "x [mm]", "z [mm]", title)
+        ax.legend(fontsize=8, loc="upper right", ncol=3)
         fig.tight_layout()
         fig.savefig(os.path.join(d, "crack_path.png"))
         plt.close(fig)

@@ -2,6 +2,7 @@
 #include "core/parallel.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <cstdio>
 #include <exception>
@@ -202,6 +203,23 @@ int main(int argc, char** argv) {
         fmt::print("  diameters {:.4g} .. {:.4g} um, solid volume {:.6g} mm^3\n", 2e6 * rmin,
                    2e6 * rmax, vs * 1e9);
       for (const auto& [k, v] : f.meta) fmt::print("  {} = {}\n", k, v);
+      // Failure state (docs/failure.md): broken bonds and the strengths, when there are any.
+      {
+        using L = Bonds::Law;
+        const auto broken =
+            std::count(f.bonds.intact.begin(), f.bonds.intact.end(), std::uint8_t{0});
+        if (broken > 0) fmt::print("  {} of the bonds are broken (intact = 0)\n", broken);
+        for (const auto& [c, name] : {std::pair{L::col_sigma_c, "sigma_c"},
+                                     std::pair{L::col_tau_c, "tau_c"}}) {
+          double lo = 1e300, hi = 0, sum = 0;
+          std::size_t n = 0;
+          for (double v : f.bonds.col[c])
+            if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v), sum += v, ++n;
+          if (n > 0)
+            fmt::print("  strength {}: {} bonds finite, {:.4g} .. {:.4g} MPa, mean {:.4g} MPa\n",
+                       name, n, lo * 1e-6, hi * 1e-6, sum / static_cast<double>(n) * 1e-6);
+        }
+      }
       const auto it = f.meta.find("box_m");
       std::array<double, 3> box{0, 0, 0};
       const bool has_box =

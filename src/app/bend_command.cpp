@@ -500,6 +500,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                    static_cast<long long>(br.id_j), br.x, br.y, br.z,
                    br.mode == laws::ParallelBond::Failure::tension ? "tension" : "shear",
                    br.sigma_max_Pa, br.tau_max_Pa, br.energy_J);
+    std::fflush(brk);  // so that the file can be followed while the run goes on
   };
   auto snapshot = [&](double dz) {
     const ForceNetwork fnw = force_network(m, s, box);

@@ -251,8 +251,10 @@ TEST(BendKill, twenty_sigkills_at_random_moments_and_resumes_end_like_an_uninter
 
 TEST(BendKill, eight_sigkills_during_fracture_and_resumes_end_like_an_uninterrupted_run) {
   std::vector<std::string> set = kLongRun;
+  // Run to dz_max (no stop at the force drop), so the run lasts long enough for eight kills and
+  // the broken pairs go on as contacts.
   for (const char* kv : {"strength.distribution=weibull", "strength.sigma_c=2MPa",
-                         "strength.tau_c=2MPa", "strength.weibull_m=5"})
+                         "strength.tau_c=2MPa", "strength.weibull_m=5", "test.stop_drop=0"})
     set.push_back("--set"), set.push_back(kv);
   expect_kills_change_nothing(setup("kill-fracture"), set, 777, 8, [](const fs::path& straight) {
     EXPECT_GT(lines_of(straight / "breaks.csv"), 10u) << "bonds should break during the run";
