@@ -11,6 +11,8 @@
 namespace flexdem {
 
 inline constexpr std::size_t kWorkBlock = 256;
+/// Pairs (bonds, contacts) per block of the pair stages (step/bond_stage.hpp, contact_stage.hpp).
+inline constexpr std::size_t kPairBlock = 256;
 
 /// Calls f(begin, end) for each block of `block` elements of [0, n), blocks handed out over the
 /// thread team.

@@ -12,7 +12,9 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <type_traits>
 
+#include "laws/bond_pair.hpp"
 #include "laws/field.hpp"
 #include "laws/pair_stiffness.hpp"
 
@@ -59,14 +61,8 @@ struct ParallelBond {
     double rb;       // bond radius [m]
     double hertz_k;  // 4/3 E* sqrt(R*) [N/m^1.5]; 0 disables the bonded-pair Hertz force
   };
-  /// Relative kinematics of the two particles; i -> j.
-  struct Geometry {
-    double dx, dy, dz;     // x_j - x_i [m]
-    double ri, rj;         // physical radii [m]
-    double dvx, dvy, dvz;  // v_j - v_i [m/s]
-    double wix, wiy, wiz;  // omega_i [rad/s]
-    double wjx, wjy, wjz;  // omega_j [rad/s]
-  };
+  /// Relative kinematics of the two particles; i -> j (laws/bond_pair.hpp).
+  using Geometry = BondGeometry;
   /// Loads carried by the bond, acting on j, plus the normal at the previous step.
   struct History {
     double T;                // tension [N]
@@ -87,11 +83,7 @@ struct ParallelBond {
             c[col_nz][k]};
   }
   /// Force on j (force on i is its negative) and moments on i and j.
-  struct Load {
-    double fx, fy, fz;        // F_j [N]
-    double mix, miy, miz;     // M_i [N m]
-    double mjx, mjy, mjz;     // M_j [N m]
-  };
+  using Load = BondLoad;
 
   [[gnu::always_inline]] static inline void eval(const Geometry& g, const Params& p, History& h,
                                                  double dt, Load& out) {
@@ -177,6 +169,81 @@ struct ParallelBond {
     h.T = T, h.fsx = fsx, h.fsy = fsy, h.fsz = fsz;
     h.mn = mn, h.msx = msx, h.msy = msy, h.msz = msz;
     h.nx = nx, h.ny = ny, h.nz = nz;
+  }
+
+  // ---- what the generic bond stage needs (laws/bond_pair.hpp, step/bond_stage.hpp) ----
+  static constexpr std::uint8_t tag = 0;  // BondLaw::parallel (core/bond_table.hpp)
+  /// Turns a row around when its ends are swapped: the normal i -> j flips. (Rows are added
+  /// with zero loads; a loaded row would need its loads turned too.)
+  template <class Row>
+  static void swap_ends(Row& r) {
+    r[col_nx] = -r[col_nx], r[col_ny] = -r[col_ny], r[col_nz] = -r[col_nz];
+  }
+  /// Derived from the table when its bonds change: kn, kt and rb when every bond has the same
+  /// (the usual case: a specimen bonded with one set), so the loop reads three arrays fewer per
+  /// bond, a few per cent of its time (bench/README.md).
+  struct Cached {
+    bool uniform = false;
+    double kn = 0, kt = 0, rb = 0;  // [N/m^3], [N/m^3], [m]
+  };
+  template <class Table>
+  static Cached cache(const Table& b) {
+    Cached u;
+    if (b.size() == 0) return u;
+    const auto &kn = b.col[col_kn], &kt = b.col[col_kt], &rb = b.col[col_rb];
+    u.kn = kn[0], u.kt = kt[0], u.rb = rb[0];
+    for (std::size_t k = 1; k < b.size(); ++k)
+      if (kn[k] != u.kn || kt[k] != u.kt || rb[k] != u.rb) return Cached{};
+    u.uniform = true;
+    return u;
+  }
+  /// Per evaluation: the cached values and the model's switch of the bonded-pair Hertz force.
+  struct Context {
+    Cached u;
+    double hertz_on;  // 1 or 0
+  };
+  template <class M>
+  static Context context(const M& model, const Cached& c) {
+    return {c, model.bond_hertz ? 1.0 : 0.0};
+  }
+  /// Calls f with std::true_type when the parameters are uniform, else std::false_type: the
+  /// loop is compiled once for each, so the choice costs nothing per bond.
+  template <class F>
+  static void with_variant(const Context& x, F&& f) {
+    if (x.u.uniform) f(std::true_type{});
+    else f(std::false_type{});
+  }
+  /// One bond of the vectorised loop: parameters and history from the columns, eval, history
+  /// back; with Fail the failure margins (failure_margins). Same arithmetic as eval itself, so
+  /// the loop's results are those of the law, bit for bit.
+  template <bool Fail, class Variant, class Cols>
+  [[gnu::always_inline]] static inline void eval_row(Cols& c, std::size_t k, const Geometry& g,
+                                                     const Context& x, Variant, double dt,
+                                                     Load& out, double& margin_normal,
+                                                     double& margin_shear) {
+    constexpr bool U = Variant::value;
+    const Params prm{U ? x.u.kn : c[col_kn][k], U ? x.u.kt : c[col_kt][k],
+                     U ? x.u.rb : c[col_rb][k], c[col_hertz_k][k] * x.hertz_on};
+    History h{c[col_tension][k], c[col_fsx][k], c[col_fsy][k], c[col_fsz][k], c[col_mn][k],
+              c[col_msx][k],     c[col_msy][k], c[col_msz][k], c[col_nx][k],  c[col_ny][k],
+              c[col_nz][k]};
+    eval(g, prm, h, dt, out);
+    c[col_tension][k] = h.T, c[col_fsx][k] = h.fsx, c[col_fsy][k] = h.fsy, c[col_fsz][k] = h.fsz;
+    c[col_mn][k] = h.mn, c[col_msx][k] = h.msx, c[col_msy][k] = h.msy, c[col_msz][k] = h.msz;
+    c[col_nx][k] = h.nx, c[col_ny][k] = h.ny, c[col_nz][k] = h.nz;
+    if constexpr (Fail) {
+      const Margins mg = failure_margins(rim_stress(prm, h), {c[col_sigma_c][k], c[col_tau_c][k]});
+      margin_normal = mg.normal, margin_shear = mg.shear;
+    }
+  }
+  static constexpr bool can_fail = true;
+  /// Some intact bond has a finite strength.
+  template <class Table>
+  static bool failure_possible(const Table& b) {
+    for (std::size_t k = 0; k < b.size(); ++k)
+      if (b.intact[k] && (std::isfinite(b.col[col_sigma_c][k]) || std::isfinite(b.col[col_tau_c][k])))
+        return true;
+    return false;
   }
 
   /// Cross-section of the bond (spec §3): area A = pi rb^2 [m^2], I_b = A rb^2/4 and

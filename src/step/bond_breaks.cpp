@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "laws/pair_loops.hpp"
+#include "core/blocks.hpp"
 #include "step/workspace.hpp"
 
 namespace flexdem {

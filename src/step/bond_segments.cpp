@@ -4,7 +4,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "laws/pair_loops.hpp"
+#include "core/blocks.hpp"
 
 namespace flexdem {
 

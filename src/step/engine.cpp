@@ -10,9 +10,10 @@
 #include "bodies/body_contacts.hpp"
 #include "core/errors.hpp"
 #include "integrate/velocity_verlet.hpp"
-#include "laws/pair_loops.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "step/bond_breaks.hpp"
+#include "step/bond_stage.hpp"
+#include "step/contact_stage.hpp"
 #include "step/gather.hpp"
 
 namespace flexdem {
@@ -38,13 +39,10 @@ void Engine::derive_bond_topology() {
   derive_bond_exclusions();
   const Bonds& b = state_.bonds;
   ws_.bond_segments = build_bond_segments(state_.particles.size(), b.i, b.j);
-  ws_.uniform_bonds = uniform_bond_params(b);
-  // The failure check runs only if some intact bond can break (finite strength).
   using L = Bonds::Law;
-  ws_.bond_failure = false;
-  for (std::size_t k = 0; k < b.size() && !ws_.bond_failure; ++k)
-    ws_.bond_failure = b.intact[k] && (std::isfinite(b.col[L::col_sigma_c][k]) ||
-                                       std::isfinite(b.col[L::col_tau_c][k]));
+  ws_.bond_cache = L::cache(b);
+  // The failure check runs only if some intact bond can break (finite strength).
+  ws_.bond_failure = L::failure_possible(b);
   ws_.bond_pending.assign(ws_.bond_failure ? b.size() : 0, 0);
   ws_.block_pending.assign(ws_.bond_failure ? (b.size() + kPairBlock - 1) / kPairBlock : 0, 0);
   ws_.breaks.clear();
@@ -143,8 +141,10 @@ void Engine::compute_forces(double dt_hist) {
   // 4. contacts: Hertz–Mindlin per candidate pair into per-pair-end slots
   const double diss_contacts = contact_forces(m, s, ws_, dt_hist);
   lap(&StageTimes::contacts);
-  // 5. bonds: parallel bond per bond into per-pair-end slots
-  bond_forces(m, s, ws_, dt_hist);
+  // 5. bonds: the law of the table per bond, into per-segment records (and failure flags)
+  bond_stage(s.particles, s.bonds, ws_.bond_segments,
+             Bonds::Law::context(m, ws_.bond_cache), dt_hist, ws_.bond_failure,
+             {&ws_.bond_pending, &ws_.block_pending});
   lap(&StageTimes::bonds);
   // 6. gather: per-particle sums ordered by partner id (deterministic)
   gather_pair_loads(s.particles, ws_);

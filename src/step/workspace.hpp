@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/aligned.hpp"
+#include "laws/parallel_bond.hpp"
 #include "neighbor/partners.hpp"
 #include "step/bond_breaks.hpp"
 #include "step/bond_segments.hpp"
@@ -23,14 +24,6 @@ struct PairLoads {
   const double* slot(std::size_t k) const { return v.data() + k * kStride; }
 };
 
-/// Bond parameters shared by every bond (the usual case: a specimen bonded with one kn, kt, rb).
-/// The bond loop then reads three arrays fewer per bond, a few per cent of its time when it was
-/// measured (bench/README.md). Set by Engine when the bond list changes (refresh, Resume).
-struct UniformBondParams {
-  bool on = false;
-  double kn = 0, kt = 0, rb = 0;  // [N/m^3], [N/m^3], [m]
-};
-
 struct Workspace {
   Partners bond_partners;     // from the bond list; rebuilt when bonds change (Verlet exclusions)
   BondSegments bond_segments; // from the bond list; rebuilt when bonds change; holds the bond sums
@@ -38,7 +31,7 @@ struct Workspace {
   PairLoads contact_loads;    // [n_pairs]
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
   std::int64_t contact_builds_seen = -1;
-  UniformBondParams uniform_bonds;  // from the bond list; rebuilt when bonds change
+  laws::ParallelBond::Cached bond_cache;  // from the bond list; rebuilt when bonds change
   // ---- failure (step/bond_breaks.hpp) ----
   bool bond_failure = false;  // some intact bond has a finite strength: the bond stage checks
   avec<std::uint8_t> bond_pending;         // [n_bonds] Failure mode found by the last evaluation,
