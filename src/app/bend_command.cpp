@@ -834,6 +834,8 @@ BendResult read_bend_result(const std::string& path) {
     const auto p = j.find(k);
     if (p == std::string::npos)
       throw InputError(fmt::format("{}: no key '{}' (not a flexdem bend result?)", path, key));
+    // null (JSON has no NaN): a value that could not be computed, e.g. E without fit points.
+    if (j.compare(p + k.size(), 4, "null") == 0) return std::numeric_limits<double>::quiet_NaN();
     return std::strtod(j.c_str() + p + k.size(), nullptr);
   };
   BendResult r;
