@@ -103,18 +103,18 @@ void Engine::step() {
   // the step (and a checkpoint of it) is complete (step/bond_breaks.hpp)
   if (ws_.bond_failure) {
     if (timing_) t0 = parallel::wall_time_s();
-    ws_.breaks.clear();
-    if (break_bonds(m, s, ws_) > 0) {
+    const std::size_t broken = break_bonds(m, s, ws_);
+    if (broken > 0) {
       derive_bond_exclusions();
       verlet_rebuild(s.particles, ws_.bond_partners, m.neighbor_skin_m, s.use_contact_radius,
                      s.contacts);
-      // The forces of x(t+dt) again, without the broken bonds (history is not advanced), so the
-      // next half-kick does not apply a load that no longer exists: the run continues as
-      // velocity Verlet of the new system, and the energy balance closes (half a kick of the
-      // broken bonds' force would not).
-      compute_forces(0.0);
     }
     if (timing_) times_.bonds += parallel::wall_time_s() - t0;
+    // The forces of x(t+dt) again, without the broken bonds (history is not advanced), so the
+    // next half-kick does not apply a load that no longer exists: the run continues as velocity
+    // Verlet of the new system, and the energy balance closes (half a kick of the broken bonds'
+    // force would not). compute_forces times its own stages.
+    if (broken > 0) compute_forces(0.0);
   }
 }
 
