@@ -577,15 +577,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     cw.write_atomic(dir + "/checkpoint.bin");
   };
   int stopped_by = 0;  // signal number, or -1 for a requested stop
-  const std::size_t first_upper = 2;
-  auto upper_force = [&] {
-    double f = 0;
-    for (std::size_t k = first_upper; k < s.bodies.size(); ++k) f += s.bodies[k].force.z;
-    return f;
-  };
-  auto upper_dz = [&](const bending::Progress& pr) {
-    return pr.z0.empty() ? 0.0 : pr.z0[first_upper] - s.bodies[first_upper].position.z;
-  };
+  auto upper_dz = [&](const bending::Progress& pr) { return bending::upper_dz_m(pr, s); };
   const double stop_drop = c.real("test.stop_drop"), stop_hold = c.real("test.stop_hold");
   auto after_step = [&](const bending::Progress& pr) {
     if (brk && !e.last_breaks().empty()) {
@@ -661,7 +653,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     }
   }, progress, after_step, [&] {
     if (!failure) return false;
-    const double f = upper_force(), dz = upper_dz(progress);
+    const double f = bending::upper_force_N(s), dz = upper_dz(progress);
     frac.work += 0.5 * (f + frac.f_prev) * (dz - frac.dz_prev);
     frac.f_prev = f, frac.dz_prev = dz;
     if (f > frac.f_max) frac.f_max = f, frac.dz_at_f_max = dz;
@@ -737,13 +729,13 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                             "  \"steps_per_s\": {:.1f},\n  \"threads\": {},\n  \"stage_seconds\": {}",
                             io::state_bits_hash(s), wall_steps, static_cast<double>(steps_here) / wall_steps,
                             parallel::threads(), stage_json));
+  // Flexural strength from the peak force (spec §8) and the outer-fibre strain at the peak, with
+  // the formulas of the recorded curve; the bonds broken by the end (a specimen file may bring
+  // broken ones too).
+  const auto n_broken = std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0});
+  const double sigma_f = bending::flexural_stress(spec, frac.f_max, w, h);
+  const double eps_peak = bending::flexural_strain(spec, frac.dz_at_f_max, h);
   if (failure) {
-    const auto n_broken =
-        std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0});
-    // Flexural strength from the peak force (spec §8) and the outer-fibre strain at the peak,
-    // with the formulas of the recorded curve.
-    const double sigma_f = bending::flexural_stress(spec, frac.f_max, w, h);
-    const double eps_peak = bending::flexural_strain(spec, frac.dz_at_f_max, h);
     const bool from_file = strength.distribution == StrengthSpec::Distribution::file;
     auto num = [&](double v) { return from_file ? std::string("null") : json_number(v, 10); };
     const bool broke = frac.first_break_dz >= 0;
@@ -770,8 +762,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   if (failure)
     fmt::print("fracture: F_max = {:.4g} N at dz = {:.4g} um, flexural strength {:.4g} MPa; {} "
                "bonds broken{}; stopped at {}\n",
-               frac.f_max, frac.dz_at_f_max * 1e6,
-               bending::flexural_stress(spec, frac.f_max, w, h) * 1e-6,
+               frac.f_max, frac.dz_at_f_max * 1e6, sigma_f * 1e-6,
                static_cast<std::int64_t>(frac.n_broken),
                frac.first_break_dz >= 0
                    ? fmt::format(", the first at dz = {:.4g} um", frac.first_break_dz * 1e6)
@@ -809,10 +800,10 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   if (failure) {
     res.fracture = true;
     res.F_max_N = frac.f_max;
-    res.flexural_strength_Pa = bending::flexural_stress(spec, frac.f_max, w, h);
-    res.strain_at_peak = bending::flexural_strain(spec, frac.dz_at_f_max, h);
+    res.flexural_strength_Pa = sigma_f;
+    res.strain_at_peak = eps_peak;
     res.work_of_fracture_J_per_m2 = frac.work / (w * h);
-    res.n_broken_bonds = std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0});
+    res.n_broken_bonds = n_broken;
   }
   return res;
 }

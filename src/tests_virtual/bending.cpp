@@ -13,6 +13,10 @@
 namespace flexdem::bending {
 
 namespace {
+constexpr std::size_t kFirstUpper = 2;  // add_supports: lower left, lower right, then the upper
+}  // namespace
+
+namespace {
 
 /// z of a support's axis at which it first touches the particles from above (+1) or below (-1).
 double touch_height(const Particles& p, double xs, double R, double side) {
@@ -94,7 +98,7 @@ void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_ev
          const std::function<void(const Record&)>& record, Progress& pr,
          const std::function<bool(const Progress&)>& after_step,
          const std::function<bool()>& finished) {
-  const std::size_t nb = s.bodies.size(), first_upper = 2;
+  const std::size_t nb = s.bodies.size(), first_upper = kFirstUpper;
   Particles& p = s.particles;
   auto remove_drift = [&] {
     if (!spec.remove_drift) return;
@@ -165,18 +169,14 @@ void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_ev
     }
     for (std::size_t b = first_upper; b < nb; ++b) s.bodies[b].velocity = Vec3{0, 0, -v};
   };
-  const std::vector<double>& z0 = pr.z0;
   auto make_record = [&] {
     update_energy(m, s);
     Record r;
     r.step = s.step;
     r.time_s = s.time_s;
-    r.dz_m = z0[first_upper] - s.bodies[first_upper].position.z;
-    r.f_upper_N = 0;
-    for (std::size_t k = 0; k < nb; ++k) {
-      r.support_fz_N.push_back(s.bodies[k].force.z);
-      if (k >= first_upper) r.f_upper_N += s.bodies[k].force.z;
-    }
+    r.dz_m = upper_dz_m(pr, s);
+    r.f_upper_N = upper_force_N(s);
+    for (std::size_t k = 0; k < nb; ++k) r.support_fz_N.push_back(s.bodies[k].force.z);
     r.kinetic_J = s.energy.kinetic_translational + s.energy.kinetic_rotational;
     r.elastic_J = s.energy.bond_elastic + s.energy.contact_elastic;
     return r;
@@ -195,6 +195,16 @@ void run(const Spec& spec, Model& m, State& s, Engine& e, std::int64_t record_ev
     if (last) break;
   }
   pr.phase = Progress::done;
+}
+
+double upper_force_N(const State& s) {
+  double f = 0;
+  for (std::size_t k = kFirstUpper; k < s.bodies.size(); ++k) f += s.bodies[k].force.z;
+  return f;
+}
+
+double upper_dz_m(const Progress& pr, const State& s) {
+  return pr.z0.size() > kFirstUpper ? pr.z0[kFirstUpper] - s.bodies[kFirstUpper].position.z : 0.0;
 }
 
 double flexural_stress(const Spec& spec, double F, double w, double h) {

@@ -90,6 +90,12 @@ std::int64_t loading_steps(const Spec& spec, double dt_s);
 double modulus_from_slope(const Spec& spec, double slope_N_m, double w_m, double h_m);
 
 /// Least-squares line y = slope x + b; r2 and the standard error of the slope.
+/// Total z-force on the upper support(s) [N]: the bodies after the two lower ones, as
+/// add_supports places them.
+double upper_force_N(const State& s);
+/// Displacement of the upper support(s) since loading began [m]; 0 before.
+double upper_dz_m(const Progress& pr, const State& s);
+
 /// Flexural stress [Pa] at total upper force F [N] as materials testers report it: 3-point
 /// 3 F L / (2 w h^2), 4-point (loads at a from the supports) 3 F a / (w h^2); at the peak force it
 /// is the flexural strength (spec §8).
