@@ -95,10 +95,10 @@ State make_bench_beam(const Model& m, std::uint64_t seed, std::size_t target) {
     if (dist - p.radius[i] - p.radius[j] > max_gap) continue;
     const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
     const Vec3 n = d / dist;
-    s.bonds.add(p.id[i], p.id[j], i, j, kn, kt, rb, 4.0 / 3.0 * Estar * std::sqrt(Rs), n.x, n.y,
+    s.bonds.parallel().add(p.id[i], p.id[j], i, j, kn, kt, rb, 4.0 / 3.0 * Estar * std::sqrt(Rs), n.x, n.y,
                 n.z);
   }
-  s.bonds.sort_by_ids();
+  s.bonds.parallel().sort_by_ids();
   // Small random velocities so the bonds carry changing loads (a bending beam is never at rest).
   std::normal_distribution<double> vel(0.0, 1e-3);
   for (std::size_t k = 0; k < p.size(); ++k) {
@@ -175,8 +175,9 @@ int run_engine_bench(const EngineBenchOptions& opt) {
     // Finite strengths far beyond any load: the bond stage checks every bond every step (the
     // cost being measured) and none breaks, so the run is the same as without.
     using L = Bonds::Law;
-    s.bonds.col[L::col_sigma_c].assign(s.bonds.size(), 1e30);
-    s.bonds.col[L::col_tau_c].assign(s.bonds.size(), 1e30);
+    Bonds& b = s.bonds.parallel();
+    b.col[L::col_sigma_c].assign(b.size(), 1e30);
+    b.col[L::col_tau_c].assign(b.size(), 1e30);
   }
   const double build_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - tb0).count();

@@ -42,10 +42,10 @@ def read_particles(path):
         raise InputError(f"{path}:1: not a flexdem state file (first line must be "
                          f"'flexdem-state <version>')")
     magic = lines[0].split()
-    # Versions 1 and 2 differ in the bond columns only (docs/file-formats.md), which are not read.
-    if len(magic) != 2 or magic[1] not in ("1", "2"):
+    # Versions 1 to 3 differ in the bond sections only (docs/file-formats.md), which are not read.
+    if len(magic) != 2 or magic[1] not in ("1", "2", "3"):
         raise InputError(f"{path}:1: unsupported state file version "
-                         f"'{' '.join(magic[1:])}' (this script reads versions 1 and 2)")
+                         f"'{' '.join(magic[1:])}' (this script reads versions 1 to 3)")
     i = 1
     n = None
     while i < len(lines):

@@ -206,14 +206,21 @@ int main(int argc, char** argv) {
       // Failure state (docs/failure.md): broken bonds and the strengths, when there are any.
       {
         using L = Bonds::Law;
-        const auto broken =
-            std::count(f.bonds.intact.begin(), f.bonds.intact.end(), std::uint8_t{0});
+        // Bonds of more than one law: how many of each.
+        std::size_t laws_used = 0;
+        f.bonds.for_each([&](const auto& b) { laws_used += b.size() > 0; });
+        if (laws_used > 1)
+          f.bonds.for_each([&](const auto& b) {
+            using BL = typename std::decay_t<decltype(b)>::Law;
+            if (b.size() > 0) fmt::print("  {} bonds: {}\n", BL::name, b.size());
+          });
+        const std::size_t broken = f.bonds.broken();
         if (broken > 0) fmt::print("  {} of the bonds are broken (intact = 0)\n", broken);
         for (const auto& [c, name] : {std::pair{L::col_sigma_c, "sigma_c"},
                                      std::pair{L::col_tau_c, "tau_c"}}) {
           double lo = 1e300, hi = 0, sum = 0;
           std::size_t n = 0;
-          for (double v : f.bonds.col[c])
+          for (double v : f.bonds.parallel().col[c])
             if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v), sum += v, ++n;
           if (n > 0)
             fmt::print("  strength {}: {} bonds finite, {:.4g} .. {:.4g} MPa, mean {:.4g} MPa\n",
@@ -225,7 +232,7 @@ int main(int argc, char** argv) {
       const bool has_box =
           it != f.meta.end() &&
           std::sscanf(it->second.c_str(), "%lf,%lf,%lf", &box[0], &box[1], &box[2]) == 3;
-      if (has_box && f.bonds.size() > 0) {
+      if (has_box && f.bonds.parallel().size() > 0) {
         Model m;
         m.materials.push_back(Material{});
         m.finalize_pairs(1.0, 0.0);
@@ -237,12 +244,13 @@ int main(int argc, char** argv) {
                    box[0] * 1e3, box[1] * 1e3, box[2] * 1e3);
         fmt::print("  Voigt (affine) bound along x with the stored bond parameters (kn = {:.4g} "
                    "N/m^3, kt = {:.4g} N/m^3, rb = {:.4g} um): E_voigt = {:.4g} GPa\n",
-                   f.bonds.col[Bonds::Law::col_kn][0], f.bonds.col[Bonds::Law::col_kt][0],
-                   f.bonds.col[Bonds::Law::col_rb][0] * 1e6,
+                   f.bonds.parallel().col[Bonds::Law::col_kn][0],
+                   f.bonds.parallel().col[Bonds::Law::col_kt][0],
+                   f.bonds.parallel().col[Bonds::Law::col_rb][0] * 1e6,
                    voigt_bound(m, s, V).E_x_Pa * 1e-9);
       }
       if (has_box && np > 0)
-        fmt::print("{}", structure_text(structure(f.particles, f.bonds, box), "  "));
+        fmt::print("{}", structure_text(structure(f.particles, f.bonds.parallel(), box), "  "));
       return 0;
     }
   } catch (const app::Interrupted& e) {

@@ -8,7 +8,7 @@
 #include "bodies/body_contacts.hpp"
 #include "core/reduce.hpp"
 #include "laws/hertz_mindlin.hpp"
-#include "laws/parallel_bond.hpp"
+#include "laws/bond_pair.hpp"
 
 namespace flexdem {
 
@@ -20,20 +20,21 @@ void update_energy(const Model& m, State& s) {
   });
   s.energy.kinetic_translational = k[0];
   s.energy.kinetic_rotational = k[1];
-  const Bonds& b = s.bonds;
-  const double hertz_on = m.bond_hertz ? 1.0 : 0.0;
-  const auto eb = deterministic_sum<1>(b.size(), [&](std::size_t q, std::array<double, 1>& acc) {
-    if (!b.intact[q]) return;
-    laws::ParallelBond::Params prm = laws::ParallelBond::params_at(b.col, q);
-    prm.hertz_k *= hertz_on;
-    const laws::ParallelBond::History h = laws::ParallelBond::history_at(b.col, q);
-    acc[0] += laws::ParallelBond::energy(prm, h);
-    const std::uint32_t i = b.i[q], j = b.j[q];
-    const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
-                                  std::pow(p.z[j] - p.z[i], 2));
-    acc[0] += laws::ParallelBond::hertz_energy(prm, p.radius[i] + p.radius[j] - dist);
+  double bond_elastic = 0;
+  s.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    const typename L::Context x = L::context(m, L::cache(b));
+    const auto eb = deterministic_sum<1>(b.size(), [&](std::size_t q, std::array<double, 1>& acc) {
+      if (!b.intact[q]) return;
+      acc[0] += L::spring_energy_at(b.col, q);
+      const std::uint32_t i = b.i[q], j = b.j[q];
+      const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
+                                    std::pow(p.z[j] - p.z[i], 2));
+      acc[0] += L::contact_energy_at(b.col, q, p.radius[i] + p.radius[j] - dist, x);
+    });
+    bond_elastic += eb[0];
   });
-  s.energy.bond_elastic = eb[0];
+  s.energy.bond_elastic = bond_elastic;
   const Contacts& c = s.contacts;
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
   const auto ec = deterministic_sum<1>(c.size(), [&](std::size_t q, std::array<double, 1>& acc) {
@@ -73,17 +74,24 @@ std::uint64_t state_hash(const State& s) {
                                   &p.qw, &p.qx, &p.qy, &p.qz})
       f.add((*v)[a]);
   }
-  const Bonds& b = s.bonds;
-  for (std::size_t q = 0; q < b.size(); ++q) {
-    f.add(static_cast<std::uint64_t>(b.id_i[q]));
-    f.add(static_cast<std::uint64_t>(b.id_j[q]));
-    // The law's history columns, in their order (parameters are not state).
-    for (std::size_t col = 0; col < Bonds::fields.size(); ++col)
-      if (Bonds::fields[col].kind == laws::FieldKind::history) f.add(b.col[col][q]);
-    // A broken bond is marked; all intact (every run without failure) adds nothing, so those
-    // hashes are the ones they were before bonds could break.
-    if (!b.intact[q]) f.add(std::uint64_t{0xb20c});
-  }
+  s.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    // A table of a law after the first is marked by its name, so that its rows never hash like
+    // another law's; the parallel bonds (first) and empty tables add nothing, so the hashes of
+    // every run with parallel bonds alone are the ones they were before tables per law.
+    if (b.size() > 0 && BondSet::index_of<L>() > 0)
+      for (char ch : L::name) f.add(static_cast<std::uint64_t>(static_cast<unsigned char>(ch)));
+    for (std::size_t q = 0; q < b.size(); ++q) {
+      f.add(static_cast<std::uint64_t>(b.id_i[q]));
+      f.add(static_cast<std::uint64_t>(b.id_j[q]));
+      // The law's history columns, in their order (parameters are not state).
+      for (std::size_t col = 0; col < L::fields.size(); ++col)
+        if (L::fields[col].kind == laws::FieldKind::history) f.add(b.col[col][q]);
+      // A broken bond is marked; all intact (every run without failure) adds nothing, so those
+      // hashes are the ones they were before bonds could break.
+      if (!b.intact[q]) f.add(std::uint64_t{0xb20c});
+    }
+  });
   const Contacts& c = s.contacts;
   for (std::size_t q = 0; q < c.size(); ++q) {
     if (c.dtx[q] == 0 && c.dty[q] == 0 && c.dtz[q] == 0) continue;  // list content is not state

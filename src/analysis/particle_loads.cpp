@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "laws/hertz_mindlin.hpp"
-#include "laws/parallel_bond.hpp"
+#include "laws/bond_pair.hpp"
 
 namespace flexdem {
 
@@ -14,17 +14,17 @@ std::vector<double> compressive_force(const Model& m, const State& s) {
     return std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
                      std::pow(p.z[j] - p.z[i], 2));
   };
-  const Bonds& b = s.bonds;
-  for (std::size_t k = 0; k < b.size(); ++k) {
-    if (!b.intact[k]) continue;
-    const std::uint32_t i = b.i[k], j = b.j[k];
-    laws::ParallelBond::Params prm = laws::ParallelBond::params_at(b.col, k);
-    if (!m.bond_hertz) prm.hertz_k = 0.0;
-    const laws::ParallelBond::History h = laws::ParallelBond::history_at(b.col, k);
-    const double fn = laws::ParallelBond::compressive_force(
-        prm, h, p.radius[i] + p.radius[j] - dist(i, j));
-    out[i] += fn, out[j] += fn;
-  }
+  s.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    const typename L::Context x = L::context(m, L::cache(b));
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      if (!b.intact[k]) continue;
+      const std::uint32_t i = b.i[k], j = b.j[k];
+      const double fn =
+          L::compressive_force_at(b.col, k, p.radius[i] + p.radius[j] - dist(i, j), x);
+      out[i] += fn, out[j] += fn;
+    }
+  });
   const Contacts& c = s.contacts;
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
   for (std::size_t k = 0; k < c.size(); ++k) {

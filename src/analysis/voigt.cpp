@@ -5,7 +5,7 @@
 #include <utility>
 
 #include "laws/hertz_mindlin.hpp"
-#include "laws/parallel_bond.hpp"
+#include "laws/bond_pair.hpp"
 #include "neighbor/verlet_list.hpp"
 
 namespace flexdem {
@@ -60,23 +60,26 @@ void add_pair(double Kn, double Kt, double L, const double n[3], double (&C)[6][
 VoigtBound voigt_bound(const Model& m, const State& s, double V) {
   const Particles& p = s.particles;
   double C[6][6] = {};
-  const Bonds& b = s.bonds;
-  for (std::size_t k = 0; k < b.size(); ++k) {
-    if (!b.intact[k]) continue;
-    const auto i = b.i[k], j = b.j[k];
-    const Vec3 dv = p.pos(j) - p.pos(i);
-    const double L = norm(dv);
-    const double n[3] = {dv.x / L, dv.y / L, dv.z / L};
-    // The law's normal and shear springs, with the bonded-pair Hertz stiffness where the
-    // physical radii overlap.
-    laws::ParallelBond::Params prm = laws::ParallelBond::params_at(b.col, k);
-    if (!m.bond_hertz) prm.hertz_k = 0.0;
-    const laws::PairSprings sp = laws::ParallelBond::springs(prm);
-    const double ov = p.radius[i] + p.radius[j] - L;
-    add_pair(sp.normal + laws::ParallelBond::hertz_stiffness(prm, ov), sp.shear, L, n, C);
-  }
+  avec<std::uint32_t> bi, bj;  // the intact bonds' pairs, excluded from the contacts below
+  s.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    const typename L::Context x = L::context(m, L::cache(b));
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      if (!b.intact[k]) continue;  // a broken bond's pair is an ordinary contact (spec §8)
+      bi.push_back(b.i[k]), bj.push_back(b.j[k]);
+      const auto i = b.i[k], j = b.j[k];
+      const Vec3 dv = p.pos(j) - p.pos(i);
+      const double L_ = norm(dv);
+      const double n[3] = {dv.x / L_, dv.y / L_, dv.z / L_};
+      // The law's tangent springs: normal and shear, with any contact part (the parallel
+      // bond's Hertz stiffness where the physical radii overlap).
+      const laws::PairSprings sp =
+          L::tangent_springs_at(b.col, k, p.radius[i] + p.radius[j] - L_, x);
+      add_pair(sp.normal, sp.shear, L_, n, C);
+    }
+  });
   // Unbonded pairs whose physical radii overlap: Hertz normal stiffness.
-  Partners bonded = build_partners(p.size(), b.i, b.j, p.id);
+  Partners bonded = build_partners(p.size(), bi, bj, p.id);
   Contacts c;
   verlet_rebuild(p, bonded, 1e-12, false, c);
   for (std::size_t k = 0; k < c.size(); ++k) {

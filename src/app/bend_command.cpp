@@ -377,9 +377,10 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       s.bonds = std::move(f.bonds);
       if (f.meta.count("box_m")) box = parse_box_meta(f.meta["box_m"]);
       // The bond parameters come from this config, so one specimen serves a sweep over kn.
-      for (std::size_t k = 0; k < s.bonds.size(); ++k)
-        s.bonds.col[Bonds::Law::col_kn][k] = kn, s.bonds.col[Bonds::Law::col_kt][k] = kt,
-        s.bonds.col[Bonds::Law::col_rb][k] = rb;
+      Bonds& pb = s.bonds.parallel();
+      for (std::size_t k = 0; k < pb.size(); ++k)
+        pb.col[Bonds::Law::col_kn][k] = kn, pb.col[Bonds::Law::col_kt][k] = kt,
+        pb.col[Bonds::Law::col_rb][k] = rb;
     }
     if (strength.distribution == StrengthSpec::Distribution::file &&
         c.string("specimen.source") == "lattice")
@@ -388,7 +389,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                                    src));
     const std::int64_t strength_seed =
         c.present("seed") ? c.integer("seed") : c.integer("strength.seed");
-    assign_strengths(strength, static_cast<std::uint64_t>(strength_seed), s.bonds);
+    assign_strengths(strength, static_cast<std::uint64_t>(strength_seed), s.bonds.parallel());
     if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
     if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
       throw InputError(fmt::format("{}: the nominal specimen size is unknown: give specimen.box "
@@ -466,9 +467,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                         "elastic_J"})
     cols.push_back(q);
   // With failure: the bonds broken so far, and the energy they took with them.
-  const bool failure = e.workspace().bond_failure ||
-                       std::any_of(s.bonds.intact.begin(), s.bonds.intact.end(),
-                                   [](std::uint8_t v) { return v == 0; });
+  const bool failure = e.workspace().bond_failure || s.bonds.broken() > 0;
   if (failure) cols.push_back("broken_bonds"), cols.push_back("fracture_J");
   std::optional<io::CsvSeries> csv_opt;
   if (resume) csv_opt.emplace(dir + "/force_displacement.csv", cols.size(), csv_bytes);
@@ -498,7 +497,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       std::fprintf(brk, "%lld,%.17g,%lld,%lld,%.10g,%.10g,%.10g,%s,%.10g,%.10g,%.10g\n",
                    static_cast<long long>(br.step), br.time_s, static_cast<long long>(br.id_i),
                    static_cast<long long>(br.id_j), br.x, br.y, br.z,
-                   br.mode == laws::ParallelBond::Failure::tension ? "tension" : "shear",
+                   br.mode == laws::BondFailure::tension ? "tension" : "shear",
                    br.sigma_max_Pa, br.tau_max_Pa, br.energy_J);
     std::fflush(brk);  // so that the file can be followed while the run goes on
   };
@@ -614,8 +613,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     for (double f : r.support_fz_N) row.push_back(f);
     for (double q : {r.f_upper_N, sigma, eps, r.kinetic_J, r.elastic_J}) row.push_back(q);
     if (failure) {
-      row.push_back(static_cast<double>(
-          std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0})));
+      row.push_back(static_cast<double>(s.bonds.broken()));
       row.push_back(s.energy.fracture);
     }
     csv.row(row);
@@ -732,7 +730,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   // Flexural strength from the peak force (spec §8) and the outer-fibre strain at the peak, with
   // the formulas of the recorded curve; the bonds broken by the end (a specimen file may bring
   // broken ones too).
-  const auto n_broken = std::count(s.bonds.intact.begin(), s.bonds.intact.end(), std::uint8_t{0});
+  const auto n_broken = static_cast<std::int64_t>(s.bonds.broken());
   const double sigma_f = bending::flexural_stress(spec, frac.f_max, w, h);
   const double eps_peak = bending::flexural_strain(spec, frac.dz_at_f_max, h);
   if (failure) {

@@ -567,8 +567,9 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
       // An imported packing may bring its own contact radii: report the widest gap bonded.
       const Particles& p = s.particles;
       bond_gap_m = 0;
-      for (std::size_t q = 0; q < s.bonds.size(); ++q) {
-        const auto i = s.bonds.i[q], j = s.bonds.j[q];
+      const Bonds& pb = s.bonds.parallel();
+      for (std::size_t q = 0; q < pb.size(); ++q) {
+        const auto i = pb.i[q], j = pb.j[q];
         bond_gap_m = std::max(bond_gap_m, norm(p.pos(j) - p.pos(i)) - p.radius[i] - p.radius[j]);
       }
     }
@@ -652,7 +653,7 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
     cub += fmt::format("{}[{:.6g}, {:.6g}, {:.6g}]", k ? ", " : "", pd.cuboids_m[k][0],
                        pd.cuboids_m[k][1], pd.cuboids_m[k][2]);
   // Structure figures of the specimen as written (after the release): docs/generator.md.
-  const Structure st = structure(s.particles, s.bonds, box);
+  const Structure st = structure(s.particles, s.bonds.parallel(), box);
   write_text_atomic(dir + "/structure.json", structure_json(st));
   const std::string summary = fmt::format(
       "{{\n  \"n_particles\": {},\n  \"n_bonds\": {},\n  \"bonds_per_particle\": {:.6g},\n"

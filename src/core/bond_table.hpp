@@ -4,19 +4,19 @@
 // the order of per-particle force sums never depends on storage order (ARCHITECTURE.md,
 // "Determinism"). The law's parameter and history columns come from its field list
 // (Law::fields, laws/field.hpp): a new law brings its own columns and the table needs no change.
+// A State holds one table per registered law (BondSetOf below, core/bond_laws.hpp).
 #include <algorithm>
 #include <array>
 #include <cstdint>
 #include <numeric>
+#include <tuple>
+#include <type_traits>
 #include <stdexcept>
 #include <vector>
 
 #include "core/aligned.hpp"
 
 namespace flexdem {
-
-/// Which law a bond follows (the `law` column of the state file).
-enum class BondLaw : std::uint8_t { parallel = 0, linear_spring = 1 };
 
 template <class LawT>
 struct BondTable {
@@ -27,7 +27,6 @@ struct BondTable {
 
   // ---- cold: identity ----
   std::vector<std::int64_t> id_i, id_j;  // particle ids, id_i < id_j
-  std::vector<BondLaw> law;
   // ---- hot: topology ----
   avec<std::uint32_t> i, j;   // storage indices of the particles (refreshed if storage changes)
   avec<std::uint8_t> intact;  // 1 while the bond carries load, 0 once broken (spec §8)
@@ -47,7 +46,6 @@ struct BondTable {
     }
     if (pid_i == pid_j) throw std::invalid_argument("a bond needs two different particles");
     id_i.push_back(pid_i), id_j.push_back(pid_j);
-    law.push_back(static_cast<BondLaw>(Law::tag));
     i.push_back(si), j.push_back(sj);
     intact.push_back(1);
     for (std::size_t c = 0; c < Law::n_columns; ++c) col[c].push_back(row[c]);
@@ -65,11 +63,66 @@ struct BondTable {
       for (std::size_t k = 0; k < order.size(); ++k) out[k] = v[order[k]];
       v.swap(out);
     };
-    permute(id_i), permute(id_j), permute(law), permute(i), permute(j), permute(intact);
+    permute(id_i), permute(id_j), permute(i), permute(j), permute(intact);
     for (auto& c : col) permute(c);
   }
 
   void clear() { *this = BondTable{}; }
+};
+
+/// One table per law, in registration order (core/bond_laws.hpp). Everything that handles bonds
+/// in general (the step's bond and failure stages, exclusions, files, hashes, energies, the dt
+/// estimate) iterates over the tables with for_each; code that builds bonds of one law asks
+/// for its table with of<Law>(). Storage order across tables is registration order, then bond
+/// id within a table.
+template <class... Tables>
+struct BondSetOf {
+  std::tuple<Tables...> tables;
+
+  /// The table of law L.
+  template <class L>
+  BondTable<L>& of() {
+    return std::get<index_of<L>()>(tables);
+  }
+  template <class L>
+  const BondTable<L>& of() const {
+    return std::get<index_of<L>()>(tables);
+  }
+  /// f(table) for each table, in registration order.
+  template <class F>
+  void for_each(F&& f) {
+    std::apply([&](auto&... t) { (f(t), ...); }, tables);
+  }
+  template <class F>
+  void for_each(F&& f) const {
+    std::apply([&](const auto&... t) { (f(t), ...); }, tables);
+  }
+  /// Bonds of every law.
+  std::size_t size() const {
+    std::size_t n = 0;
+    for_each([&](const auto& t) { n += t.size(); });
+    return n;
+  }
+  /// Bonds of every law that no longer carry load.
+  std::size_t broken() const {
+    std::size_t n = 0;
+    for_each([&](const auto& t) {
+      for (std::uint8_t v : t.intact) n += v == 0;
+    });
+    return n;
+  }
+  void clear() {
+    for_each([](auto& t) { t.clear(); });
+  }
+
+  template <class L>
+  static constexpr std::size_t index_of() {
+    constexpr bool match[] = {std::is_same_v<typename Tables::Law, L>...};
+    for (std::size_t k = 0; k < sizeof...(Tables); ++k)
+      if (match[k]) return k;
+    return sizeof...(Tables);
+  }
+  static constexpr std::size_t n_laws = sizeof...(Tables);
 };
 
 }  // namespace flexdem

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "bodies/bodies.hpp"
-#include "core/bonds.hpp"
+#include "core/bond_laws.hpp"
 #include "core/particles.hpp"
 #include "neighbor/contacts.hpp"
 
@@ -30,7 +30,7 @@ struct Energy {
 
 struct State {
   Particles particles;
-  Bonds bonds;
+  BondSet bonds;                  // one table per registered bond law (core/bond_laws.hpp)
   Contacts contacts;              // Verlet candidate pairs with tangential history
   std::vector<BodyState> bodies;  // [n_bodies], matches Model::bodies
   std::int64_t step = 0;

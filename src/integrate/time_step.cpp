@@ -7,40 +7,42 @@
 
 #include "bodies/body_contacts.hpp"
 #include "laws/hertz_mindlin.hpp"
-#include "laws/parallel_bond.hpp"
+#include "laws/bond_pair.hpp"
 
 namespace flexdem {
 
 TimeStepEstimate estimate_time_step(const Model& m, const State& s, double safety,
                                     double overlap_ref_frac) {
   const Particles& p = s.particles;
-  const Bonds& b = s.bonds;
   const std::size_t n = p.size();
   std::vector<double> row_t(n, 0.0), row_r(n, 0.0), row_c(n, 0.0), row_b(n, 0.0);
-  for (std::size_t k = 0; k < b.size(); ++k) {
-    if (!b.intact[k]) continue;
-    const std::uint32_t i = b.i[k], j = b.j[k];
-    // The law's springs (normal, shear [N/m]; bending, twisting [N m/rad]) and arms.
-    const laws::PairSprings sp = laws::ParallelBond::springs(laws::ParallelBond::params_at(b.col, k));
-    const double knA = sp.normal, ktA = sp.shear;
-    const double kmax = std::max(knA, ktA);
-    const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
-                                  std::pow(p.z[j] - p.z[i], 2));
-    double li, lj;
-    laws::ParallelBond::arms(dist, p.radius[i], p.radius[j], li, lj);
-    const double rot_self_i = ktA * li * li + sp.bend + sp.twist;
-    const double rot_self_j = ktA * lj * lj + sp.bend + sp.twist;
-    const double rot_cross = ktA * li * lj + sp.bend + sp.twist;
-    const double mi = p.mass(i), mj = p.mass(j), Ii = p.inertia(i), Ij = p.inertia(j);
-    row_t[i] += kmax * (1 / mi + 1 / std::sqrt(mi * mj)) + ktA * (li / std::sqrt(mi * Ii) +
-                                                                   lj / std::sqrt(mi * Ij));
-    row_t[j] += kmax * (1 / mj + 1 / std::sqrt(mi * mj)) + ktA * (lj / std::sqrt(mj * Ij) +
-                                                                   li / std::sqrt(mj * Ii));
-    row_r[i] += rot_self_i / Ii + rot_cross / std::sqrt(Ii * Ij) +
-                ktA * li * (1 / std::sqrt(Ii * mi) + 1 / std::sqrt(Ii * mj));
-    row_r[j] += rot_self_j / Ij + rot_cross / std::sqrt(Ii * Ij) +
-                ktA * lj * (1 / std::sqrt(Ij * mj) + 1 / std::sqrt(Ij * mi));
-  }
+  s.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      if (!b.intact[k]) continue;
+      const std::uint32_t i = b.i[k], j = b.j[k];
+      // The law's springs (normal, shear [N/m]; bending, twisting [N m/rad]) and arms.
+      const laws::PairSprings sp = L::springs_at(b.col, k);
+      const double knA = sp.normal, ktA = sp.shear;
+      const double kmax = std::max(knA, ktA);
+      const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
+                                    std::pow(p.z[j] - p.z[i], 2));
+      double li, lj;
+      laws::bond_arms(dist, p.radius[i], p.radius[j], li, lj);
+      const double rot_self_i = ktA * li * li + sp.bend + sp.twist;
+      const double rot_self_j = ktA * lj * lj + sp.bend + sp.twist;
+      const double rot_cross = ktA * li * lj + sp.bend + sp.twist;
+      const double mi = p.mass(i), mj = p.mass(j), Ii = p.inertia(i), Ij = p.inertia(j);
+      row_t[i] += kmax * (1 / mi + 1 / std::sqrt(mi * mj)) + ktA * (li / std::sqrt(mi * Ii) +
+                                                                     lj / std::sqrt(mi * Ij));
+      row_t[j] += kmax * (1 / mj + 1 / std::sqrt(mi * mj)) + ktA * (lj / std::sqrt(mj * Ij) +
+                                                                     li / std::sqrt(mj * Ii));
+      row_r[i] += rot_self_i / Ii + rot_cross / std::sqrt(Ii * Ij) +
+                  ktA * li * (1 / std::sqrt(Ii * mi) + 1 / std::sqrt(Ii * mj));
+      row_r[j] += rot_self_j / Ij + rot_cross / std::sqrt(Ii * Ij) +
+                  ktA * lj * (1 / std::sqrt(Ij * mj) + 1 / std::sqrt(Ij * mi));
+    }
+  });
   // Hertz contacts between particles: normal and tangential stiffness at the reference overlap.
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
   const Contacts& c = s.contacts;

@@ -37,6 +37,76 @@ void check_size(const CheckpointReader& r, const std::string& name, std::size_t 
                                       r.name(), name, got, want));
 }
 
+template <class L>
+std::string bond_prefix() {
+  return BondSet::index_of<L>() == 0 ? std::string("bonds.") : "bonds." + std::string(L::name) + ".";
+}
+
+template <class L>
+void save_bond_table(CheckpointWriter& w, const BondTable<L>& b) {
+  const bool first = BondSet::index_of<L>() == 0;
+  if (!first && b.size() == 0) return;
+  const std::string pre = bond_prefix<L>();
+  w.put(pre + "id_i", b.id_i);
+  w.put(pre + "id_j", b.id_j);
+  // The parallel bonds keep the per-bond law numbers (all 0) of the first checkpoint layout, so
+  // a checkpoint keeps its bytes and its state_bits_hash (the golden bending hash).
+  if (first) w.put("bonds.law", std::vector<std::uint8_t>(b.size(), 0));
+  w.put(pre + "i", b.i);
+  w.put(pre + "j", b.j);
+  w.put(pre + "intact", b.intact);
+  // The law's columns, one section each. A column added after the first format
+  // (Field::since_version > 1) that holds only its absent value is left out, so the checkpoint
+  // of a run that does not use it has the bytes (and the state_bits_hash) it had before the
+  // column existed; load_state fills it back in.
+  for (std::size_t c = 0; c < L::n_columns; ++c) {
+    const laws::Field& f = L::fields[c];
+    if (f.since_version > 1 &&
+        std::all_of(b.col[c].begin(), b.col[c].end(), [&](double v) { return v == f.absent_value; }))
+      continue;
+    w.put(pre + std::string(f.name), b.col[c]);
+  }
+}
+
+template <class L>
+void load_bond_table(const CheckpointReader& r, std::size_t n, BondTable<L>& b) {
+  const bool first = BondSet::index_of<L>() == 0;
+  const std::string pre = bond_prefix<L>();
+  b = BondTable<L>{};
+  if (!first && !r.has(pre + "id_i")) return;  // no bonds of this law
+  r.get(pre + "id_i", b.id_i);
+  const std::size_t nb = b.id_i.size();
+  r.get(pre + "id_j", b.id_j);
+  check_size(r, pre + "id_j", b.id_j.size(), nb);
+  if (first && r.has("bonds.law")) {
+    std::vector<std::uint8_t> law;
+    r.get("bonds.law", law);
+    check_size(r, "bonds.law", law.size(), nb);
+    for (std::size_t k = 0; k < nb; ++k)
+      if (law[k] != 0)
+        throw CheckpointError(fmt::format("{}: bond law {} unknown", r.name(), law[k]));
+  }
+  r.get(pre + "i", b.i);
+  r.get(pre + "j", b.j);
+  r.get(pre + "intact", b.intact);
+  check_size(r, pre + "i", b.i.size(), nb);
+  check_size(r, pre + "j", b.j.size(), nb);
+  check_size(r, pre + "intact", b.intact.size(), nb);
+  for (std::size_t k = 0; k < nb; ++k)
+    if (b.i[k] >= n || b.j[k] >= n)
+      throw CheckpointError(fmt::format("{}: {} bond {} refers to particle storage index {} of {}",
+                                        r.name(), L::name, k, std::max(b.i[k], b.j[k]), n));
+  for (std::size_t c = 0; c < L::n_columns; ++c) {
+    const std::string name = pre + std::string(L::fields[c].name);
+    if (L::fields[c].since_version > 1 && !r.has(name)) {
+      b.col[c].assign(nb, L::fields[c].absent_value);
+      continue;
+    }
+    r.get(name, b.col[c]);
+    check_size(r, name, b.col[c].size(), nb);
+  }
+}
+
 }  // namespace
 
 void save_state(CheckpointWriter& w, const State& s) {
@@ -50,26 +120,10 @@ void save_state(CheckpointWriter& w, const State& s) {
   for (std::size_t k = 0; k < p.size(); ++k) motion[k] = static_cast<std::uint8_t>(p.motion[k]);
   w.put("particles.motion", motion);
 
-  const Bonds& b = s.bonds;
-  w.put("bonds.id_i", b.id_i);
-  w.put("bonds.id_j", b.id_j);
-  std::vector<std::uint8_t> law(b.size());
-  for (std::size_t k = 0; k < b.size(); ++k) law[k] = static_cast<std::uint8_t>(b.law[k]);
-  w.put("bonds.law", law);
-  w.put("bonds.i", b.i);
-  w.put("bonds.j", b.j);
-  w.put("bonds.intact", b.intact);
-  // The law's columns, one section each ("bonds.<field name>"). A column added after the first
-  // format (Field::since_version > 1) that holds only its absent value is left out, so the
-  // checkpoint of a run that does not use it has the bytes (and the state_bits_hash) it had
-  // before the column existed; load_state fills it back in.
-  for (std::size_t c = 0; c < Bonds::fields.size(); ++c) {
-    const laws::Field& f = Bonds::fields[c];
-    if (f.since_version > 1 &&
-        std::all_of(b.col[c].begin(), b.col[c].end(), [&](double v) { return v == f.absent_value; }))
-      continue;
-    w.put("bonds." + std::string(f.name), b.col[c]);
-  }
+  // One group of sections per law: "bonds.<column>" for the parallel bonds (the first table,
+  // as in every checkpoint before tables per law), "bonds.<law>.<column>" for every other law
+  // that has bonds.
+  s.bonds.for_each([&](const auto& b) { save_bond_table(w, b); });
 
   const Contacts& c = s.contacts;
   w.put("contacts.i", c.i);
@@ -130,38 +184,7 @@ void load_state(const CheckpointReader& r, State& s) {
     p.motion[k] = static_cast<Motion>(motion[k]);
   }
 
-  Bonds& b = s.bonds;
-  r.get("bonds.id_i", b.id_i);
-  const std::size_t nb = b.id_i.size();
-  r.get("bonds.id_j", b.id_j);
-  check_size(r, "bonds.id_j", b.id_j.size(), nb);
-  std::vector<std::uint8_t> law;
-  r.get("bonds.law", law);
-  check_size(r, "bonds.law", law.size(), nb);
-  b.law.resize(nb);
-  for (std::size_t k = 0; k < nb; ++k) {
-    if (law[k] != 0) throw CheckpointError(fmt::format("{}: bond law {} unknown", r.name(), law[k]));
-    b.law[k] = BondLaw::parallel;
-  }
-  r.get("bonds.i", b.i);
-  r.get("bonds.j", b.j);
-  r.get("bonds.intact", b.intact);
-  check_size(r, "bonds.i", b.i.size(), nb);
-  check_size(r, "bonds.j", b.j.size(), nb);
-  check_size(r, "bonds.intact", b.intact.size(), nb);
-  for (std::size_t k = 0; k < nb; ++k)
-    if (b.i[k] >= n || b.j[k] >= n)
-      throw CheckpointError(fmt::format("{}: bond {} refers to particle storage index {} of {}",
-                                        r.name(), k, std::max(b.i[k], b.j[k]), n));
-  for (std::size_t c = 0; c < Bonds::fields.size(); ++c) {
-    const std::string name = "bonds." + std::string(Bonds::fields[c].name);
-    if (Bonds::fields[c].since_version > 1 && !r.has(name)) {
-      b.col[c].assign(nb, Bonds::fields[c].absent_value);
-      continue;
-    }
-    r.get(name, b.col[c]);
-    check_size(r, name, b.col[c].size(), nb);
-  }
+  s.bonds.for_each([&](auto& b) { load_bond_table(r, n, b); });
 
   Contacts& c = s.contacts;
   r.get("contacts.i", c.i);

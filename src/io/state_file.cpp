@@ -105,52 +105,61 @@ constexpr std::array<std::string_view, 20> kParticleColumns = {
     "wy",       "wz",          "qw",       "qx",    "qy", "qz", "radius", "contact_radius",
     "inv_mass", "inv_inertia", "material", "motion"};
 
-// Bond columns: id_i id_j law, the law's parameter fields, intact, the law's history fields
-// (Bonds::fields, whose parameters come first). A file of an older version lacks the fields that
+// Bond columns of a law L: id_i id_j, the law's parameter fields, intact, the law's history
+// fields (L::fields, whose parameters come first); versions 1 and 2 (the parallel bond alone)
+// also had a `law` column after id_j, always 0. A file of an older version lacks the fields that
 // came later (Field::since_version); their rows get Field::absent_value.
-constexpr std::size_t kBondLawColumns = Bonds::fields.size();
-static_assert(
-    [] {
-      std::size_t c = 0;
-      while (c < kBondLawColumns && Bonds::fields[c].kind == laws::FieldKind::parameter) ++c;
-      for (; c < kBondLawColumns; ++c)
-        if (Bonds::fields[c].kind != laws::FieldKind::history) return false;
-      return true;
-    }(),
-    "a bond law lists its parameter fields before its history fields");
-static_assert(
-    [] {
-      for (const auto& f : Bonds::fields)
-        if (f.since_version < 1 || f.since_version > kStateFileVersion) return false;
-      return true;
-    }(),
-    "a field's since_version lies between 1 and the current state file version");
+template <class L>
+constexpr bool valid_field_list() {
+  std::size_t c = 0;
+  while (c < L::fields.size() && L::fields[c].kind == laws::FieldKind::parameter) ++c;
+  for (; c < L::fields.size(); ++c)
+    if (L::fields[c].kind != laws::FieldKind::history) return false;
+  for (const auto& f : L::fields)
+    if (f.since_version < 1 || f.since_version > kStateFileVersion) return false;
+  return true;
+}
+template <class... T>
+constexpr bool valid_field_lists(const BondSetOf<T...>*) {
+  return (valid_field_list<typename T::Law>() && ...);
+}
+static_assert(valid_field_lists(static_cast<const BondSetBase*>(nullptr)),
+              "a bond law lists its parameter fields before its history fields, and each field's "
+              "since_version lies between 1 and the current state file version");
 
-/// The bond columns of one file version: names[k] is file column k; law_col[k] the law's column
-/// it holds, or one of the fixed columns below.
+/// The first version with one section per law; before it the parallel bond was the only law.
+constexpr int kVersionBondSections = 3;
+
+/// The bond columns of law L in one file version: names[k] is file column k; law_col[k] the
+/// law's column it holds, or one of the fixed columns below.
+template <class L>
 struct BondLayout {
   static constexpr std::size_t kIdI = 1000, kIdJ = 1001, kLaw = 1002, kIntact = 1003;
-  std::array<std::string_view, 4 + kBondLawColumns> names{};
-  std::array<std::size_t, 4 + kBondLawColumns> law_col{};
+  std::array<std::string_view, 4 + L::n_columns> names{};
+  std::array<std::size_t, 4 + L::n_columns> law_col{};
   std::size_t count = 0;
 };
-constexpr BondLayout bond_layout(int version) {
-  BondLayout l;
+template <class L>
+constexpr BondLayout<L> bond_layout(int version) {
+  using Lay = BondLayout<L>;
+  Lay l;
   auto push = [&](std::string_view name, std::size_t c) {
     l.names[l.count] = name, l.law_col[l.count] = c, ++l.count;
   };
-  push("id_i", BondLayout::kIdI), push("id_j", BondLayout::kIdJ), push("law", BondLayout::kLaw);
+  push("id_i", Lay::kIdI), push("id_j", Lay::kIdJ);
+  if (version < kVersionBondSections) push("law", Lay::kLaw);
   bool intact_done = false;
-  for (std::size_t c = 0; c < kBondLawColumns; ++c) {
-    if (!intact_done && Bonds::fields[c].kind == laws::FieldKind::history)
-      push("intact", BondLayout::kIntact), intact_done = true;
-    if (Bonds::fields[c].since_version <= version) push(Bonds::fields[c].name, c);
+  for (std::size_t c = 0; c < L::n_columns; ++c) {
+    if (!intact_done && L::fields[c].kind == laws::FieldKind::history)
+      push("intact", Lay::kIntact), intact_done = true;
+    if (L::fields[c].since_version <= version) push(L::fields[c].name, c);
   }
-  if (!intact_done) push("intact", BondLayout::kIntact);
+  if (!intact_done) push("intact", Lay::kIntact);
   return l;
 }
-constexpr BondLayout kBondColumns = bond_layout(kStateFileVersion);
-static_assert(kBondColumns.count == 4 + kBondLawColumns, "the current layout holds every field");
+static_assert(bond_layout<laws::ParallelBond>(kStateFileVersion).count ==
+                  3 + laws::ParallelBond::n_columns,
+              "the current layout holds every field");
 
 // Pointers to the double columns between `id` and `material`, in file order, so writer and
 // reader cannot disagree on it.
@@ -196,7 +205,9 @@ class Out {
   void num(I v) {
     char tmp[24];
     const auto r = std::to_chars(tmp, tmp + sizeof tmp, v);
-    buf_.append(tmp, r.ptr);
+    // Through a string_view of known length: the iterator-pair append made GCC 12 warn of an
+    // overlapping copy once inlined (-Wrestrict, a false positive).
+    text(std::string_view(tmp, static_cast<std::size_t>(r.ptr - tmp)));
   }
   void sp() { buf_.push_back(' '); }
   void nl() {
@@ -248,33 +259,33 @@ void check_writable(const std::string& path, const StateFile& s) {
   if (auto d = std::adjacent_find(ids.begin(), ids.end()); d != ids.end())
     bad(fmt::format("particle id {} appears twice", *d));
 
-  const Bonds& b = s.bonds;
-  const std::size_t m = b.size();
-  bool sizes_ok = b.id_j.size() == m && b.law.size() == m && b.intact.size() == m;
-  for (const auto& c : b.col) sizes_ok = sizes_ok && c.size() == m;
-  if (!sizes_ok) bad("bond arrays differ in length");
   auto known = [&](std::int64_t id) { return std::binary_search(ids.begin(), ids.end(), id); };
-  auto check_finite = [&](std::size_t k, std::size_t c) {
-    const double v = b.col[c][k];
-    if (!std::isfinite(v) && !(Bonds::fields[c].infinite_ok && v > 0))
-      bad(fmt::format("bond ({}, {}) has non-finite {} ({})", b.id_i[k], b.id_j[k],
-                      Bonds::fields[c].name, b.col[c][k]));
-  };
-  for (std::size_t k = 0; k < m; ++k) {
-    if (b.id_i[k] >= b.id_j[k])
-      bad(fmt::format("bond ({}, {}) needs id_i < id_j", b.id_i[k], b.id_j[k]));
-    if (!known(b.id_i[k]) || !known(b.id_j[k]))
-      bad(fmt::format("bond ({}, {}) refers to an unknown particle id", b.id_i[k], b.id_j[k]));
-    if (b.law[k] != BondLaw::parallel)
-      bad(fmt::format("bond ({}, {}) has unknown law {}", b.id_i[k], b.id_j[k],
-                      static_cast<int>(b.law[k])));
-    if (b.intact[k] > 1)
-      bad(fmt::format("bond ({}, {}) has intact = {}, expected 0 or 1", b.id_i[k], b.id_j[k],
-                      static_cast<int>(b.intact[k])));
-    for (std::size_t c = 0; c < kBondLawColumns; ++c) check_finite(k, c);
-  }
-  std::vector<std::pair<std::int64_t, std::int64_t>> pairs(m);
-  for (std::size_t k = 0; k < m; ++k) pairs[k] = {b.id_i[k], b.id_j[k]};
+  std::vector<std::pair<std::int64_t, std::int64_t>> pairs;  // of every law
+  s.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    const std::size_t m = b.size();
+    bool sizes_ok = b.id_j.size() == m && b.intact.size() == m && b.i.size() == m &&
+                    b.j.size() == m;
+    for (const auto& c : b.col) sizes_ok = sizes_ok && c.size() == m;
+    if (!sizes_ok) bad(fmt::format("{} bond arrays differ in length", L::name));
+    for (std::size_t k = 0; k < m; ++k) {
+      if (b.id_i[k] >= b.id_j[k])
+        bad(fmt::format("bond ({}, {}) needs id_i < id_j", b.id_i[k], b.id_j[k]));
+      if (!known(b.id_i[k]) || !known(b.id_j[k]))
+        bad(fmt::format("bond ({}, {}) refers to an unknown particle id", b.id_i[k], b.id_j[k]));
+      if (b.intact[k] > 1)
+        bad(fmt::format("bond ({}, {}) has intact = {}, expected 0 or 1", b.id_i[k], b.id_j[k],
+                        static_cast<int>(b.intact[k])));
+      for (std::size_t c = 0; c < L::n_columns; ++c) {
+        const double v = b.col[c][k];
+        if (!std::isfinite(v) && !(L::fields[c].infinite_ok && v > 0))
+          bad(fmt::format("{} bond ({}, {}) has non-finite {} ({})", L::name, b.id_i[k],
+                          b.id_j[k], L::fields[c].name, v));
+      }
+      pairs.emplace_back(b.id_i[k], b.id_j[k]);
+    }
+  });
+  // A pair is bonded once, by one law.
   std::sort(pairs.begin(), pairs.end());
   if (auto d = std::adjacent_find(pairs.begin(), pairs.end()); d != pairs.end())
     bad(fmt::format("bond ({}, {}) appears twice", d->first, d->second));
@@ -336,28 +347,35 @@ void write_state(const std::string& path, const StateFile& s) {
     out.nl();
   }
 
-  const Bonds& b = s.bonds;
-  out.text("bonds ");
-  out.num(b.size());
-  out.nl();
-  for (std::size_t c = 0; c < kBondColumns.count; ++c) {
-    if (c > 0) out.sp();
-    out.text(kBondColumns.names[c]);
-  }
-  out.nl();
-  for (std::size_t k = 0; k < b.size(); ++k) {
-    for (std::size_t f = 0; f < kBondColumns.count; ++f) {
-      if (f > 0) out.sp();
-      switch (const std::size_t c = kBondColumns.law_col[f]) {
-        case BondLayout::kIdI: out.num(b.id_i[k]); break;
-        case BondLayout::kIdJ: out.num(b.id_j[k]); break;
-        case BondLayout::kLaw: out.num(static_cast<int>(b.law[k])); break;
-        case BondLayout::kIntact: out.num(static_cast<int>(b.intact[k])); break;
-        default: out.num(b.col[c][k]);
-      }
+  // One section per law in registration order: the parallel bonds always (the generator's and
+  // the bending test's law), every other law when it has bonds.
+  s.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    if (BondSet::index_of<L>() > 0 && b.size() == 0) return;
+    constexpr BondLayout<L> layout = bond_layout<L>(kStateFileVersion);
+    out.text("bonds ");
+    out.text(L::name);
+    out.sp();
+    out.num(b.size());
+    out.nl();
+    for (std::size_t c = 0; c < layout.count; ++c) {
+      if (c > 0) out.sp();
+      out.text(layout.names[c]);
     }
     out.nl();
-  }
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      for (std::size_t f = 0; f < layout.count; ++f) {
+        if (f > 0) out.sp();
+        switch (const std::size_t c = layout.law_col[f]) {
+          case BondLayout<L>::kIdI: out.num(b.id_i[k]); break;
+          case BondLayout<L>::kIdJ: out.num(b.id_j[k]); break;
+          case BondLayout<L>::kIntact: out.num(static_cast<int>(b.intact[k])); break;
+          default: out.num(b.col[c][k]);
+        }
+      }
+      out.nl();
+    }
+  });
   // An explicit end marker: a file cut exactly at a row boundary would otherwise only be caught
   // by the row counts.
   out.text("end");
@@ -650,10 +668,13 @@ std::vector<std::pair<std::int64_t, std::uint32_t>> read_particles(Parser& p, st
   return by_id;
 }
 
+template <class L>
 void read_bonds(Parser& p, int version, std::uint64_t m,
-                const std::vector<std::pair<std::int64_t, std::uint32_t>>& by_id, Bonds& out) {
-  const BondLayout layout = bond_layout(version);
-  p.header_row(layout.names, "bond", layout.count);
+                const std::vector<std::pair<std::int64_t, std::uint32_t>>& by_id,
+                BondTable<L>& out) {
+  using Lay = BondLayout<L>;
+  const Lay layout = bond_layout<L>(version);
+  p.header_row(layout.names, fmt::format("{} bond", L::name), layout.count);
   for (auto* v : {&out.id_i, &out.id_j}) v->reserve(reserve_hint(m));
   std::vector<std::int64_t> row_line;
   row_line.reserve(reserve_hint(m));
@@ -664,13 +685,13 @@ void read_bonds(Parser& p, int version, std::uint64_t m,
     return it->second;
   };
   // Columns this version lacks hold their absent value.
-  std::array<bool, kBondLawColumns> present{};
+  std::array<bool, L::n_columns> present{};
   for (std::size_t f = 0; f < layout.count; ++f)
-    if (layout.law_col[f] < kBondLawColumns) present[layout.law_col[f]] = true;
-  std::array<std::string_view, kBondColumns.names.size()> t;
+    if (layout.law_col[f] < L::n_columns) present[layout.law_col[f]] = true;
+  std::array<std::string_view, layout.names.size()> t;
   std::string_view line;
   for (std::uint64_t k = 0; k < m; ++k) {
-    if (!p.next(line)) p.fail_eof(fmt::format("{} bond rows, found {}", m, k));
+    if (!p.next(line)) p.fail_eof(fmt::format("{} {} bond rows, found {}", m, L::name, k));
     const std::size_t count = split(line, t);
     if (count != layout.count)
       p.fail(fmt::format("bond row has {} columns, expected {}", count, layout.count));
@@ -679,28 +700,27 @@ void read_bonds(Parser& p, int version, std::uint64_t m,
       const std::size_t c = layout.law_col[f];
       const std::string_view name = layout.names[f];
       switch (c) {
-        case BondLayout::kIdI: id_i = p.to_int<std::int64_t>(t[f], name); break;
-        case BondLayout::kIdJ: id_j = p.to_int<std::int64_t>(t[f], name); break;
-        case BondLayout::kLaw: {
+        case Lay::kIdI: id_i = p.to_int<std::int64_t>(t[f], name); break;
+        case Lay::kIdJ: id_j = p.to_int<std::int64_t>(t[f], name); break;
+        case Lay::kLaw: {  // versions 1 and 2: the parallel bond was law 0, the only one
           const auto law = p.to_int<std::uint8_t>(t[f], name);
-          if (law != static_cast<std::uint8_t>(BondLaw::parallel))
+          if (law != 0)
             p.fail(fmt::format("unknown bond law {} (0 = parallel)", static_cast<int>(law)));
-          out.law.push_back(static_cast<BondLaw>(law));
           break;
         }
-        case BondLayout::kIntact: {
+        case Lay::kIntact: {
           const auto intact = p.to_int<std::uint8_t>(t[f], name);
           if (intact > 1)
             p.fail(fmt::format("intact must be 0 or 1, found {}", static_cast<int>(intact)));
           out.intact.push_back(intact);
           break;
         }
-        default: out.col[c].push_back(p.to_double(t[f], name, Bonds::fields[c].infinite_ok));
+        default: out.col[c].push_back(p.to_double(t[f], name, L::fields[c].infinite_ok));
       }
     }
     if (id_i >= id_j) p.fail(fmt::format("bond needs id_i < id_j, found {} >= {}", id_i, id_j));
-    for (std::size_t c = 0; c < kBondLawColumns; ++c)
-      if (!present[c]) out.col[c].push_back(Bonds::fields[c].absent_value);
+    for (std::size_t c = 0; c < L::n_columns; ++c)
+      if (!present[c]) out.col[c].push_back(L::fields[c].absent_value);
     out.id_i.push_back(id_i);
     out.id_j.push_back(id_j);
     out.i.push_back(index_of(id_i));
@@ -731,12 +751,51 @@ StateFile read_state(const std::string& path) {
   const int version = read_magic(p);
   const std::uint64_t n = read_header(p, s);
   const auto by_id = read_particles(p, n, s.particles);
-  read_bonds(p, version, p.count_line("bonds"), by_id, s.bonds);
   std::string_view line;
-  if (!p.next(line)) p.fail_eof("'end'");
-  std::array<std::string_view, 1> t;
-  if (split(line, t) != 1 || t[0] != "end")
-    p.fail(fmt::format("expected 'end' after the bond rows, found '{}'", shorten(line)));
+  std::array<std::string_view, 3> t;
+  if (version < kVersionBondSections) {
+    read_bonds(p, version, p.count_line("bonds"), by_id, s.bonds.parallel());
+    if (!p.next(line)) p.fail_eof("'end'");
+    if (split(line, t) != 1 || t[0] != "end")
+      p.fail(fmt::format("expected 'end' after the bond rows, found '{}'", shorten(line)));
+  } else {
+    // Sections 'bonds <law> <count>', each law at most once, then 'end'.
+    std::array<bool, BondSet::n_laws> seen{};
+    for (;;) {
+      if (!p.next(line)) p.fail_eof("'bonds <law> <count>' or 'end'");
+      const std::size_t nt = split(line, t);
+      if (nt == 1 && t[0] == "end") break;
+      if (nt != 3 || t[0] != "bonds")
+        p.fail(fmt::format("expected 'bonds <law> <count>' or 'end', found '{}'", shorten(line)));
+      // Copied: reading the rows moves the line buffer that t points into.
+      const std::string law(t[1]);
+      const std::string_view count_text = t[2];
+      const std::uint64_t count = p.to_int<std::uint64_t>(count_text, "bond count");
+      bool known = false;
+      std::string names;
+      std::size_t index = 0;
+      s.bonds.for_each([&](auto& b) {
+        using L = typename std::decay_t<decltype(b)>::Law;
+        names += names.empty() ? "" : ", ";
+        names += L::name;
+        const std::size_t me = index++;
+        if (law != L::name) return;
+        known = true;
+        if (seen[me]) p.fail(fmt::format("a second section of {} bonds", L::name));
+        seen[me] = true;
+        read_bonds(p, version, count, by_id, b);
+      });
+      if (!known) p.fail(fmt::format("unknown bond law '{}' (this build knows {})", law, names));
+    }
+    // A pair bonded by two laws would carry both silently.
+    std::vector<std::pair<std::int64_t, std::int64_t>> pairs;
+    s.bonds.for_each([&](const auto& b) {
+      for (std::size_t k = 0; k < b.size(); ++k) pairs.emplace_back(b.id_i[k], b.id_j[k]);
+    });
+    std::sort(pairs.begin(), pairs.end());
+    if (auto d = std::adjacent_find(pairs.begin(), pairs.end()); d != pairs.end())
+      p.fail(fmt::format("bond ({}, {}) appears under two laws", d->first, d->second));
+  }
   if (p.next(line)) p.fail("unexpected content after 'end'");
   return s;
 }

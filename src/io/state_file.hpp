@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-#include "core/bonds.hpp"
+#include "core/bond_laws.hpp"
 #include "core/particles.hpp"
 
 namespace flexdem::io {
@@ -17,12 +17,13 @@ namespace flexdem::io {
 /// Version written to the magic line. Bump it on any change an older reader cannot parse (new or
 /// reordered columns, new sections); readers reject versions they do not know and read every
 /// older one. Version 2 added the bond strengths sigma_c and tau_c (a version-1 file reads with
-/// +inf, bonds that never break).
-inline constexpr int kStateFileVersion = 2;
+/// +inf, bonds that never break); version 3 has one bond section per law (`bonds <law> <count>`)
+/// and drops the `law` column.
+inline constexpr int kStateFileVersion = 3;
 
 struct StateFile {
   Particles particles;  // forces and torques are not stored; read back as zero
-  Bonds bonds;          // read back sorted by (id_i, id_j), storage indices resolved from ids
+  BondSet bonds;        // per law; read back sorted by (id_i, id_j), storage indices from ids
   /// Free key/value metadata (e.g. "box_m", "seed", "flexdem_version"). Keys match
   /// [A-Za-z0-9_.-]+; values are arbitrary single-line text (no '\n' or '\r'), kept verbatim.
   std::map<std::string, std::string> meta;

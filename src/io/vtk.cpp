@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 #include <set>
 #include <span>
 #include <stdexcept>
@@ -223,17 +224,74 @@ void write_particles_vtp(const std::string& path, const Particles& p,
   write_file(path, xml);
 }
 
-void write_bonds_vtp(const std::string& path, const Particles& p, const Bonds& b,
+namespace {
+/// One cell array of the bond file: `components` values per bond, over the bonds of every
+/// table (NaN for the bonds of a law that lacks it).
+struct BondArray {
+  std::string name;
+  int components;
+  std::vector<double> v;
+};
+}  // namespace
+
+void write_bonds_vtp(const std::string& path, const Particles& p, const BondSet& set,
                      const std::vector<Field>& extra) {
-  const std::size_t n = p.size(), m = b.size();
+  const std::size_t n = p.size(), m = set.size();
   check_extra(path, extra, m, "bond",
-              {"id_i", "id_j", "tension", "normal_force_N", "shear_force", "twisting_moment",
-               "bending_moment", "bond_radius", "intact"});
-  for (std::size_t k = 0; k < m; ++k)
-    if (b.i[k] >= n || b.j[k] >= n)
-      throw std::invalid_argument(
-          fmt::format("{}: bond ({}, {}) has storage index beyond the {} particles", path,
-                      b.id_i[k], b.id_j[k], n));
+              {"id_i", "id_j", "law", "tension", "normal_force_N", "shear_force",
+               "twisting_moment", "bending_moment", "bond_radius", "intact"});
+  std::vector<std::int64_t> id_i, id_j, lines;
+  std::vector<std::uint8_t> law, intact;
+  id_i.reserve(m), id_j.reserve(m), law.reserve(m), intact.reserve(m), lines.reserve(2 * m);
+  std::vector<BondArray> arrays;
+  std::size_t tables_used = 0, row0 = 0;
+  set.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    const std::size_t mb = b.size();
+    tables_used += mb > 0;
+    for (std::size_t k = 0; k < mb; ++k) {
+      if (b.i[k] >= n || b.j[k] >= n)
+        throw std::invalid_argument(
+            fmt::format("{}: bond ({}, {}) has storage index beyond the {} particles", path,
+                        b.id_i[k], b.id_j[k], n));
+      id_i.push_back(b.id_i[k]), id_j.push_back(b.id_j[k]), intact.push_back(b.intact[k]);
+      law.push_back(static_cast<std::uint8_t>(BondSet::index_of<L>()));
+      lines.push_back(b.i[k]), lines.push_back(b.j[k]);
+    }
+    auto array = [&](std::string_view name, int comps) -> BondArray& {
+      for (BondArray& a : arrays)
+        if (a.name == name && a.components == comps) return a;
+      arrays.push_back({std::string(name), comps,
+                        std::vector<double>(static_cast<std::size_t>(comps) * m,
+                                            std::numeric_limits<double>::quiet_NaN())});
+      return arrays.back();
+    };
+    // The law's columns that have a VTK name, in field order; three consecutive fields with the
+    // same name form one vector array.
+    const auto& fields = L::fields;
+    for (std::size_t c = 0; c < fields.size();) {
+      const std::string_view name = fields[c].vtk;
+      if (name.empty()) {
+        ++c;
+        continue;
+      }
+      if (c + 2 < fields.size() && fields[c + 1].vtk == name && fields[c + 2].vtk == name) {
+        BondArray& a = array(name, 3);
+        for (std::size_t k = 0; k < mb; ++k)
+          for (std::size_t q = 0; q < 3; ++q) a.v[3 * (row0 + k) + q] = b.col[c + q][k];
+        c += 3;
+      } else {
+        BondArray& a = array(name, 1);
+        for (std::size_t k = 0; k < mb; ++k) a.v[row0 + k] = b.col[c][k];
+        ++c;
+      }
+      if (name == "tension") {  // and the compressive-positive normal force, -T, right after it
+        BondArray& f = array("normal_force_N", 1);
+        for (std::size_t k = 0; k < mb; ++k) f.v[row0 + k] = -b.col[c - 1][k];
+      }
+    }
+    row0 += mb;
+  });
 
   std::string xml;
   file_head(xml, "PolyData");
@@ -245,40 +303,16 @@ void write_bonds_vtp(const std::string& path, const Particles& p, const Bonds& b
       n, m);
   data_array(xml, "id", p.id);
   xml += "      </PointData>\n      <CellData Scalars=\"normal_force_N\">\n";
-  data_array(xml, "id_i", b.id_i);
-  data_array(xml, "id_j", b.id_j);
-  // The law's columns that have a VTK name, in field order; three consecutive fields with the same
-  // name form one vector array.
-  const auto& fields = Bonds::fields;
-  for (std::size_t c = 0; c < fields.size();) {
-    const std::string_view name = fields[c].vtk;
-    if (name.empty()) {
-      ++c;
-      continue;
-    }
-    if (c + 2 < fields.size() && fields[c + 1].vtk == name && fields[c + 2].vtk == name) {
-      vector_array(xml, std::string(name), interleave(b.col[c], b.col[c + 1], b.col[c + 2]));
-      c += 3;
-    } else {
-      data_array(xml, std::string(name), b.col[c]);
-      ++c;
-    }
-    if (name == "tension") {  // and the compressive-positive normal force, -T, right after it
-      std::vector<double> normal_force(m);
-      const avec<double>& T = b.col[Bonds::Law::col_tension];
-      for (std::size_t k = 0; k < m; ++k) normal_force[k] = -T[k];
-      data_array(xml, "normal_force_N", normal_force);
-    }
-  }
-  data_array(xml, "intact", b.intact);
+  data_array(xml, "id_i", id_i);
+  data_array(xml, "id_j", id_j);
+  // With bonds of several laws, which law (its place in core/bond_laws.hpp: 0 = parallel).
+  if (tables_used > 1) data_array(xml, "law", law);
+  for (const BondArray& a : arrays)
+    data_array(xml, a.name, a.components, std::span<const double>(a.v));
+  data_array(xml, "intact", intact);
   extra_arrays(xml, extra);
   xml += "      </CellData>\n";
   points(xml, p);
-  std::vector<std::int64_t> lines(2 * m);
-  for (std::size_t k = 0; k < m; ++k) {
-    lines[2 * k] = b.i[k];
-    lines[2 * k + 1] = b.j[k];
-  }
   cells(xml, "Lines", lines, 2);
   xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
   write_file(path, xml);

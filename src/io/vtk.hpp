@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "core/bonds.hpp"
+#include "core/bond_laws.hpp"
 #include "core/particles.hpp"
 
 namespace flexdem::io {
@@ -32,8 +32,12 @@ void write_particles_vtp(const std::string& path, const Particles& particles,
 /// Cell data: id_i, id_j (Int64), tension [N] (positive stretched), normal_force_N [N]
 /// (= -tension: positive in compression, the force-network convention), shear_force [N] (3),
 /// twisting_moment [N m], bending_moment [N m] (3), bond_radius [m], intact (UInt8), then
-/// `extra` (one tuple per bond, in storage order). Errors and atomicity as for particles.
-void write_bonds_vtp(const std::string& path, const Particles& particles, const Bonds& bonds,
+/// `extra` (one tuple per bond, in storage order). Those are the parallel bond's arrays: each
+/// law names its own (Field::vtk, laws/). The bonds of every law's table are written, table
+/// after table; with bonds of more than one law a `law` array (UInt8, the law's place in
+/// core/bond_laws.hpp) is added, and an array of one law is NaN on the bonds of a law that
+/// lacks it. Errors and atomicity as for particles.
+void write_bonds_vtp(const std::string& path, const Particles& particles, const BondSet& bonds,
                      const std::vector<Field>& extra = {});
 
 /// One snapshot of a time series: simulated time [s] and the file name relative to the .pvd.

@@ -1,6 +1,10 @@
 #pragma once
-// What every bond law sees and returns, so one generic loop (step/bond_stage.hpp) drives any of
-// them: the relative kinematics of the two particles, and the force on j with the moments on both.
+// What every bond law sees and returns, so one generic loop (step/bond_stage.hpp) and every
+// consumer of bonds (the dt estimate, the Voigt bound, particle loads, energies, the failure
+// stage, files) drive any of them: the relative kinematics of the two particles, the force on j
+// with the moments on both, and the law's per-row functions listed below.
+#include <cstdint>
+
 namespace flexdem::laws {
 
 /// Relative kinematics of a bonded pair; i -> j.
@@ -19,18 +23,49 @@ struct BondLoad {
   double mjx, mjy, mjz;  // M_j [N m]
 };
 
-// A bond law L provides, besides its formulas (laws/parallel_bond.hpp is the model):
+/// How a bond fails; the values are those of breaks.csv and the failure flags.
+enum class BondFailure : std::uint8_t { none = 0, tension = 1, shear = 2 };
+
+/// The two measures a law's failure check compares with its strengths, as breaks.csv records
+/// them: for the parallel bond the rim stresses sigma_max, tau_max [Pa] (spec §8); a law whose
+/// strength is a force records that force [N] as `normal` and 0 as `shear`.
+struct FailureMeasures {
+  double normal, shear;
+};
+
+/// Arms from the centres to the bond point in the middle of the gap [m] (spec §3 geometry): the
+/// point where every law of two spheres acts.
+inline void bond_arms(double dist, double ri, double rj, double& li, double& lj) {
+  const double gap = dist - ri - rj;
+  li = ri + 0.5 * gap, lj = rj + 0.5 * gap;
+}
+
+// A bond law L is one header (laws/parallel_bond.hpp is the model, laws/linear_spring.hpp the
+// smallest) plus one registration line in core/bond_laws.hpp. It provides:
+//   static constexpr std::string_view name;  the law's name in files ("parallel", ...)
 //   enum Column {..., n_columns};  static constexpr std::array<Field, n_columns> fields;
-//   struct Context;   what the loop needs besides the columns, from the Model and the table,
-//                     once per evaluation (Context context(const Model&, const Table&));
-//   template <bool Fail, class Cols> static void eval_row(Cols& c, std::size_t k,
-//       const BondGeometry& g, const Context& x, double dt, BondLoad& out,
+//                     its columns: parameters first, then history (laws/field.hpp)
+//   template <class Row> static void swap_ends(Row&);  turn a row around when i and j swap
+//   struct Cached;  static Cached cache(const Table&);  derived when the table changes
+//   struct Context; static Context context(const Model&, const Cached&);  per evaluation
+//   template <class F> static void with_variant(const Context&, F&&);  compile-time variants
+//   template <bool Fail, class Variant, class Cols> static void eval_row(Cols& c, std::size_t k,
+//       const BondGeometry& g, const Context& x, Variant, double dt, BondLoad& out,
 //       double& margin_normal, double& margin_shear);
-//                     one bond: read its parameters and history from the columns (c[col][k]),
-//                     evaluate, write the history back; with Fail, also the failure margins
-//                     (>= 0: broken), else leave them alone. Branch-free, always inlined.
-//   static constexpr bool can_fail;  whether the law has strengths at all
-//   static bool failure_possible(const Table&); some intact bond can break
-// and registers itself in core/bond_laws.hpp.
+//                     one bond of the vectorised loop: parameters and history from c[col][k],
+//                     evaluate, history back; with Fail, the failure margins (>= 0: broken).
+//                     Branch-free, always inlined.
+//   static constexpr bool can_fail;  template <class Table> static bool failure_possible(...);
+//   static BondFailure failure_mode(double margin_normal, double margin_shear);
+// and, per row k of the columns c (all at the stored history, no step taken):
+//   static PairSprings springs_at(c, k);         the bond's springs (dt estimate)
+//   static PairSprings tangent_springs_at(c, k, double ov, const Context&);
+//                     the springs of the tangent stiffness at physical overlap ov, including
+//                     any contact part (Voigt bound; the 12 x 12 block via pair_tangent)
+//   static double spring_energy_at(c, k);        elastic energy of the bond's springs [J]
+//   static double contact_energy_at(c, k, double ov, const Context&);  of its contact part [J]
+//   static double compressive_force_at(c, k, double ov, const Context&);  normal force [N],
+//                     positive in compression (force network, particle loads)
+//   static FailureMeasures failure_measures_at(c, k);  what the failure check compared
 
 }  // namespace flexdem::laws

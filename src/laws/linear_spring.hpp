@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string_view>
 #include <type_traits>
 
 #include "laws/bond_pair.hpp"
@@ -28,7 +29,7 @@ struct LinearSpring {
        .absent_value = std::numeric_limits<double>::infinity(), .infinite_ok = true},
       {"tension", "N", FieldKind::history, "tension"},
   }};
-  static constexpr std::uint8_t tag = 1;  // BondLaw::linear_spring (core/bond_table.hpp)
+  static constexpr std::string_view name = "linear_spring";
 
   struct Params {
     double k;            // stiffness [N/m]
@@ -93,7 +94,7 @@ struct LinearSpring {
     }
   }
   static constexpr bool can_fail = true;
-  enum class Failure : std::uint8_t { none = 0, tension = 1, shear = 2 };
+  using Failure = BondFailure;
   static inline Failure failure_mode(double normal, double) {
     return normal >= 0 ? Failure::tension : Failure::none;
   }
@@ -102,6 +103,33 @@ struct LinearSpring {
     for (std::size_t k = 0; k < b.size(); ++k)
       if (b.intact[k] && std::isfinite(b.col[col_f_c][k])) return true;
     return false;
+  }
+
+  // ---- per row, for the consumers of bonds (laws/bond_pair.hpp) ----
+  template <class Cols>
+  static PairSprings springs_at(const Cols& c, std::size_t k) {
+    return {c[col_k][k], 0.0, 0.0, 0.0};
+  }
+  template <class Cols>
+  static PairSprings tangent_springs_at(const Cols& c, std::size_t k, double, const Context&) {
+    return springs_at(c, k);
+  }
+  template <class Cols>
+  static double spring_energy_at(const Cols& c, std::size_t k) {
+    return energy({c[col_k][k], c[col_rest_length][k]}, {c[col_tension][k]});
+  }
+  template <class Cols>
+  static double contact_energy_at(const Cols&, std::size_t, double, const Context&) {
+    return 0.0;  // no contact part: a spring network
+  }
+  template <class Cols>
+  static double compressive_force_at(const Cols& c, std::size_t k, double, const Context&) {
+    return -c[col_tension][k];
+  }
+  /// Its strength is a force: the tension [N] is the measure.
+  template <class Cols>
+  static FailureMeasures failure_measures_at(const Cols& c, std::size_t k) {
+    return {c[col_tension][k], 0.0};
   }
 };
 

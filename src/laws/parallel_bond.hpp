@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 #include <numbers>
+#include <string_view>
 #include <type_traits>
 
 #include "laws/bond_pair.hpp"
@@ -172,7 +173,7 @@ struct ParallelBond {
   }
 
   // ---- what the generic bond stage needs (laws/bond_pair.hpp, step/bond_stage.hpp) ----
-  static constexpr std::uint8_t tag = 0;  // BondLaw::parallel (core/bond_table.hpp)
+  static constexpr std::string_view name = "parallel";
   /// Turns a row around when its ends are swapped: the normal i -> j flips. (Rows are added
   /// with zero loads; a loaded row would need its loads turned too.)
   template <class Row>
@@ -264,8 +265,7 @@ struct ParallelBond {
   }
   /// Arms from the centres to the bond point in the middle of the gap [m] (spec §3 geometry).
   static inline void arms(double dist, double ri, double rj, double& li, double& lj) {
-    const double gap = dist - ri - rj;
-    li = ri + 0.5 * gap, lj = rj + 0.5 * gap;
+    bond_arms(dist, ri, rj, li, lj);
   }
 
   /// Params::hertz_k of a pair: 4/3 E* sqrt(R*) [N/m^1.5] from the pair's effective modulus and
@@ -321,8 +321,8 @@ struct ParallelBond {
   static Strength strength_of(const Cols& c, std::size_t k) {
     return {c[col_sigma_c][k], c[col_tau_c][k]};
   }
-  /// How a bond fails; the values are those written to breaks.csv and the state.
-  enum class Failure : std::uint8_t { none = 0, tension = 1, shear = 2 };
+  /// How a bond fails (laws/bond_pair.hpp).
+  using Failure = BondFailure;
   /// The failure check (spec §8): the bond breaks when sigma_max >= sigma_c or tau_max >= tau_c;
   /// when both hold, the mode is tension. A bond in compression (T < 0) fails only through its
   /// bending or shear terms, since compressive failure is not modelled.
@@ -355,6 +355,43 @@ struct ParallelBond {
     PairSprings k = springs(p);
     k.normal += hertz_stiffness(p, ov);
     pair_tangent(n, li, lj, k, K);
+  }
+
+  // ---- per row, for the consumers of bonds (laws/bond_pair.hpp) ----
+  template <class Cols>
+  static PairSprings springs_at(const Cols& c, std::size_t k) {
+    return springs(params_at(c, k));
+  }
+  /// The four springs plus the bonded-pair Hertz stiffness along n where the physical radii
+  /// overlap by ov (when the model has it on).
+  template <class Cols>
+  static PairSprings tangent_springs_at(const Cols& c, std::size_t k, double ov, const Context& x) {
+    Params p = params_at(c, k);
+    p.hertz_k *= x.hertz_on;
+    PairSprings s = springs(p);
+    s.normal += hertz_stiffness(p, ov);
+    return s;
+  }
+  template <class Cols>
+  static double spring_energy_at(const Cols& c, std::size_t k) {
+    return energy(params_at(c, k), history_at(c, k));
+  }
+  template <class Cols>
+  static double contact_energy_at(const Cols& c, std::size_t k, double ov, const Context& x) {
+    Params p = params_at(c, k);
+    p.hertz_k *= x.hertz_on;
+    return hertz_energy(p, ov);
+  }
+  template <class Cols>
+  static double compressive_force_at(const Cols& c, std::size_t k, double ov, const Context& x) {
+    Params p = params_at(c, k);
+    p.hertz_k *= x.hertz_on;
+    return compressive_force(p, history_at(c, k), ov);
+  }
+  template <class Cols>
+  static FailureMeasures failure_measures_at(const Cols& c, std::size_t k) {
+    const RimStress r = rim_stress(params_at(c, k), history_at(c, k));
+    return {r.sigma_max, r.tau_max};
   }
 };
 

@@ -43,6 +43,7 @@ std::size_t create_bonds(const Model& m, State& s, const BondSpec& spec) {
   Contacts cand;
   verlet_rebuild(p, Partners{}, reach * (1 + 1e-12) + 1e-15, false, cand);
   s.bonds.clear();
+  Bonds& bonds = s.bonds.parallel();
   for (std::size_t k = 0; k < cand.size(); ++k) {
     const std::uint32_t i = cand.i[k], j = cand.j[k];
     const Vec3 d = p.pos(j) - p.pos(i);
@@ -54,11 +55,11 @@ std::size_t create_bonds(const Model& m, State& s, const BondSpec& spec) {
     const PairParams& pp = m.pp(p.material[i], p.material[j]);
     const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
     const Vec3 n = d / dist;
-    s.bonds.add(p.id[i], p.id[j], i, j, spec.kn_N_m3, spec.kt_N_m3, spec.radius_m,
+    bonds.add(p.id[i], p.id[j], i, j, spec.kn_N_m3, spec.kt_N_m3, spec.radius_m,
                 laws::ParallelBond::hertz_coefficient(pp.E_star_Pa, Rs), n.x, n.y, n.z);
   }
-  s.bonds.sort_by_ids();
-  return s.bonds.size();
+  bonds.sort_by_ids();
+  return bonds.size();
 }
 
 }  // namespace flexdem

@@ -15,7 +15,8 @@
 
 #include "core/model.hpp"
 #include "core/state.hpp"
-#include "laws/parallel_bond.hpp"
+#include "laws/bond_pair.hpp"
+#include <string_view>
 
 namespace flexdem {
 
@@ -26,16 +27,20 @@ struct BondBreak {
   std::int64_t step;       // step at whose end it broke
   double time_s;           // time at the end of that step [s]
   std::int64_t id_i, id_j; // particle ids
-  std::size_t bond;        // row in the bond table
+  std::string_view law;    // the law's name (its table)
+  std::size_t bond;        // row in the law's table
   double x, y, z;          // bond point, the middle of the gap [m]
-  laws::ParallelBond::Failure mode;
-  double sigma_max_Pa, tau_max_Pa;  // rim stresses at the break (spec §8)
+  laws::BondFailure mode;
+  /// What the failure check compared (laws::FailureMeasures): the rim stresses [Pa] of a
+  /// parallel bond (spec §8), the force [N] of a law with a force strength.
+  double sigma_max_Pa, tau_max_Pa;
   double energy_J;                  // elastic energy of the springs, lost with the bond
 };
 
-/// Breaks every intact bond the last bond evaluation flagged (Workspace::bond_pending), in bond
-/// order, appending to w.breaks (cleared first) and adding the springs' energy to
-/// s.energy.fracture. Returns the number broken. The caller rebuilds the exclusions.
+/// Breaks every intact bond the last bond evaluation flagged (BondTableWork::pending), table by
+/// table in registration order and in bond order within a table, appending to w.breaks
+/// (cleared first) and adding the springs' energy to s.energy.fracture. Returns the number
+/// broken. The caller rebuilds the exclusions.
 std::size_t break_bonds(const Model& m, State& s, Workspace& w);
 
 }  // namespace flexdem

@@ -37,28 +37,44 @@ Engine::Engine(const Model& model, State& state, Resume) : model_(model), state_
 
 void Engine::derive_bond_topology() {
   derive_bond_exclusions();
-  const Bonds& b = state_.bonds;
-  ws_.bond_segments = build_bond_segments(state_.particles.size(), b.i, b.j);
-  using L = Bonds::Law;
-  ws_.bond_cache = L::cache(b);
-  // The failure check runs only if some intact bond can break (finite strength).
-  ws_.bond_failure = L::failure_possible(b);
-  ws_.bond_pending.assign(ws_.bond_failure ? b.size() : 0, 0);
-  ws_.block_pending.assign(ws_.bond_failure ? (b.size() + kPairBlock - 1) / kPairBlock : 0, 0);
+  ws_.bond_failure = false;
+  for_each_bond_table(state_.bonds, ws_.bonds, [&](const auto& b, auto& w) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    w.segments = build_bond_segments(state_.particles.size(), b.i, b.j);
+    w.cache = L::cache(b);
+    // The failure check runs only if some intact bond can break (finite strength).
+    w.failure = L::can_fail && L::failure_possible(b);
+    w.pending.assign(w.failure ? b.size() : 0, 0);
+    w.block_pending.assign(w.failure ? (b.size() + kPairBlock - 1) / kPairBlock : 0, 0);
+    ws_.bond_failure = ws_.bond_failure || w.failure;
+  });
   ws_.breaks.clear();
 }
 
 void Engine::derive_bond_exclusions() {
-  // Intact bonds only: a broken bond's pair is an ordinary contact candidate (spec §8).
-  const Bonds& b = state_.bonds;
-  if (std::all_of(b.intact.begin(), b.intact.end(), [](std::uint8_t v) { return v != 0; })) {
-    ws_.bond_partners = build_partners(state_.particles.size(), b.i, b.j, state_.particles.id);
+  // Intact bonds only, of every law: a broken bond's pair is an ordinary contact candidate
+  // (spec §8). Pairs are listed table by table; the partner lists are sorted by partner id, so
+  // the order of the tables does not matter.
+  const std::size_t n = state_.particles.size();
+  std::size_t tables_used = 0;
+  bool all_intact = true;
+  state_.bonds.for_each([&](const auto& b) {
+    tables_used += b.size() > 0;
+    all_intact = all_intact && std::all_of(b.intact.begin(), b.intact.end(),
+                                           [](std::uint8_t v) { return v != 0; });
+  });
+  if (tables_used == 1 && all_intact) {  // the usual case: no copy
+    state_.bonds.for_each([&](const auto& b) {
+      if (b.size() > 0) ws_.bond_partners = build_partners(n, b.i, b.j, state_.particles.id);
+    });
     return;
   }
   avec<std::uint32_t> i, j;
-  for (std::size_t k = 0; k < b.size(); ++k)
-    if (b.intact[k]) i.push_back(b.i[k]), j.push_back(b.j[k]);
-  ws_.bond_partners = build_partners(state_.particles.size(), i, j, state_.particles.id);
+  state_.bonds.for_each([&](const auto& b) {
+    for (std::size_t k = 0; k < b.size(); ++k)
+      if (b.intact[k]) i.push_back(b.i[k]), j.push_back(b.j[k]);
+  });
+  ws_.bond_partners = build_partners(n, i, j, state_.particles.id);
 }
 
 void Engine::refresh() {
@@ -141,10 +157,14 @@ void Engine::compute_forces(double dt_hist) {
   // 4. contacts: Hertz–Mindlin per candidate pair into per-pair-end slots
   const double diss_contacts = contact_forces(m, s, ws_, dt_hist);
   lap(&StageTimes::contacts);
-  // 5. bonds: the law of the table per bond, into per-segment records (and failure flags)
-  bond_stage(s.particles, s.bonds, ws_.bond_segments,
-             Bonds::Law::context(m, ws_.bond_cache), dt_hist, ws_.bond_failure,
-             {&ws_.bond_pending, &ws_.block_pending});
+  // 5. bonds: each table's law per bond, into the table's per-segment records (and failure
+  // flags), tables in registration order
+  for_each_bond_table(s.bonds, ws_.bonds, [&](auto& b, auto& w) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    if (b.size() == 0) return;
+    bond_stage(s.particles, b, w.segments, L::context(m, w.cache), dt_hist, w.failure,
+               {&w.pending, &w.block_pending});
+  });
   lap(&StageTimes::bonds);
   // 6. gather: per-particle sums ordered by partner id (deterministic)
   gather_pair_loads(s.particles, ws_);

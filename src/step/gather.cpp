@@ -3,6 +3,9 @@
 #include "core/blocks.hpp"
 #include "core/reduce.hpp"
 
+#include <array>
+#include <tuple>
+
 namespace flexdem {
 
 namespace {
@@ -41,13 +44,25 @@ inline void add_bond_sums(const BondSegments& seg, std::size_t a, double (&out)[
 
 void gather_pair_loads(Particles& p, const Workspace& w) {
   const std::size_t n = p.size();
-  const bool bonds = !w.bond_segments.offset.empty();
+  // The bond tables that hold bonds, in registration order.
+  std::array<const BondSegments*, std::tuple_size_v<BondWork>> tables{};
+  std::size_t n_tables = 0;
+  std::apply(
+      [&](const auto&... bw) {
+        ((bw.segments.li.empty() ? void() : void(tables[n_tables++] = &bw.segments)), ...);
+      },
+      w.bonds);
   const bool contacts = !w.contact_partners.offset.empty();
   for_blocks(n, [&](std::size_t a0, std::size_t a1) {
     for (std::size_t a = a0; a < a1; ++a) {
       double b[6] = {0, 0, 0, 0, 0, 0};
       double ci[6] = {0, 0, 0, 0, 0, 0}, cj[6] = {0, 0, 0, 0, 0, 0};
-      if (bonds) add_bond_sums(w.bond_segments, a, b);
+      if (n_tables > 0) add_bond_sums(*tables[0], a, b);
+      for (std::size_t t = 1; t < n_tables; ++t) {  // a second law: its sums add on
+        double bt[6];
+        add_bond_sums(*tables[t], a, bt);
+        for (int q = 0; q < 6; ++q) b[q] += bt[q];
+      }
       if (contacts) add_loads(w.contact_partners, w.contact_loads, a, ci, cj);
       // Contacts: +F_j where the particle is j, -F_j where it is i; moments add.
       p.fx[a] = b[0] + (cj[0] - ci[3]);

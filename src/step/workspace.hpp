@@ -2,10 +2,12 @@
 // Scratch buffers of the step (Box2D's "cold" side of the solver): derived from State every step or
 // every neighbour rebuild, never needed to continue a run, so never checkpointed.
 #include <cstdint>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "core/aligned.hpp"
-#include "laws/parallel_bond.hpp"
+#include "core/bond_laws.hpp"
 #include "neighbor/partners.hpp"
 #include "step/bond_breaks.hpp"
 #include "step/bond_segments.hpp"
@@ -24,20 +26,45 @@ struct PairLoads {
   const double* slot(std::size_t k) const { return v.data() + k * kStride; }
 };
 
+/// What the step derives from one bond table (law L); rebuilt when its bonds change.
+template <class L>
+struct BondTableWork {
+  BondSegments segments;       // the table's per-segment load records (step/bond_segments.hpp)
+  typename L::Cached cache;    // L::cache of the table
+  // ---- failure (step/bond_breaks.hpp) ----
+  bool failure = false;        // some intact bond of the table can break: the stage checks
+  avec<std::uint8_t> pending;  // [n_bonds] BondFailure found by the last evaluation, valid only
+                               // in blocks flagged in block_pending
+  std::vector<std::uint8_t> block_pending;  // [n_bond_blocks of kPairBlock] some bond flagged
+};
+
+template <class Set>
+struct BondWorkOf;
+template <class... T>
+struct BondWorkOf<BondSetOf<T...>> {
+  using type = std::tuple<BondTableWork<typename T::Law>...>;
+};
+/// One BondTableWork per registered law, in the order of BondSet's tables.
+using BondWork = BondWorkOf<BondSetBase>::type;
+
+/// f(table, work) for each bond table of `set` with its work, in registration order.
+template <class Set, class Work, class F>
+void for_each_bond_table(Set& set, Work& work, F&& f) {
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    (f(std::get<I>(set.tables), std::get<I>(work)), ...);
+  }(std::make_index_sequence<std::tuple_size_v<std::remove_const_t<Work>>>{});
+}
+
 struct Workspace {
-  Partners bond_partners;     // from the bond list; rebuilt when bonds change (Verlet exclusions)
-  BondSegments bond_segments; // from the bond list; rebuilt when bonds change; holds the bond sums
+  Partners bond_partners;     // from the intact bonds of every table (Verlet exclusions)
+  BondWork bonds;             // per table: segments, cache, failure flags
   Partners contact_partners;  // from the Verlet list; rebuilt with it
   PairLoads contact_loads;    // [n_pairs]
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
   std::int64_t contact_builds_seen = -1;
-  laws::ParallelBond::Cached bond_cache;  // from the bond list; rebuilt when bonds change
-  // ---- failure (step/bond_breaks.hpp) ----
-  bool bond_failure = false;  // some intact bond has a finite strength: the bond stage checks
-  avec<std::uint8_t> bond_pending;         // [n_bonds] Failure mode found by the last evaluation,
-                                           // valid only in blocks flagged in block_pending
-  std::vector<std::uint8_t> block_pending; // [n_bond_blocks of kPairBlock] some bond flagged
-  std::vector<BondBreak> breaks;           // broken at the end of the last step, bond order
+  bool bond_failure = false;  // some table checks failure
+  std::vector<BondBreak> breaks;  // broken at the end of the last step: table by table in
+                                  // registration order, bond order within a table
 };
 
 }  // namespace flexdem

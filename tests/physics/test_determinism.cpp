@@ -69,7 +69,7 @@ Packing build(double skin, double dt, bool perturb = false) {
       const double gap = norm(pos[b] - pos[a]) - rad[a] - rad[b];
       if (gap < kBondGap && u01(rng) < 0.7) testing::bond(m, s, a, b, kKn, kKt, kRb);
     }
-  s.bonds.sort_by_ids();
+  s.bonds.parallel().sort_by_ids();
   BodyShape bottom{.name = "bottom", .kind = BodyKind::plane, .normal = {0, 0, 1}};
   BodyShape top{.name = "top", .kind = BodyKind::plane, .normal = {0, 0, -1}};
   bottom.restitution = top.restitution = 0.9;

@@ -34,7 +34,7 @@ inline void bond(const Model& m, State& s, std::uint32_t a, std::uint32_t b, dou
   const Particles& p = s.particles;
   const Vec3 d = p.pos(b) - p.pos(a);
   const Vec3 n = d / norm(d);
-  s.bonds.add(p.id[a], p.id[b], a, b, kn, kt, rb, hertz_k(m, p.radius[a], p.radius[b]), n.x, n.y,
+  s.bonds.parallel().add(p.id[a], p.id[b], a, b, kn, kt, rb, hertz_k(m, p.radius[a], p.radius[b]), n.x, n.y,
               n.z);
 }
 

@@ -47,7 +47,7 @@ Specimen lattice(const std::string& type, int n, double r, double reach) {
 }
 
 Structure measure(const Specimen& sp, const StructureParams& prm = {}) {
-  return structure(sp.s.particles, sp.s.bonds, sp.box_m, prm);
+  return structure(sp.s.particles, sp.s.bonds.parallel(), sp.box_m, prm);
 }
 
 /// Number of sites of the infinite lattice at each distance (to 1e-9 a) from a site, up to r_max;
@@ -184,7 +184,7 @@ TEST(StructureSimpleCubic, fabric_is_isotropic_and_x_bonds_alone_give_eigenvalue
   Specimen sp = lattice("simple_cubic", 8, 0.45 * kA, 1.1 * kA);
   expect_isotropic_fabric(measure(sp));
   // Keep only the bonds along x: F = e_x e_x.
-  Bonds& b = sp.s.bonds;
+  Bonds& b = sp.s.bonds.parallel();
   const Particles& p = sp.s.particles;
   for (std::size_t k = 0; k < b.size(); ++k)
     b.intact[k] = std::fabs(p.x[b.j[k]] - p.x[b.i[k]]) > 0.5 * kA ? 1 : 0;
@@ -297,7 +297,7 @@ TEST(StructureGaps, overlaps_go_to_the_underflow_and_wide_gaps_to_the_overflow) 
     testing::bond(m, s, 2 * k, 2 * k + 1, 1e15, 1e15, 11e-6);
     ++k;
   }
-  const Structure st = structure(s.particles, s.bonds, {1e-3, 1e-3, 1e-3});
+  const Structure st = structure(s.particles, s.bonds.parallel(), {1e-3, 1e-3, 1e-3});
   const GapHistogram& h = st.gaps;
   EXPECT_EQ(h.underflow, 1);
   EXPECT_EQ(h.overlapping, 1);

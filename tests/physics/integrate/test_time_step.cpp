@@ -42,7 +42,7 @@ Eigen::Matrix3d skew(const Vec3& n) {
 /// Exact critical step 2/omega_max of the linearised bonded system (contacts not included).
 double exact_critical_step(const State& s) {
   const Particles& p = s.particles;
-  const Bonds& b = s.bonds;
+  const Bonds& b = s.bonds.parallel();
   const auto n = static_cast<Eigen::Index>(p.size());
   Eigen::MatrixXd K = Eigen::MatrixXd::Zero(6 * n, 6 * n);
   for (std::size_t q = 0; q < b.size(); ++q) {

@@ -41,8 +41,8 @@ struct Pair {
     if (prescribed)
       for (auto& mo : state.particles.motion) mo = Motion::prescribed;
     testing::bond(model, state, 0, 1, kKn, kKt, kRb);
-    state.bonds.col[L::col_sigma_c][0] = sigma_c;
-    state.bonds.col[L::col_tau_c][0] = tau_c;
+    state.bonds.parallel().col[L::col_sigma_c][0] = sigma_c;
+    state.bonds.parallel().col[L::col_tau_c][0] = tau_c;
   }
   void motion(Vec3 vi, Vec3 vj, Vec3 wi, Vec3 wj) {
     state.particles.set_vel(0, vi), state.particles.set_vel(1, vj);
@@ -87,7 +87,7 @@ void expect_break_at_crossing(Pair& p, double stress_per_step, double strength, 
   const double governing = mode == Failure::tension ? b.record.sigma_max_Pa : b.record.tau_max_Pa;
   EXPECT_GE(governing, strength);
   EXPECT_LT(governing, strength + 1.01 * stress_per_step);
-  EXPECT_EQ(p.state.bonds.intact[0], 0);
+  EXPECT_EQ(p.state.bonds.parallel().intact[0], 0);
   // The bond point is the middle of the gap.
   EXPECT_NEAR(b.record.x, kR + 0.5 * kGap, 0.01 * kGap);
 }
@@ -159,7 +159,7 @@ TEST(BondFailure, a_broken_pair_carries_no_tension_and_the_Hertz_force_when_push
     EXPECT_NEAR(p.state.particles.force(0).x, -hertz, 1e-9 * hertz) << "step " << k;
   }
   EXPECT_GT(max_overlap, 50e-9);  // the check covered real overlaps
-  EXPECT_EQ(p.state.bonds.intact[0], 0);  // and the bond stays broken
+  EXPECT_EQ(p.state.bonds.parallel().intact[0], 0);  // and the bond stays broken
 }
 
 TEST(BondFailure, energy_balance_closes_with_the_energy_the_broken_springs_took_away) {
@@ -215,8 +215,8 @@ LatticeRun bend_lattice(int threads) {
   Model m = testing::alumina_model(0.0, 0.9, 0.0, 2e-6);
   State s;
   testing::bonded_lattice(m, s, {kNx, kNc, kNc}, kD, kR, kKn, kKt, kRb, 3e-6);
-  s.bonds.col[L::col_sigma_c].assign(s.bonds.size(), kSigmaC);
-  s.bonds.col[L::col_tau_c].assign(s.bonds.size(), kTauC);
+  s.bonds.parallel().col[L::col_sigma_c].assign(s.bonds.size(), kSigmaC);
+  s.bonds.parallel().col[L::col_tau_c].assign(s.bonds.size(), kTauC);
   bending::Spec spec;
   spec.span_m = kSpan * kD;
   spec.a_m = 0.5 * spec.span_m;

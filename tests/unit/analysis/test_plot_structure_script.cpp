@@ -31,7 +31,7 @@ TEST_F(PlotStructureScript, writes_the_three_figures_from_the_structure_of_a_jit
   bs.max_gap_m = 6e-6;
   ASSERT_GT(create_bonds(testing::alumina_model(1e-9), s, bs), 100u);
   const std::array<double, 3> box{13 * 45e-6 + 40e-6, 7 * 45e-6 + 40e-6, 7 * 45e-6 + 40e-6};
-  const Structure st = structure(s.particles, s.bonds, box);
+  const Structure st = structure(s.particles, s.bonds.parallel(), box);
   ASSERT_GT(st.rdf.n_centres, 0);
   std::ofstream(dir_ / "structure.json") << structure_json(st);
 

@@ -94,7 +94,7 @@ TEST_F(Generate, bond_list_equals_brute_force_search_of_overlapping_contact_radi
       if (p.contact_radius[i] + p.contact_radius[j] - d >= 0) brute.emplace_back(p.id[i], p.id[j]);
     }
   std::sort(brute.begin(), brute.end());
-  for (std::size_t k = 0; k < f.bonds.size(); ++k) listed.emplace_back(f.bonds.id_i[k], f.bonds.id_j[k]);
+  for (std::size_t k = 0; k < f.bonds.size(); ++k) listed.emplace_back(f.bonds.parallel().id_i[k], f.bonds.parallel().id_j[k]);
   EXPECT_GT(brute.size(), 300u);
   EXPECT_EQ(listed, brute);
 }
@@ -139,8 +139,8 @@ TEST_F(Generate, imported_csv_packing_is_measured_and_bonded_like_a_generated_on
   // given by row order = the original id order.
   ASSERT_EQ(g.bonds.size(), f.bonds.size());
   for (std::size_t k = 0; k < g.bonds.size(); ++k) {
-    EXPECT_EQ(f.particles.id[order[static_cast<std::size_t>(g.bonds.id_i[k])]], f.bonds.id_i[k]);
-    EXPECT_EQ(f.particles.id[order[static_cast<std::size_t>(g.bonds.id_j[k])]], f.bonds.id_j[k]);
+    EXPECT_EQ(f.particles.id[order[static_cast<std::size_t>(g.bonds.parallel().id_i[k])]], f.bonds.parallel().id_i[k]);
+    EXPECT_EQ(f.particles.id[order[static_cast<std::size_t>(g.bonds.parallel().id_j[k])]], f.bonds.parallel().id_j[k]);
   }
   std::ofstream(dir / "bad.csv") << "1,2,3,4\n1,2,x,4\n";
   std::ofstream(dir / "bad.toml") << "[specimen]\nsource = \"csv\"\n[import]\nfile = \"bad.csv\"\n";

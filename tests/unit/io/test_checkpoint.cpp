@@ -136,22 +136,22 @@ TEST(Checkpoint, strengths_broken_flags_and_fracture_energy_round_trip_and_are_a
     EXPECT_FALSE(r.has("energy.fracture"));
     flexdem::State t;
     flexdem::io::load_state(r, t);
-    EXPECT_EQ(t.bonds.col[L::col_sigma_c][2], INFINITY);
-    EXPECT_EQ(t.bonds.col[L::col_tau_c][0], INFINITY);
+    EXPECT_EQ(t.bonds.parallel().col[L::col_sigma_c][2], INFINITY);
+    EXPECT_EQ(t.bonds.parallel().col[L::col_tau_c][0], INFINITY);
     EXPECT_EQ(t.energy.fracture, 0.0);
   }
-  s.bonds.col[L::col_sigma_c][1] = 3e7;
-  s.bonds.col[L::col_tau_c][2] = 2e7;
-  s.bonds.intact[1] = 0;
+  s.bonds.parallel().col[L::col_sigma_c][1] = 3e7;
+  s.bonds.parallel().col[L::col_tau_c][2] = 2e7;
+  s.bonds.parallel().intact[1] = 0;
   s.energy.fracture = 1.5e-12;
   CheckpointWriter w;
   flexdem::io::save_state(w, s);
   flexdem::State t;
   flexdem::io::load_state(CheckpointReader::parse(w.bytes(), "mem"), t);
-  EXPECT_EQ(t.bonds.col[L::col_sigma_c][1], 3e7);
-  EXPECT_EQ(t.bonds.col[L::col_sigma_c][0], INFINITY);
-  EXPECT_EQ(t.bonds.col[L::col_tau_c][2], 2e7);
-  EXPECT_EQ(t.bonds.intact[1], 0);
+  EXPECT_EQ(t.bonds.parallel().col[L::col_sigma_c][1], 3e7);
+  EXPECT_EQ(t.bonds.parallel().col[L::col_sigma_c][0], INFINITY);
+  EXPECT_EQ(t.bonds.parallel().col[L::col_tau_c][2], 2e7);
+  EXPECT_EQ(t.bonds.parallel().intact[1], 0);
   EXPECT_EQ(t.energy.fracture, 1.5e-12);
   EXPECT_EQ(flexdem::io::state_bits_hash(s), flexdem::io::state_bits_hash(t));
 }

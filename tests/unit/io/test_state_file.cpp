@@ -90,7 +90,7 @@ StateFile random_state(std::size_t n, std::size_t m, std::uint64_t seed) {
     p.motion[k] = rnd.bits() % 2 ? Motion::prescribed : Motion::free;
   }
 
-  Bonds& b = s.bonds;
+  Bonds& b = s.bonds.parallel();
   std::set<std::pair<std::int64_t, std::int64_t>> pairs;
   while (b.size() < m) {
     const auto si = static_cast<std::uint32_t>(rnd.bits() % n);
@@ -151,10 +151,9 @@ void expect_same_state(const StateFile& want, const StateFile& got) {
   FLEXDEM_EXPECT_FIELD(p, q, inv_inertia);
   FLEXDEM_EXPECT_FIELD(p, q, material);
   FLEXDEM_EXPECT_FIELD(p, q, motion);
-  const Bonds &b = want.bonds, &c = got.bonds;
+  const Bonds &b = want.bonds.parallel(), &c = got.bonds.parallel();
   FLEXDEM_EXPECT_FIELD(b, c, id_i);
   FLEXDEM_EXPECT_FIELD(b, c, id_j);
-  FLEXDEM_EXPECT_FIELD(b, c, law);
   FLEXDEM_EXPECT_FIELD(b, c, i);
   FLEXDEM_EXPECT_FIELD(b, c, j);
   // Every column of the law, by its field list.
@@ -206,8 +205,8 @@ TEST_F(StateFileTest, negative_zero_subnormals_and_extreme_ids_survive) {
     s.particles.add(ids[k], {values[k], -values[k], 0.0}, 1e-3, 1e-3, 2500);
     s.particles.vx[k] = values[(k + 1) % 5];
   }
-  s.bonds.add(ids[0], ids[4], 0, 4, -0.0, 1e-300, 5e-324, 1.0, -0.0, 0.0, 1.0);
-  s.bonds.sort_by_ids();
+  s.bonds.parallel().add(ids[0], ids[4], 0, 4, -0.0, 1e-300, 5e-324, 1.0, -0.0, 0.0, 1.0);
+  s.bonds.parallel().sort_by_ids();
   write_state(path("s.state"), s);
   const StateFile r = read_state(path("s.state"));
   expect_same_state(s, r);
@@ -220,15 +219,15 @@ TEST_F(StateFileTest, bonds_are_sorted_by_ids_and_storage_indices_resolved_on_re
   StateFile s;
   // Storage order deliberately differs from id order.
   for (std::int64_t id : {30, 10, 20, 40}) s.particles.add(id, {double(id), 0, 0}, 1, 1, 1);
-  s.bonds.add(30, 40, 0, 3, 1, 1, 1, 1, 1, 0, 0);
-  s.bonds.add(20, 10, 2, 1, 2, 2, 2, 2, 1, 0, 0);  // add() swaps to id_i < id_j
-  s.bonds.add(10, 30, 1, 0, 3, 3, 3, 3, 1, 0, 0);
+  s.bonds.parallel().add(30, 40, 0, 3, 1, 1, 1, 1, 1, 0, 0);
+  s.bonds.parallel().add(20, 10, 2, 1, 2, 2, 2, 2, 1, 0, 0);  // add() swaps to id_i < id_j
+  s.bonds.parallel().add(10, 30, 1, 0, 3, 3, 3, 3, 1, 0, 0);
   // Clobber the storage indices: the reader must derive them from the ids alone.
-  std::fill(s.bonds.i.begin(), s.bonds.i.end(), 0u);
-  std::fill(s.bonds.j.begin(), s.bonds.j.end(), 0u);
+  std::fill(s.bonds.parallel().i.begin(), s.bonds.parallel().i.end(), 0u);
+  std::fill(s.bonds.parallel().j.begin(), s.bonds.parallel().j.end(), 0u);
   write_state(path("s.state"), s);
   const StateFile r = read_state(path("s.state"));
-  const Bonds& b = r.bonds;
+  const Bonds& b = r.bonds.parallel();
   ASSERT_EQ(b.size(), 3u);
   EXPECT_EQ(b.id_i, (std::vector<std::int64_t>{10, 10, 30}));
   EXPECT_EQ(b.id_j, (std::vector<std::int64_t>{20, 30, 40}));
@@ -292,16 +291,16 @@ TEST_F(StateFileTest, write_rejects_content_the_reader_would_reject) {
   s.particles.vy[2] = std::nan("");
   expect_rejected(s, "non-finite vy");
   s = good;
-  s.bonds.col[Bonds::Law::col_kn][1] = -INFINITY;
+  s.bonds.parallel().col[Bonds::Law::col_kn][1] = -INFINITY;
   expect_rejected(s, "non-finite kn");
   s = good;
   s.particles.id[1] = s.particles.id[0];
   expect_rejected(s, "appears twice");
   s = good;
-  s.bonds.id_j[0] = std::numeric_limits<std::int64_t>::max() - 1;
+  s.bonds.parallel().id_j[0] = std::numeric_limits<std::int64_t>::max() - 1;
   expect_rejected(s, "unknown particle id");
   s = good;
-  s.bonds.id_i[1] = s.bonds.id_i[0], s.bonds.id_j[1] = s.bonds.id_j[0];
+  s.bonds.parallel().id_i[1] = s.bonds.parallel().id_i[0], s.bonds.parallel().id_j[1] = s.bonds.parallel().id_j[0];
   expect_rejected(s, "appears twice");
   s = good;
   s.time_s = INFINITY;
@@ -348,12 +347,12 @@ TEST_F(StateFileTest, hand_written_file_in_documented_format_is_read) {
   EXPECT_EQ(s.particles.material[1], 3);
   EXPECT_EQ(s.particles.motion[1], Motion::prescribed);
   ASSERT_EQ(s.bonds.size(), 1u);
-  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tension][0], -2.5);
-  EXPECT_EQ(s.bonds.col[Bonds::Law::col_kt][0], 4e8);
-  EXPECT_EQ(s.bonds.j[0], 1u);
+  EXPECT_EQ(s.bonds.parallel().col[Bonds::Law::col_tension][0], -2.5);
+  EXPECT_EQ(s.bonds.parallel().col[Bonds::Law::col_kt][0], 4e8);
+  EXPECT_EQ(s.bonds.parallel().j[0], 1u);
   // A version-1 file has no strengths: its bonds never break.
-  EXPECT_EQ(s.bonds.col[Bonds::Law::col_sigma_c][0], INFINITY);
-  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tau_c][0], INFINITY);
+  EXPECT_EQ(s.bonds.parallel().col[Bonds::Law::col_sigma_c][0], INFINITY);
+  EXPECT_EQ(s.bonds.parallel().col[Bonds::Law::col_tau_c][0], INFINITY);
 }
 
 // Version 2 adds the strengths sigma_c and tau_c after hertz_k; +inf (never breaks) is legal there.
@@ -370,16 +369,16 @@ TEST_F(StateFileTest, version_2_file_carries_bond_strengths_and_broken_state) {
   spit(path("v2.state"), join(example_lines_v2()));
   const StateFile s = read_state(path("v2.state"));
   ASSERT_EQ(s.bonds.size(), 1u);
-  EXPECT_EQ(s.bonds.col[Bonds::Law::col_sigma_c][0], 3e7);
-  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tau_c][0], INFINITY);
-  EXPECT_EQ(s.bonds.intact[0], 0);
-  EXPECT_EQ(s.bonds.col[Bonds::Law::col_tension][0], -2.5);
+  EXPECT_EQ(s.bonds.parallel().col[Bonds::Law::col_sigma_c][0], 3e7);
+  EXPECT_EQ(s.bonds.parallel().col[Bonds::Law::col_tau_c][0], INFINITY);
+  EXPECT_EQ(s.bonds.parallel().intact[0], 0);
+  EXPECT_EQ(s.bonds.parallel().col[Bonds::Law::col_tension][0], -2.5);
   // Written back, it reads the same (a finite and an infinite strength survive the round trip).
   write_state(path("v2b.state"), s);
   const StateFile t = read_state(path("v2b.state"));
-  EXPECT_EQ(t.bonds.col[Bonds::Law::col_sigma_c][0], 3e7);
-  EXPECT_EQ(t.bonds.col[Bonds::Law::col_tau_c][0], INFINITY);
-  EXPECT_EQ(t.bonds.intact[0], 0);
+  EXPECT_EQ(t.bonds.parallel().col[Bonds::Law::col_sigma_c][0], 3e7);
+  EXPECT_EQ(t.bonds.parallel().col[Bonds::Law::col_tau_c][0], INFINITY);
+  EXPECT_EQ(t.bonds.parallel().intact[0], 0);
 }
 
 
@@ -424,9 +423,63 @@ TEST_F(StateFileTest, wrong_magic_is_reported_with_file_and_line) {
   expect_read_error(path("b"), "", 1, "empty file");
 }
 
+std::vector<std::string> example_lines_v3() {
+  auto lines = example_lines();
+  lines[0] = "flexdem-state 3";
+  lines[10] = "bonds parallel 1";
+  lines[11] = "id_i id_j kn kt rb hertz_k sigma_c tau_c intact tension fsx fsy fsz mn msx msy msz "
+              "nx ny nz";
+  lines[12] = "1 2 1e9 4e8 0.4 1e3 3e7 inf 1 -2.5 0 0 0 0 0 0 0 1 0 0";
+  return lines;
+}
+
+TEST_F(StateFileTest, version_3_has_a_bond_section_per_law_and_reads_each_into_its_table) {
+  auto lines = example_lines_v3();
+  // A spring between the same two particles would bond the pair twice; give it a third particle.
+  lines[6] = "particles 3";
+  lines.insert(lines.begin() + 10, "3 2 0 0 0 0 0 0 0 0 1 0 0 0 0.5 0.5 1 1 0 0");
+  lines.insert(lines.end() - 1, "bonds linear_spring 1");
+  lines.insert(lines.end() - 1, "id_i id_j k rest_length f_c intact tension");
+  lines.insert(lines.end() - 1, "2 3 2e4 1 inf 1 0.25");
+  spit(path("v3.state"), join(lines));
+  const StateFile r = read_state(path("v3.state"));
+  ASSERT_EQ(r.bonds.parallel().size(), 1u);
+  const auto& springs = r.bonds.of<laws::LinearSpring>();
+  ASSERT_EQ(springs.size(), 1u);
+  EXPECT_EQ(springs.id_i[0], 2);
+  EXPECT_EQ(springs.i[0], 1u);
+  EXPECT_EQ(springs.j[0], 2u);
+  EXPECT_EQ(springs.col[laws::LinearSpring::col_k][0], 2e4);
+  EXPECT_EQ(springs.col[laws::LinearSpring::col_f_c][0], INFINITY);
+  EXPECT_EQ(springs.col[laws::LinearSpring::col_tension][0], 0.25);
+  // Written back: the same sections, and the same numbers.
+  write_state(path("v3b.state"), r);
+  EXPECT_EQ(read_state(path("v3b.state")).bonds.of<laws::LinearSpring>().col, springs.col);
+}
+
+TEST_F(StateFileTest, version_3_bond_sections_with_an_unknown_law_or_twice_are_reported) {
+  auto unknown = example_lines_v3();
+  unknown[10] = "bonds glue 1";
+  expect_read_error(path("a"), join(unknown), 11,
+                    "unknown bond law 'glue' (this build knows parallel, linear_spring)");
+  auto twice = example_lines_v3();
+  twice.insert(twice.end() - 1, "bonds parallel 0");
+  twice.insert(twice.end() - 1, twice[11]);
+  expect_read_error(path("b"), join(twice), 14, "a second section of parallel bonds");
+  auto old_header = example_lines_v3();
+  old_header[10] = "bonds 1";
+  expect_read_error(path("c"), join(old_header), 11,
+                    "expected 'bonds <law> <count>' or 'end', found 'bonds 1'");
+  // The v2 header (with its law column) is not the v3 one.
+  auto law_column = example_lines_v2();
+  law_column[0] = "flexdem-state 3";
+  law_column[10] = "bonds parallel 1";
+  expect_read_error(path("d"), join(law_column), 12, "parallel bond header row must be 'id_i id_j kn");
+}
+
 TEST_F(StateFileTest, unsupported_version_is_reported_with_file_and_line) {
-  expect_read_error(path("a"), with_line(1, "flexdem-state 3"), 1,
-                    "unsupported state file version 3 (this build reads versions 1 to 2)");
+  expect_read_error(path("a"), with_line(1, "flexdem-state 4"), 1,
+                    "unsupported state file version 4 (this build reads versions 1 to 3)");
   expect_read_error(path("b"), with_line(1, "flexdem-state 0"), 1,
                     "unsupported state file version 0");
 }

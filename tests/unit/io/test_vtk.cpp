@@ -1,5 +1,6 @@
 #include "io/vtk.hpp"
 
+#include <utility>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -53,6 +54,13 @@ Particles sample_particles(double shift) {
   return p;
 }
 
+// A bond set of the parallel bonds b alone (the writer takes every law's table).
+BondSet as_set(Bonds b) {
+  BondSet set;
+  set.parallel() = std::move(b);
+  return set;
+}
+
 Bonds sample_bonds(const Particles& p) {
   Bonds b;
   const std::uint32_t pairs[][2] = {{0, 1}, {1, 2}, {2, 3}, {0, 4}};
@@ -98,9 +106,9 @@ TEST_F(VtkTest, particles_bonds_and_pvd_read_back_in_vtk_with_exact_values) {
 
   write_particles_vtp(path("particles_0.vtp"), p0, {stress});
   write_particles_vtp(path("particles_1.vtp"), p1, {stress});
-  write_bonds_vtp(path("bonds_0.vtp"), p0, b, {damage});
+  write_bonds_vtp(path("bonds_0.vtp"), p0, as_set(b), {damage});
   write_particles_vtp(path("empty_particles.vtp"), Particles{});
-  write_bonds_vtp(path("empty_bonds.vtp"), Particles{}, Bonds{});
+  write_bonds_vtp(path("empty_bonds.vtp"), Particles{}, as_set(Bonds{}));
   const std::vector<PvdEntry> series = {{0.0, "particles_0.vtp"}, {1.5e-3, "particles_1.vtp"}};
   write_pvd(path("particles.pvd"), series);
 
@@ -169,7 +177,7 @@ TEST_F(VtkTest, writes_leave_no_temporary_files) {
   const Particles p = sample_particles(0);
   write_particles_vtp(path("p.vtp"), p);
   write_particles_vtp(path("p.vtp"), p);  // overwrite in place
-  write_bonds_vtp(path("b.vtp"), p, sample_bonds(p));
+  write_bonds_vtp(path("b.vtp"), p, as_set(sample_bonds(p)));
   write_pvd(path("s.pvd"), {{0.0, "p.vtp"}});
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(dir_)) names.push_back(e.path().filename());
@@ -183,7 +191,7 @@ TEST_F(VtkTest, unwritable_path_error_names_path_and_reason) {
     try {
       const Particles p = sample_particles(0);
       if (which == 0) write_particles_vtp(target, p);
-      if (which == 1) write_bonds_vtp(target, p, sample_bonds(p));
+      if (which == 1) write_bonds_vtp(target, p, as_set(sample_bonds(p)));
       if (which == 2) write_pvd(target, {});
       ADD_FAILURE() << "expected an exception";
     } catch (const std::runtime_error& e) {
@@ -202,7 +210,7 @@ TEST_F(VtkTest, malformed_extra_fields_are_rejected) {
   EXPECT_THROW(write_particles_vtp(path("p.vtp"), p, {{"radius", 1, std::vector<double>(5)}}),
                std::invalid_argument);
   EXPECT_THROW(write_particles_vtp(path("p.vtp"), p, {{"zero", 0, {}}}), std::invalid_argument);
-  EXPECT_THROW(write_bonds_vtp(path("b.vtp"), p, b, {{"damage", 1, std::vector<double>(5)}}),
+  EXPECT_THROW(write_bonds_vtp(path("b.vtp"), p, as_set(b), {{"damage", 1, std::vector<double>(5)}}),
                std::invalid_argument);
   EXPECT_FALSE(fs::exists(path("p.vtp")));
   EXPECT_FALSE(fs::exists(path("b.vtp")));

@@ -86,10 +86,10 @@ TEST(BondSegments, forces_and_torques_equal_the_sum_of_each_bonds_loads_across_s
         if (y + 1 < L) testing::bond(m, s, k, k + L, 1e15, 1e15 / 1.16, 11e-6);
         if (x + 1 < L) testing::bond(m, s, k, k + L * L, 1e15, 1e15 / 1.16, 11e-6);
       }
-  s.bonds.sort_by_ids();
+  s.bonds.parallel().sort_by_ids();
   ASSERT_EQ(s.bonds.size(), 3u * L * L * (L - 1));
   Engine e(m, s);
-  ASSERT_GE(e.workspace().bond_segments.segments(), 4u);
+  ASSERT_GE(std::get<0>(e.workspace().bonds).segments.segments(), 4u);
   e.run(40);
   ASSERT_EQ(s.contacts.size(), 0u);  // no candidate pair: bonds alone load the particles
   // Loads at the current state (dt = 0: the history is only rotated onto the current normal,
@@ -97,7 +97,7 @@ TEST(BondSegments, forces_and_torques_equal_the_sum_of_each_bonds_loads_across_s
   const State before = s;
   e.refresh();
   const Particles& p = before.particles;
-  const Bonds& b = before.bonds;
+  const Bonds& b = before.bonds.parallel();
   std::vector<double> F(6 * p.size(), 0.0);
   double fmax = 0, tmax = 0;
   for (std::size_t k = 0; k < b.size(); ++k) {
