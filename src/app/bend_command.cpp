@@ -41,6 +41,7 @@
 #include "scene/material_config.hpp"
 #include "step/engine.hpp"
 #include "tests_virtual/bending.hpp"
+#include "tests_virtual/specimen.hpp"
 
 namespace flexdem::app {
 
@@ -49,47 +50,7 @@ using cfg::Dim;
 cfg::Schema bend_schema() {
   cfg::Schema s;
   s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
-  s.integer("seed").ge(0)
-      .doc("One seed for the whole test: when given, it seeds the bond strengths (in place of "
-           "strength.seed) and, with specimen.source = \"generate\", the specimen's generation "
-           "(in place of the generator config's seed), or a lattice's jitter, so a sweep over seed "
-           "gives one specimen "
-           "and one set of strengths per value (the Weibull statistics of docs/failure.md).");
-  add_material_keys(s, "Particle and support material (spec §1). Default: alpha-alumina.");
-  s.table("contact", "Hertz–Mindlin contacts between unbonded particles (spec §2).");
-  s.real("contact.restitution", Dim::none).def(0.9).gt(0).le(1).doc("Coefficient of restitution.");
-  s.real("contact.friction", Dim::none).def(0.5).ge(0)
-      .doc("Friction between particles during loading (spec §2 default 0.5).");
-  s.boolean("contact.bonded_hertz").def(true)
-      .doc("Elastic Hertz normal force between bonded particles whose physical radii overlap "
-           "(spec §2); false leaves the bonds alone, for checks of the bond model.");
-
-  s.table("specimen", "The beam.");
-  s.string("specimen.source").def("file").choices({"file", "generate", "lattice"})
-      .doc("\"file\": a specimen written by flexdem generate; \"generate\": generate one first "
-           "from the generator config specimen.generator (into DIR/specimen); \"lattice\": a "
-           "bonded lattice beam from [lattice] (the exact-beam check of spec §6).");
-  s.string("specimen.file").def("").doc("Specimen file (specimen.source = \"file\"); relative "
-                                        "paths are relative to the config file.");
-  s.string("specimen.generator").def("")
-      .doc("Generator config, as for flexdem generate (specimen.source = \"generate\"); "
-           "relative paths are relative to this config file.");
-  s.string_list("specimen.generator_set").def(cfg::Value(std::vector<std::string>{}))
-      .doc("Overrides for the generator config, as its --set would take them, e.g. "
-           "[\"seed=2\", \"specimen.n=3000\"].");
-  s.vec3("specimen.box", Dim::length).def({0, 0, 0})
-      .doc("Nominal size [L, w, h] used in the formulas for E; [0, 0, 0]: the specimen's own "
-           "(box_m of the file; n x spacing for a lattice).");
-  add_lattice_keys(s, {121, 8, 8});
-
-  s.table("bond", "Bond parameters applied to every bond of the specimen (spec §3).");
-  s.real("bond.kn", Dim::stiffness_per_area).def(1e15).gt(0).doc("Normal stiffness per area kn.");
-  s.real("bond.kn_kt_ratio", Dim::none).def(1.16).gt(0).doc("kn/kt (spec §3: 1.16 in the study).");
-  s.real("bond.radius", Dim::length).def(11e-6).gt(0).doc("Bond radius rb.");
-  s.real("bond.lattice_max_gap", Dim::length).def(3e-6).ge(0)
-      .doc("Lattice beams: bond every pair whose surface gap is at most this.");
-
-  add_strength_keys(s);
+  virtual_test::add_specimen_keys(s, {121, 8, 8});
 
   s.table("test", "The bending test (spec §5).");
   s.real("test.span", Dim::length).def(3.6e-3).gt(0).doc("Span L of the lower supports.");
@@ -146,12 +107,6 @@ namespace {
 /// A number for JSON: null when it is not finite (JSON has no NaN).
 std::string json_number(double v, int digits) {
   return std::isfinite(v) ? fmt::format("{:.{}g}", v, digits) : "null";
-}
-
-std::array<double, 3> parse_box_meta(const std::string& v) {
-  std::array<double, 3> b{0, 0, 0};
-  if (std::sscanf(v.c_str(), "%lf,%lf,%lf", &b[0], &b[1], &b[2]) != 3) return {0, 0, 0};
-  return b;
 }
 
 }  // namespace
@@ -256,13 +211,12 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   const StrengthSpec strength = read_strength(c);
 
   Model m;
-  m.materials.push_back(read_material(c));
+  virtual_test::configure_model(c, m);
   State s;
   std::array<double, 3> box{0, 0, 0};
   const double kn = c.real("bond.kn"), kt = kn / c.real("bond.kn_kt_ratio");
   const double rb = c.real("bond.radius");
   const double ds = c.real("test.density_scale");
-  m.bond_hertz = c.boolean("contact.bonded_hertz");
   double E_voigt = 0, support_length = 0;
   std::vector<double> ux0, uz0;  // particle x and z at the start of the test (displacements)
   bending::Progress progress;
@@ -342,69 +296,28 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     if (m.bodies.size() != s.bodies.size())
       throw io::CheckpointError(r.name() + ": the checkpoint's supports do not match test.a");
   } else {
-    const auto boxc = c.vec3("specimen.box");
-    m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
-    if (c.string("specimen.source") == "lattice") {
-      LatticeSpec ls = read_lattice(c);
-      ls.density_kg_m3 = m.materials[0].density_kg_m3;
-      if (c.present("seed")) ls.seed = static_cast<std::uint64_t>(c.integer("seed"));  // jitter
-      add_lattice(ls, s.particles);
-      for (int k = 0; k < 3; ++k) box[k] = static_cast<double>(ls.n[k]) * ls.spacing_m;
-      BondSpec bs;
-      bs.kn_N_m3 = kn, bs.kt_N_m3 = kt, bs.radius_m = rb, bs.rule = "gap";
-      bs.max_gap_m = c.real("bond.lattice_max_gap");
-      create_bonds(m, s, bs);
-    } else {
-      std::string path;
-      if (c.string("specimen.source") == "generate") {
-        if (!resume_specimen) {
-          prepare_output_dir(dir, force);
-          std::filesystem::remove(dir + "/checkpoint.bin", ec);  // an earlier run's
-          // Written again once dt is known; until then it tells `flexdem resume DIR` that an
-          // interrupted generation in DIR/specimen belongs to this bending run.
-          write_text_atomic(dir + "/config.resolved.toml", resolved(0));
-        }
-        try {
-          path = generate_specimen_for(c, dir + "/specimen", command_line, resume_specimen);
-        } catch (const Interrupted& e) {
-          throw Interrupted(e.signal, dir, e.step);  // resume the bending run, not its part
-        }
-      } else {
-        path = required_path(c, "specimen.file", "specimen.source = \"file\"");
+    std::string generated;
+    if (c.string("specimen.source") == "generate") {
+      if (!resume_specimen) {
+        prepare_output_dir(dir, force);
+        std::filesystem::remove(dir + "/checkpoint.bin", ec);  // an earlier run's
+        // Written again once dt is known; until then it tells `flexdem resume DIR` that an
+        // interrupted generation in DIR/specimen belongs to this bending run.
+        write_text_atomic(dir + "/config.resolved.toml", resolved(0));
       }
-      io::StateFile f = io::read_state(path);
-      s.particles = std::move(f.particles);
-      s.bonds = std::move(f.bonds);
-      if (f.meta.count("box_m")) box = parse_box_meta(f.meta["box_m"]);
-      // The bond parameters come from this config, so one specimen serves a sweep over kn.
-      Bonds& pb = s.bonds.parallel();
-      for (std::size_t k = 0; k < pb.size(); ++k)
-        pb.col[Bonds::Law::col_kn][k] = kn, pb.col[Bonds::Law::col_kt][k] = kt,
-        pb.col[Bonds::Law::col_rb][k] = rb;
+      try {
+        generated = generate_specimen_for(c, dir + "/specimen", command_line, resume_specimen);
+      } catch (const Interrupted& e) {
+        throw Interrupted(e.signal, dir, e.step);  // resume the bending run, not its part
+      }
     }
-    if (strength.distribution == StrengthSpec::Distribution::file &&
-        c.string("specimen.source") == "lattice")
-      throw InputError(fmt::format("{}: strength.distribution = \"file\" needs a specimen file; "
-                                   "a lattice beam has no stored strengths",
-                                   src));
-    const std::int64_t strength_seed =
-        c.present("seed") ? c.integer("seed") : c.integer("strength.seed");
-    assign_strengths(strength, static_cast<std::uint64_t>(strength_seed), s.bonds.parallel());
-    if (boxc[0] > 0 || boxc[1] > 0 || boxc[2] > 0) box = {boxc[0], boxc[1], boxc[2]};
-    if (!(box[0] > 0 && box[1] > 0 && box[2] > 0))
-      throw InputError(fmt::format("{}: the nominal specimen size is unknown: give specimen.box "
-                                   "[L, w, h]",
-                                   src));
-    s.use_contact_radius = false;
-    double xmin = 1e300, xmax = -1e300;
-    for (std::size_t k = 0; k < s.particles.size(); ++k)
-      xmin = std::min(xmin, s.particles.x[k]), xmax = std::max(xmax, s.particles.x[k]);
+    box = virtual_test::load_specimen(c, m, s, generated).box_m;
+    const auto [xmin, xmax] = virtual_test::x_extent(s);
     if (-0.5 * L < xmin || 0.5 * L > xmax)
       throw InputError(fmt::format("{}: key 'test.span' = {:g} m is longer than the beam (particle "
                                    "centres span x = {:g} .. {:g} m)",
                                    src, L, xmin, xmax));
-    for (std::size_t k = 0; k < s.particles.size(); ++k)
-      s.particles.inv_mass[k] /= ds, s.particles.inv_inertia[k] /= ds;
+    virtual_test::scale_density(s, ds);
     // Affine upper bound from the specimen's own bond list, before the supports touch it.
     E_voigt = voigt_bound(m, s, box[0] * box[1] * box[2]).E_x_Pa;
     support_length = bending::add_supports(spec, m, s);

@@ -137,6 +137,15 @@ TEST(CliDocs, bend_config_reference_in_docs_matches_the_schema) {
                               "`flexdem config-reference --bend > docs/bend-config.md`";
 }
 
+TEST(CliDocs, compress_config_reference_in_docs_matches_the_schema) {
+  const Result r = run("config-reference --compress");
+  ASSERT_EQ(r.status, 0);
+  std::ifstream in(std::string(FLEXDEM_SOURCE_DIR) + "/docs/compress-config.md");
+  const std::string doc((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_EQ(doc, r.output) << "docs/compress-config.md is stale: regenerate it with "
+                              "`flexdem config-reference --compress > docs/compress-config.md`";
+}
+
 TEST(CliDocs, generator_config_reference_in_docs_matches_the_schema) {
   const Result r = run("config-reference --generate");
   ASSERT_EQ(r.status, 0);
