@@ -40,6 +40,7 @@
 #include "scene/bonding.hpp"
 #include "scene/material_config.hpp"
 #include "step/engine.hpp"
+#include "tests_virtual/bend_run.hpp"
 #include "tests_virtual/bending.hpp"
 #include "tests_virtual/specimen.hpp"
 
@@ -102,14 +103,6 @@ cfg::Schema bend_schema() {
   return s;
 }
 
-namespace {
-
-/// A number for JSON: null when it is not finite (JSON has no NaN).
-std::string json_number(double v, int digits) {
-  return std::isfinite(v) ? fmt::format("{:.{}g}", v, digits) : "null";
-}
-
-}  // namespace
 
 cfg::Config load_bend_config(const BendOptions& opt) {
   if (!opt.config_text.empty())
@@ -213,86 +206,19 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   Model m;
   virtual_test::configure_model(c, m);
   State s;
-  std::array<double, 3> box{0, 0, 0};
   const double kn = c.real("bond.kn"), kt = kn / c.real("bond.kn_kt_ratio");
   const double rb = c.real("bond.radius");
   const double ds = c.real("test.density_scale");
-  double E_voigt = 0, support_length = 0;
-  std::vector<double> ux0, uz0;  // particle x and z at the start of the test (displacements)
-  bending::Progress progress;
-  // Observer data: the fit points, the quasi-static indicator, snapshots written so far.
-  std::vector<double> fit_dz, fit_f;
-  double ke_max = 0, wall_before = 0;
-  std::size_t next_snap = 0;
-  std::vector<io::PvdEntry> pvd_p, pvd_b;
-  std::int64_t csv_bytes = 0, net_bytes = 0;
-  // Fracture observer (docs/failure.md): the peak of the force on the upper supports and where
-  // it was, the work of the supports on the beam (trapezoid of F dz over every loading step),
-  // and the first break.
-  struct Fracture {
-    double f_max = 0, dz_at_f_max = 0, work = 0, f_prev = 0, dz_prev = 0;
-    double first_break_dz = -1, first_x = 0, first_y = 0, first_z = 0;
-    double n_broken = 0, ke_max_to_end = 0, stopped_by_drop = 0;
-    double below_since_dz = -1;  // where the force last fell below the stop level, or -1
-    double elastic_max = 0;      // largest elastic energy recorded so far [J]
-    std::vector<double> pack() const {
-      return {f_max,         dz_at_f_max,     work,           f_prev,  dz_prev,
-              first_break_dz, first_x,        first_y,        first_z, n_broken,
-              ke_max_to_end,  stopped_by_drop, below_since_dz, elastic_max};
-    }
-    void unpack(const std::vector<double>& v) {
-      if (v.size() != 14) throw io::CheckpointError("section 'bend.fracture' is malformed");
-      f_max = v[0], dz_at_f_max = v[1], work = v[2], f_prev = v[3], dz_prev = v[4];
-      first_break_dz = v[5], first_x = v[6], first_y = v[7], first_z = v[8], n_broken = v[9];
-      ke_max_to_end = v[10], stopped_by_drop = v[11], below_since_dz = v[12];
-      elastic_max = v[13];
-    }
-  } frac;
+  // Everything of the run besides the engine State (tests_virtual/bend_run.hpp): the specimen's
+  // reference data, the progress, the observers and the files' bookkeeping.
+  bending::RunState run;
   if (resume) {
     // Everything that depends on the specimen as it was at the start comes from the checkpoint.
     const io::CheckpointReader& r = *resume;
     io::load_state(r, s);
-    std::vector<double> v;
-    r.get("bend.box", v);
-    if (v.size() != 3) throw io::CheckpointError(r.name() + ": section 'bend.box' is malformed");
-    box = {v[0], v[1], v[2]};
-    E_voigt = r.scalar_f64("bend.E_voigt");
-    support_length = r.scalar_f64("bend.support_length");
-    m.dt_s = r.scalar_f64("bend.dt");
-    r.get("bend.ux0", ux0);
-    r.get("bend.uz0", uz0);
-    progress.phase = r.scalar_i64("bend.phase");
-    progress.approach_steps = r.scalar_i64("bend.approach_steps");
-    progress.load_steps = r.scalar_i64("bend.load_steps");
-    r.get("bend.z0", progress.z0);
-    r.get("bend.fit_dz", fit_dz);
-    r.get("bend.fit_f", fit_f);
-    ke_max = r.scalar_f64("bend.ke_max");
-    next_snap = static_cast<std::size_t>(r.scalar_i64("bend.next_snap"));
-    std::vector<double> times;
-    r.get("bend.pvd_times", times);
-    std::vector<std::string> tags;
-    for (std::string tx = r.text("bend.pvd_tags"); !tx.empty();) {
-      const auto nl = tx.find('\n');
-      tags.push_back(tx.substr(0, nl));
-      tx = nl == std::string::npos ? "" : tx.substr(nl + 1);
-    }
-    if (tags.size() != times.size() || ux0.size() != s.particles.size() ||
-        uz0.size() != s.particles.size() || fit_dz.size() != fit_f.size())
-      throw io::CheckpointError(r.name() + ": the bending sections disagree in size");
-    for (std::size_t k = 0; k < tags.size(); ++k) {
-      pvd_p.push_back({times[k], "particles_" + tags[k] + ".vtp"});
-      pvd_b.push_back({times[k], "bonds_" + tags[k] + ".vtp"});
-    }
-    csv_bytes = r.scalar_i64("bend.csv_bytes");
-    net_bytes = r.scalar_i64("bend.net_bytes");
-    wall_before = r.scalar_f64("bend.wall_s");
-    if (r.has("bend.fracture")) {
-      std::vector<double> fv;
-      r.get("bend.fracture", fv);
-      frac.unpack(fv);
-    }
-    bending::add_support_shapes(spec, m, support_length);
+    run.load(r, s.particles.size());
+    m.dt_s = run.dt_s;
+    bending::add_support_shapes(spec, m, run.support_length_m);
     if (m.bodies.size() != s.bodies.size())
       throw io::CheckpointError(r.name() + ": the checkpoint's supports do not match test.a");
   } else {
@@ -311,7 +237,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
         throw Interrupted(e.signal, dir, e.step);  // resume the bending run, not its part
       }
     }
-    box = virtual_test::load_specimen(c, m, s, generated).box_m;
+    run.box_m = virtual_test::load_specimen(c, m, s, generated).box_m;
     const auto [xmin, xmax] = virtual_test::x_extent(s);
     if (-0.5 * L < xmin || 0.5 * L > xmax)
       throw InputError(fmt::format("{}: key 'test.span' = {:g} m is longer than the beam (particle "
@@ -319,12 +245,14 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                                    src, L, xmin, xmax));
     virtual_test::scale_density(s, ds);
     // Affine upper bound from the specimen's own bond list, before the supports touch it.
-    E_voigt = voigt_bound(m, s, box[0] * box[1] * box[2]).E_x_Pa;
-    support_length = bending::add_supports(spec, m, s);
-    ux0.resize(s.particles.size()), uz0.resize(s.particles.size());
+    run.E_voigt_Pa = voigt_bound(m, s, run.box_m[0] * run.box_m[1] * run.box_m[2]).E_x_Pa;
+    run.support_length_m = bending::add_supports(spec, m, s);
+    run.ux0.resize(s.particles.size()), run.uz0.resize(s.particles.size());
     for (std::size_t k = 0; k < s.particles.size(); ++k)
-      ux0[k] = s.particles.x[k], uz0[k] = s.particles.z[k];
+      run.ux0[k] = s.particles.x[k], run.uz0[k] = s.particles.z[k];
   }
+  run.fit.window = {win[0], win[1]};
+  const std::array<double, 3>& box = run.box_m;
   m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
   m.viscous_damping_per_s = c.real("damping.viscous_rate");
   double rmin = 1e300;
@@ -345,17 +273,16 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     } else {
       m.dt_s = c.real("run.dt");
     }
+    run.dt_s = m.dt_s;
+    // Energy the beam holds before the test (kinetic plus elastic, e.g. bonds balancing the
+    // Hertz force of overlapping bonded spheres, released when contact.bonded_hertz = false).
+    update_energy(m, s);
+    run.energy0_J = s.energy.total();
   }
   Engine& e = *engine;
-  // Energy the beam holds before the test (kinetic plus elastic, e.g. bonds balancing the
-  // Hertz force of overlapping bonded spheres, released when contact.bonded_hertz = false).
-  double energy0 = 0;
-  if (resume) {
-    energy0 = resume->scalar_f64("bend.energy0");
-  } else {
-    update_energy(m, s);
-    energy0 = s.energy.total();
-  }
+  const double energy0 = run.energy0_J;
+  bending::Progress& progress = run.progress;
+  bending::FractureObserver& frac = run.fracture;
   e.enable_timing(true);  // a clock read per stage: the result says where the time goes
   const std::int64_t steps = bending::loading_steps(spec, m.dt_s);
   if (!resume) {
@@ -381,16 +308,22 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     cols.push_back(q);
   // With failure: the bonds broken so far, and the energy they took with them.
   const bool failure = e.workspace().bond_failure || s.bonds.broken() > 0;
+  run.failure = failure;
   if (failure) cols.push_back("broken_bonds"), cols.push_back("fracture_J");
   std::optional<io::CsvSeries> csv_opt;
-  if (resume) csv_opt.emplace(dir + "/force_displacement.csv", cols.size(), csv_bytes);
+  if (resume) csv_opt.emplace(dir + "/force_displacement.csv", cols.size(), run.csv_bytes);
   else csv_opt.emplace(dir + "/force_displacement.csv", cols);
   io::CsvSeries& csv = *csv_opt;
   const double w = box[1], h = box[2];
   // Force network and VTK snapshots at the requested displacements (spec §5).
   std::sort(snaps.begin(), snaps.end());
+  std::vector<io::PvdEntry> pvd_p, pvd_b;
+  for (std::size_t k = 0; k < run.pvd_tags.size(); ++k) {
+    pvd_p.push_back({run.pvd_times[k], "particles_" + run.pvd_tags[k] + ".vtp"});
+    pvd_b.push_back({run.pvd_times[k], "bonds_" + run.pvd_tags[k] + ".vtp"});
+  }
   const std::string net_path = dir + "/force_network.csv";
-  if (resume) io::truncate_file(net_path, net_bytes);
+  if (resume) io::truncate_file(net_path, run.net_bytes);
   std::FILE* net = std::fopen(net_path.c_str(), resume ? "a" : "w");
   if (!net) throw std::runtime_error("cannot write " + net_path);
   if (!resume) std::fprintf(net, "dz_m,cell,x_centre_m,lower_N,middle_N,upper_N\n");
@@ -423,15 +356,16 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     const std::size_t n = s.particles.size();
     std::vector<double> disp(3 * n);
     for (std::size_t k = 0; k < n; ++k) {
-      disp[3 * k] = s.particles.x[k] - ux0[k];
+      disp[3 * k] = s.particles.x[k] - run.ux0[k];
       disp[3 * k + 1] = 0.0;
-      disp[3 * k + 2] = s.particles.z[k] - uz0[k];
+      disp[3 * k + 2] = s.particles.z[k] - run.uz0[k];
     }
     const std::string tag = fmt::format("{:07.0f}nm", dz * 1e9);
     io::write_particles_vtp(dir + "/particles_" + tag + ".vtp", s.particles,
                             {{"compressive_force_N", 1, compressive_force(m, s)},
                              {"displacement_xz_m", 3, disp}});
     io::write_bonds_vtp(dir + "/bonds_" + tag + ".vtp", s.particles, s.bonds);
+    run.pvd_times.push_back(s.time_s), run.pvd_tags.push_back(tag);
     pvd_p.push_back({s.time_s, "particles_" + tag + ".vtp"});
     pvd_b.push_back({s.time_s, "bonds_" + tag + ".vtp"});
     io::write_pvd(dir + "/particles.pvd", pvd_p);
@@ -441,51 +375,26 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   const auto t_load = std::chrono::steady_clock::now();
   auto last_print = t_load;
   const std::int64_t load_steps_at_start = progress.load_steps, step_at_start = s.step;
+  const double wall_before = run.wall_s;
   const bool tty = isatty(fileno(stdout));
   // Checkpoints: every N steps and/or every so much wall time; the run can also be told to stop
   // (with a checkpoint) at a step or after a wall time, and stops so on SIGINT / SIGTERM.
   CheckpointPolicy policy(c, s.step, wall0);
-  auto write_checkpoint = [&](const bending::Progress& pr) {
+  auto write_checkpoint = [&] {
     io::CheckpointWriter cw;
     cw.put_text("run.kind", "bend");
     cw.put_text("run.flexdem_version", version());
     io::save_state(cw, s);
-    cw.put("bend.box", std::vector<double>{box[0], box[1], box[2]});
-    cw.put_scalar("bend.E_voigt", E_voigt);
-    cw.put_scalar("bend.energy0", energy0);
-    cw.put_scalar("bend.support_length", support_length);
-    cw.put_scalar("bend.dt", m.dt_s);
-    cw.put("bend.ux0", ux0);
-    cw.put("bend.uz0", uz0);
-    cw.put_scalar("bend.phase", pr.phase);
-    cw.put_scalar("bend.approach_steps", pr.approach_steps);
-    cw.put_scalar("bend.load_steps", pr.load_steps);
-    cw.put("bend.z0", pr.z0);
-    cw.put("bend.fit_dz", fit_dz);
-    cw.put("bend.fit_f", fit_f);
-    cw.put_scalar("bend.ke_max", ke_max);
-    cw.put_scalar("bend.next_snap", static_cast<std::int64_t>(next_snap));
-    std::vector<double> times;
-    std::string tags;
-    for (const auto& pe : pvd_p) {
-      times.push_back(pe.time_s);
-      // "particles_<tag>.vtp" -> tag
-      if (!tags.empty()) tags += '\n';
-      tags += pe.file.substr(10, pe.file.size() - 14);
-    }
-    cw.put("bend.pvd_times", times);
-    cw.put_text("bend.pvd_tags", tags);
-    cw.put_scalar("bend.csv_bytes", csv.sync());
+    run.csv_bytes = csv.sync();
     if (std::fflush(net) != 0) throw std::runtime_error("cannot write " + net_path);
-    cw.put_scalar("bend.net_bytes", static_cast<std::int64_t>(std::ftell(net)));
+    run.net_bytes = static_cast<std::int64_t>(std::ftell(net));
     if (brk) {
       if (std::fflush(brk) != 0) throw std::runtime_error("cannot write " + breaks_path);
-      cw.put_scalar("bend.breaks_bytes", static_cast<std::int64_t>(std::ftell(brk)));
+      run.breaks_bytes = static_cast<std::int64_t>(std::ftell(brk));
     }
-    if (failure) cw.put("bend.fracture", frac.pack());
-    cw.put_scalar("bend.wall_s",
-                  wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                                              wall0).count());
+    run.wall_s = wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                             wall0).count();
+    run.save(cw);
     cw.write_atomic(dir + "/checkpoint.bin");
   };
   int stopped_by = 0;  // signal number, or -1 for a requested stop
@@ -494,16 +403,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   auto after_step = [&](const bending::Progress& pr) {
     if (brk && !e.last_breaks().empty()) {
       write_breaks();
-      if (frac.n_broken == 0) {
-        const BondBreak& b0 = e.last_breaks().front();
-        frac.first_break_dz = upper_dz(pr);
-        frac.first_x = b0.x, frac.first_y = b0.y, frac.first_z = b0.z;
-      }
-      frac.n_broken += static_cast<double>(e.last_breaks().size());
+      frac.on_breaks(e.last_breaks(), upper_dz(pr));
     }
     if (pr.phase == bending::Progress::done) return true;
     const auto act = policy.at(s.step);
-    if (act != CheckpointPolicy::none) write_checkpoint(pr);
+    if (act != CheckpointPolicy::none) write_checkpoint();
     if (act == CheckpointPolicy::stop) stopped_by = policy.stopped_by();
     return act != CheckpointPolicy::stop;
   };
@@ -530,25 +434,15 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       row.push_back(s.energy.fracture);
     }
     csv.row(row);
-    if (next_snap < snaps.size() && r.dz_m >= snaps[next_snap] * spec.dz_max_m * (1 - 1e-9)) {
+    if (run.next_snap < snaps.size() &&
+        r.dz_m >= snaps[run.next_snap] * spec.dz_max_m * (1 - 1e-9)) {
       snapshot(r.dz_m);
-      while (next_snap < snaps.size() && r.dz_m >= snaps[next_snap] * spec.dz_max_m * (1 - 1e-9))
-        ++next_snap;
+      while (run.next_snap < snaps.size() &&
+             r.dz_m >= snaps[run.next_snap] * spec.dz_max_m * (1 - 1e-9))
+        ++run.next_snap;
     }
-    // Past the peak the elastic energy falls towards zero as the beam breaks, so the kinetic
-    // energy is measured against the largest elastic energy the beam has held so far.
-    if (failure) {
-      frac.elastic_max = std::max(frac.elastic_max, r.elastic_J);
-      if (frac.elastic_max > 0)
-        frac.ke_max_to_end = std::max(frac.ke_max_to_end, r.kinetic_J / frac.elastic_max);
-    }
-    // With failure on, E is the modulus of the undamaged beam: the fit takes the points of its
-    // window recorded before the first break.
-    if (r.dz_m >= win[0] * spec.dz_max_m * (1 - 1e-9) &&
-        r.dz_m <= win[1] * spec.dz_max_m * (1 + 1e-9) && !(failure && frac.n_broken > 0)) {
-      fit_dz.push_back(r.dz_m), fit_f.push_back(r.f_upper_N);
-      if (r.elastic_J > 0) ke_max = std::max(ke_max, r.kinetic_J / r.elastic_J);
-    }
+    if (failure) frac.on_record(r);
+    run.fit.add(r, spec.dz_max_m, failure && frac.n_broken > 0);
     const auto now = std::chrono::steady_clock::now();
     const double since = std::chrono::duration<double>(now - last_print).count();
     if (since >= (tty ? 1.0 : 30.0)) {
@@ -564,28 +458,15 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     }
   }, progress, after_step, [&] {
     if (!failure) return false;
-    const double f = bending::upper_force_N(s), dz = upper_dz(progress);
-    frac.work += 0.5 * (f + frac.f_prev) * (dz - frac.dz_prev);
-    frac.f_prev = f, frac.dz_prev = dz;
-    if (f > frac.f_max) frac.f_max = f, frac.dz_at_f_max = dz;
-    // Broken through: bonds have broken and the force has stayed below the stop level over a
-    // further stop_hold times the displacement at the peak. The hold keeps a momentary dip (the
-    // beam springing off the support as a break releases a stress wave) from ending the test.
-    if (!(stop_drop > 0 && frac.n_broken > 0 && f < stop_drop * frac.f_max)) {
-      frac.below_since_dz = -1;
-      return false;
-    }
-    if (frac.below_since_dz < 0) frac.below_since_dz = dz;
-    const bool dropped = dz - frac.below_since_dz >= stop_hold * frac.dz_at_f_max;
-    if (dropped) frac.stopped_by_drop = 1;
-    return dropped;
+    return frac.after_loading_step(bending::upper_force_N(s), upper_dz(progress), stop_drop,
+                                   stop_hold);
   });
   if (tty) fmt::print("\n");
   // A beam broken through before dz_max gets a last snapshot (force network and VTK) of its
   // broken state, where the remaining test.snapshots would have come.
-  if (stopped_by == 0 && frac.stopped_by_drop > 0 && next_snap < snaps.size()) {
+  if (stopped_by == 0 && frac.stopped_by_drop > 0 && run.next_snap < snaps.size()) {
     snapshot(upper_dz(progress));
-    next_snap = snaps.size();
+    run.next_snap = snaps.size();
   }
   if (brk) std::fclose(brk);
   if (stopped_by != 0) {
@@ -595,22 +476,6 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   }
   csv.close();
   std::fclose(net);
-  const bending::Fit fit = bending::fit_line(fit_dz, fit_f);
-  if (fit.n < 3 && !failure)
-    throw InputError(fmt::format("{}: the fit window holds {} recorded points; record more "
-                                 "often (run.record_every) or widen test.fit_window",
-                                 src, fit.n));
-  if (fit.n < 3)
-    fmt::print(stderr, "flexdem bend: warning: only {} recorded points lie in test.fit_window "
-                       "before the first break, too few for E (E_Pa is null); record more often "
-                       "(run.record_every) or start the window earlier\n",
-               fit.n);
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  // Over the fit window; without fit points nothing was judged.
-  const bool quasi_static = fit.n >= 3 && ke_max < 0.01;
-  const double E = fit.n < 3 ? nan : bending::modulus_from_slope(spec, fit.slope, w, h);
-  const double E_err =
-      fit.n < 3 ? nan : bending::modulus_from_slope(spec, fit.slope_std_err, w, h);
   const auto t_end = std::chrono::steady_clock::now();
   const double wall = wall_before + std::chrono::duration<double>(t_end - wall0).count();
   const double wall_steps = std::chrono::duration<double>(t_end - t_load).count();
@@ -622,58 +487,35 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       "{{\"integrate\": {:.3f}, \"neighbors\": {:.3f}, \"contacts\": {:.3f}, \"bonds\": {:.3f}, "
       "\"gather\": {:.3f}, \"supports\": {:.3f}, \"drift_records_other\": {:.3f}}}",
       st.integrate, st.neighbors, st.contacts, st.bonds, st.gather, st.supports, other);
-  std::string result = fmt::format(
-      "{{\n  \"E_Pa\": {},\n  \"E_std_err_Pa\": {},\n  \"E_voigt_Pa\": {:.10g},\n  \"fit_window_m\": [{:.10g}, "
-      "{:.10g}],\n  \"fit_r2\": {:.8g},\n  \"slope_N_per_m\": {:.10g},\n"
-      "  \"kinetic_to_elastic_max\": {:.6g},\n  \"quasi_static\": {},\n  \"a_m\": {:.10g},\n"
-      "  \"span_m\": {:.10g},\n  \"test\": \"{}-point\",\n  \"v_load_m_per_s\": {:.10g},\n"
-      "  \"kn_N_per_m3\": {:.10g},\n  \"kt_N_per_m3\": {:.10g},\n  \"rb_m\": {:.10g},\n"
-      "  \"w_m\": {:.10g},\n  \"h_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n"
-      "  \"steps\": {},\n  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n"
-      "  \"wall_time_s\": {:.3f}\n}}\n",
-      json_number(E, 10), json_number(E_err, 6), E_voigt, win[0] * spec.dz_max_m, win[1] * spec.dz_max_m, fit.r2, fit.slope, ke_max,
-      quasi_static ? "true" : "false", a, L, spec.three_point() ? 3 : 4, spec.v_load_m_s, kn, kt,
-      rb, w, h, ds, m.dt_s, s.step, version(), git_commit(), wall);
-  // Where the time went (approach and loading steps), before the closing brace.
-  result.insert(result.rfind("\n}"),
-                fmt::format(",\n  \"state_hash\": \"{:016x}\",\n  \"steps_wall_time_s\": {:.3f},\n"
-                            "  \"steps_per_s\": {:.1f},\n  \"threads\": {},\n  \"stage_seconds\": {}",
-                            io::state_bits_hash(s), wall_steps, static_cast<double>(steps_here) / wall_steps,
-                            parallel::threads(), stage_json));
-  // Flexural strength from the peak force (spec §8) and the outer-fibre strain at the peak, with
-  // the formulas of the recorded curve; the bonds broken by the end (a specimen file may bring
-  // broken ones too).
-  const auto n_broken = static_cast<std::int64_t>(s.bonds.broken());
-  const double sigma_f = bending::flexural_stress(spec, frac.f_max, w, h);
-  const double eps_peak = bending::flexural_strain(spec, frac.dz_at_f_max, h);
-  if (failure) {
-    const bool from_file = strength.distribution == StrengthSpec::Distribution::file;
-    auto num = [&](double v) { return from_file ? std::string("null") : json_number(v, 10); };
-    const bool broke = frac.first_break_dz >= 0;
-    result.insert(
-        result.rfind("\n}"),
-        fmt::format(",\n  \"strength_distribution\": \"{}\",\n  \"sigma_c_Pa\": {},\n"
-                    "  \"tau_c_Pa\": {},\n  \"F_max_N\": {:.10g},\n  \"dz_at_F_max_m\": {:.10g},\n"
-                    "  \"flexural_strength_Pa\": {:.10g},\n  \"strain_at_peak\": {:.10g},\n"
-                    "  \"n_broken_bonds\": {},\n  \"first_break_m\": {},\n"
-                    "  \"first_break_position_m\": {},\n  \"work_of_fracture_J_per_m2\": {:.10g},\n"
-                    "  \"fracture_energy_J\": {:.10g},\n  \"kinetic_to_elastic_max_to_end\": {:.6g},\n"
-                    "  \"stopped_by\": \"{}\"",
-                    to_string(strength.distribution), num(strength.sigma_c_Pa),
-                    num(strength.tau_c_Pa), frac.f_max, frac.dz_at_f_max, sigma_f, eps_peak,
-                    n_broken, broke ? fmt::format("{:.10g}", frac.first_break_dz) : "null",
-                    broke ? fmt::format("[{:.10g}, {:.10g}, {:.10g}]", frac.first_x, frac.first_y,
-                                        frac.first_z)
-                          : "null",
-                    frac.work / (w * h), s.energy.fracture, frac.ke_max_to_end,
-                    frac.stopped_by_drop > 0 ? "force_drop" : "dz_max"));
-  }
-  write_text_atomic(dir + "/result.json", result);
-  fmt::print("E_voigt (affine upper bound) = {:.4g} GPa\n", E_voigt * 1e-9);
+  // The result record (tests_virtual/bend_run.hpp), with where the time went (approach and
+  // loading steps); the bonds broken by the end (a specimen file may bring broken ones too).
+  bending::SummaryInput in{&spec, &run, &strength, kn, kt, rb, ds, s.step,
+                           static_cast<std::int64_t>(s.bonds.broken()), s.energy.fracture, wall,
+                           version(), git_commit(),
+                           fmt::format(",\n  \"state_hash\": \"{:016x}\",\n  \"steps_wall_time_s\": "
+                                       "{:.3f},\n  \"steps_per_s\": {:.1f},\n  \"threads\": {},\n"
+                                       "  \"stage_seconds\": {}",
+                                       io::state_bits_hash(s), wall_steps,
+                                       static_cast<double>(steps_here) / wall_steps,
+                                       parallel::threads(), stage_json)};
+  const bending::Summary sum = bending::summarize(in);
+  const bending::Fit& fit = sum.fit;
+  if (fit.n < 3 && !failure)
+    throw InputError(fmt::format("{}: the fit window holds {} recorded points; record more "
+                                 "often (run.record_every) or widen test.fit_window",
+                                 src, fit.n));
+  if (fit.n < 3)
+    fmt::print(stderr, "flexdem bend: warning: only {} recorded points lie in test.fit_window "
+                       "before the first break, too few for E (E_Pa is null); record more often "
+                       "(run.record_every) or start the window earlier\n",
+               fit.n);
+  write_text_atomic(dir + "/result.json", sum.json);
+  const BendResult& res = sum.result;
+  fmt::print("E_voigt (affine upper bound) = {:.4g} GPa\n", run.E_voigt_Pa * 1e-9);
   if (failure)
     fmt::print("fracture: F_max = {:.4g} N at dz = {:.4g} um, flexural strength {:.4g} MPa; {} "
                "bonds broken{}; stopped at {}\n",
-               frac.f_max, frac.dz_at_f_max * 1e6, sigma_f * 1e-6,
+               frac.f_max, frac.dz_at_f_max * 1e6, sum.sigma_f_Pa * 1e-6,
                static_cast<std::int64_t>(frac.n_broken),
                frac.first_break_dz >= 0
                    ? fmt::format(", the first at dz = {:.4g} um", frac.first_break_dz * 1e6)
@@ -681,8 +523,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                frac.stopped_by_drop > 0 ? "the force drop" : "test.dz_max");
   fmt::print("E = {:.4g} GPa (+- {:.2g}), slope {:.4g} N/m, r2 = {:.6f}, kinetic/elastic max "
              "{:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
-             E * 1e-9, E_err * 1e-9, fit.slope, fit.r2, ke_max, quasi_static ? "" : "NOT ",
-             s.step, wall);
+             res.E_Pa * 1e-9, res.E_std_err_Pa * 1e-9, fit.slope, fit.r2, run.fit.ke_max,
+             res.quasi_static ? "" : "NOT ", s.step, wall);
   fmt::print("time per step {:.1f} us on {} thread(s): integrate {:.0f} %, neighbours {:.0f} %, "
              "contacts {:.0f} %, bonds {:.0f} %, gather {:.0f} %, supports and damping {:.0f} %, "
              "drift removal, records and other {:.0f} %\n",
@@ -700,22 +542,6 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                dir, failure ? ", crack_path.png" : "");
   else
     fmt::print("plots: {}\n", plot_command("plot_bending.py", {dir}));
-  BendResult res;
-  res.E_Pa = E, res.E_std_err_Pa = E_err, res.E_voigt_Pa = E_voigt, res.fit_r2 = fit.r2;
-  res.slope_N_per_m = fit.slope, res.kinetic_to_elastic_max = ke_max;
-  res.quasi_static = quasi_static;
-  res.a_m = a, res.span_m = L, res.v_load_m_per_s = spec.v_load_m_s;
-  res.kn_N_per_m3 = kn, res.kt_N_per_m3 = kt, res.rb_m = rb, res.dt_s = m.dt_s;
-  res.density_scale = ds, res.wall_time_s = wall, res.steps = s.step;
-  res.three_point = spec.three_point();
-  if (failure) {
-    res.fracture = true;
-    res.F_max_N = frac.f_max;
-    res.flexural_strength_Pa = sigma_f;
-    res.strain_at_peak = eps_peak;
-    res.work_of_fracture_J_per_m2 = frac.work / (w * h);
-    res.n_broken_bonds = n_broken;
-  }
   return res;
 }
 
@@ -726,38 +552,6 @@ int bend_command(const BendOptions& opt) {
   return 0;
 }
 
-BendResult read_bend_result(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string j = ss.str();
-  auto num = [&](const char* key) {
-    const std::string k = std::string("\"") + key + "\": ";
-    const auto p = j.find(k);
-    if (p == std::string::npos)
-      throw InputError(fmt::format("{}: no key '{}' (not a flexdem bend result?)", path, key));
-    // null (JSON has no NaN): a value that could not be computed, e.g. E without fit points.
-    if (j.compare(p + k.size(), 4, "null") == 0) return std::numeric_limits<double>::quiet_NaN();
-    return std::strtod(j.c_str() + p + k.size(), nullptr);
-  };
-  BendResult r;
-  r.E_Pa = num("E_Pa"), r.E_std_err_Pa = num("E_std_err_Pa"), r.E_voigt_Pa = num("E_voigt_Pa");
-  r.fit_r2 = num("fit_r2"), r.slope_N_per_m = num("slope_N_per_m");
-  r.kinetic_to_elastic_max = num("kinetic_to_elastic_max");
-  r.quasi_static = j.find("\"quasi_static\": true") != std::string::npos;
-  r.a_m = num("a_m"), r.span_m = num("span_m"), r.v_load_m_per_s = num("v_load_m_per_s");
-  r.kn_N_per_m3 = num("kn_N_per_m3"), r.kt_N_per_m3 = num("kt_N_per_m3"), r.rb_m = num("rb_m");
-  r.dt_s = num("dt_s"), r.density_scale = num("density_scale"), r.wall_time_s = num("wall_time_s");
-  r.steps = static_cast<std::int64_t>(num("steps"));
-  r.three_point = j.find("\"test\": \"3-point\"") != std::string::npos;
-  if (j.find("\"F_max_N\": ") != std::string::npos) {
-    r.fracture = true;
-    r.F_max_N = num("F_max_N"), r.flexural_strength_Pa = num("flexural_strength_Pa");
-    r.strain_at_peak = num("strain_at_peak");
-    r.work_of_fracture_J_per_m2 = num("work_of_fracture_J_per_m2");
-    r.n_broken_bonds = static_cast<std::int64_t>(num("n_broken_bonds"));
-  }
-  return r;
-}
+BendResult read_bend_result(const std::string& path) { return bending::read_result(path); }
 
 }  // namespace flexdem::app

@@ -8,6 +8,7 @@
 
 #include "io/checkpoint.hpp"
 #include "io/config.hpp"
+#include "tests_virtual/bend_run.hpp"
 
 namespace flexdem::app {
 
@@ -21,20 +22,9 @@ struct BendOptions {
   std::string command_line;
 };
 
-/// What one bending run found; result.json holds the same values (and more).
-struct BendResult {
-  double E_Pa = 0, E_std_err_Pa = 0, E_voigt_Pa = 0, fit_r2 = 0, slope_N_per_m = 0;
-  double kinetic_to_elastic_max = 0;
-  bool quasi_static = false;
-  double a_m = 0, span_m = 0, v_load_m_per_s = 0, kn_N_per_m3 = 0, kt_N_per_m3 = 0, rb_m = 0;
-  double dt_s = 0, density_scale = 1, wall_time_s = 0;
-  std::int64_t steps = 0;
-  bool three_point = true;
-  // With bond failure on (docs/failure.md); `fracture` false and the rest 0 otherwise.
-  bool fracture = false;
-  double F_max_N = 0, flexural_strength_Pa = 0, strain_at_peak = 0, work_of_fracture_J_per_m2 = 0;
-  std::int64_t n_broken_bonds = 0;
-};
+/// What one bending run found (tests_virtual/bend_run.hpp); result.json holds the same values
+/// (and more).
+using BendResult = bending::Result;
 
 cfg::Schema bend_schema();
 

@@ -1,0 +1,254 @@
+#include "tests_virtual/bend_run.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "core/errors.hpp"
+
+namespace flexdem::bending {
+
+namespace {
+/// A number for JSON: null when it is not finite (JSON has no NaN).
+std::string json_number(double v, int digits) {
+  return std::isfinite(v) ? fmt::format("{:.{}g}", v, digits) : "null";
+}
+}  // namespace
+
+void FitObserver::add(const Record& r, double dz_max_m, bool broken) {
+  if (r.dz_m >= window[0] * dz_max_m * (1 - 1e-9) && r.dz_m <= window[1] * dz_max_m * (1 + 1e-9) &&
+      !broken) {
+    dz_m.push_back(r.dz_m), f_N.push_back(r.f_upper_N);
+    if (r.elastic_J > 0) ke_max = std::max(ke_max, r.kinetic_J / r.elastic_J);
+  }
+}
+
+void FractureObserver::on_breaks(const std::vector<BondBreak>& breaks, double dz_m) {
+  if (breaks.empty()) return;
+  if (n_broken == 0) {
+    const BondBreak& b0 = breaks.front();
+    first_break_dz = dz_m;
+    first_x = b0.x, first_y = b0.y, first_z = b0.z;
+  }
+  n_broken += static_cast<double>(breaks.size());
+}
+
+void FractureObserver::on_record(const Record& r) {
+  elastic_max = std::max(elastic_max, r.elastic_J);
+  if (elastic_max > 0) ke_max_to_end = std::max(ke_max_to_end, r.kinetic_J / elastic_max);
+}
+
+bool FractureObserver::after_loading_step(double f, double dz, double stop_drop,
+                                          double stop_hold) {
+  work += 0.5 * (f + f_prev) * (dz - dz_prev);
+  f_prev = f, dz_prev = dz;
+  if (f > f_max) f_max = f, dz_at_f_max = dz;
+  if (!(stop_drop > 0 && n_broken > 0 && f < stop_drop * f_max)) {
+    below_since_dz = -1;
+    return false;
+  }
+  if (below_since_dz < 0) below_since_dz = dz;
+  const bool dropped = dz - below_since_dz >= stop_hold * dz_at_f_max;
+  if (dropped) stopped_by_drop = 1;
+  return dropped;
+}
+
+std::vector<double> FractureObserver::pack() const {
+  return {f_max,          dz_at_f_max, work,    f_prev,   dz_prev,        first_break_dz, first_x,
+          first_y,        first_z,     n_broken, ke_max_to_end, stopped_by_drop, below_since_dz,
+          elastic_max};
+}
+
+void FractureObserver::unpack(const std::vector<double>& v) {
+  if (v.size() != 14) throw io::CheckpointError("section 'bend.fracture' is malformed");
+  f_max = v[0], dz_at_f_max = v[1], work = v[2], f_prev = v[3], dz_prev = v[4];
+  first_break_dz = v[5], first_x = v[6], first_y = v[7], first_z = v[8], n_broken = v[9];
+  ke_max_to_end = v[10], stopped_by_drop = v[11], below_since_dz = v[12];
+  elastic_max = v[13];
+}
+
+void RunState::save(io::CheckpointWriter& cw) const {
+  cw.put("bend.box", std::vector<double>{box_m[0], box_m[1], box_m[2]});
+  cw.put_scalar("bend.E_voigt", E_voigt_Pa);
+  cw.put_scalar("bend.energy0", energy0_J);
+  cw.put_scalar("bend.support_length", support_length_m);
+  cw.put_scalar("bend.dt", dt_s);
+  cw.put("bend.ux0", ux0);
+  cw.put("bend.uz0", uz0);
+  cw.put_scalar("bend.phase", progress.phase);
+  cw.put_scalar("bend.approach_steps", progress.approach_steps);
+  cw.put_scalar("bend.load_steps", progress.load_steps);
+  cw.put("bend.z0", progress.z0);
+  cw.put("bend.fit_dz", fit.dz_m);
+  cw.put("bend.fit_f", fit.f_N);
+  cw.put_scalar("bend.ke_max", fit.ke_max);
+  cw.put_scalar("bend.next_snap", static_cast<std::int64_t>(next_snap));
+  cw.put("bend.pvd_times", pvd_times);
+  std::string tags;
+  for (const std::string& t : pvd_tags) {
+    if (!tags.empty()) tags += '\n';
+    tags += t;
+  }
+  cw.put_text("bend.pvd_tags", tags);
+  cw.put_scalar("bend.csv_bytes", csv_bytes);
+  cw.put_scalar("bend.net_bytes", net_bytes);
+  if (breaks_bytes >= 0) cw.put_scalar("bend.breaks_bytes", breaks_bytes);
+  if (failure) cw.put("bend.fracture", fracture.pack());
+  cw.put_scalar("bend.wall_s", wall_s);
+}
+
+void RunState::load(const io::CheckpointReader& r, std::size_t n_particles) {
+  std::vector<double> v;
+  r.get("bend.box", v);
+  if (v.size() != 3) throw io::CheckpointError(r.name() + ": section 'bend.box' is malformed");
+  box_m = {v[0], v[1], v[2]};
+  E_voigt_Pa = r.scalar_f64("bend.E_voigt");
+  energy0_J = r.scalar_f64("bend.energy0");
+  support_length_m = r.scalar_f64("bend.support_length");
+  dt_s = r.scalar_f64("bend.dt");
+  r.get("bend.ux0", ux0);
+  r.get("bend.uz0", uz0);
+  progress.phase = r.scalar_i64("bend.phase");
+  progress.approach_steps = r.scalar_i64("bend.approach_steps");
+  progress.load_steps = r.scalar_i64("bend.load_steps");
+  r.get("bend.z0", progress.z0);
+  r.get("bend.fit_dz", fit.dz_m);
+  r.get("bend.fit_f", fit.f_N);
+  fit.ke_max = r.scalar_f64("bend.ke_max");
+  next_snap = static_cast<std::size_t>(r.scalar_i64("bend.next_snap"));
+  r.get("bend.pvd_times", pvd_times);
+  pvd_tags.clear();
+  for (std::string tx = r.text("bend.pvd_tags"); !tx.empty();) {
+    const auto nl = tx.find('\n');
+    pvd_tags.push_back(tx.substr(0, nl));
+    tx = nl == std::string::npos ? "" : tx.substr(nl + 1);
+  }
+  if (pvd_tags.size() != pvd_times.size() || ux0.size() != n_particles ||
+      uz0.size() != n_particles || fit.dz_m.size() != fit.f_N.size())
+    throw io::CheckpointError(r.name() + ": the bending sections disagree in size");
+  csv_bytes = r.scalar_i64("bend.csv_bytes");
+  net_bytes = r.scalar_i64("bend.net_bytes");
+  breaks_bytes = r.has("bend.breaks_bytes") ? r.scalar_i64("bend.breaks_bytes") : -1;
+  wall_s = r.scalar_f64("bend.wall_s");
+  if (r.has("bend.fracture")) {
+    std::vector<double> fv;
+    r.get("bend.fracture", fv);
+    fracture.unpack(fv);
+  }
+}
+
+Summary summarize(const SummaryInput& in) {
+  const Spec& spec = *in.spec;
+  const RunState& run = *in.run;
+  const FractureObserver& frac = run.fracture;
+  const double w = run.box_m[1], h = run.box_m[2], L = spec.span_m, a = spec.a_m;
+  Summary out;
+  out.fit = fit_line(run.fit.dz_m, run.fit.f_N);
+  const Fit& fit = out.fit;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  // Over the fit window; without fit points nothing was judged.
+  const bool quasi_static = fit.n >= 3 && run.fit.ke_max < 0.01;
+  const double E = fit.n < 3 ? nan : modulus_from_slope(spec, fit.slope, w, h);
+  const double E_err = fit.n < 3 ? nan : modulus_from_slope(spec, fit.slope_std_err, w, h);
+  const auto& win = run.fit.window;
+  std::string result = fmt::format(
+      "{{\n  \"E_Pa\": {},\n  \"E_std_err_Pa\": {},\n  \"E_voigt_Pa\": {:.10g},\n  \"fit_window_m\": [{:.10g}, "
+      "{:.10g}],\n  \"fit_r2\": {:.8g},\n  \"slope_N_per_m\": {:.10g},\n"
+      "  \"kinetic_to_elastic_max\": {:.6g},\n  \"quasi_static\": {},\n  \"a_m\": {:.10g},\n"
+      "  \"span_m\": {:.10g},\n  \"test\": \"{}-point\",\n  \"v_load_m_per_s\": {:.10g},\n"
+      "  \"kn_N_per_m3\": {:.10g},\n  \"kt_N_per_m3\": {:.10g},\n  \"rb_m\": {:.10g},\n"
+      "  \"w_m\": {:.10g},\n  \"h_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n"
+      "  \"steps\": {},\n  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n"
+      "  \"wall_time_s\": {:.3f}\n}}\n",
+      json_number(E, 10), json_number(E_err, 6), run.E_voigt_Pa, win[0] * spec.dz_max_m,
+      win[1] * spec.dz_max_m, fit.r2, fit.slope, run.fit.ke_max, quasi_static ? "true" : "false",
+      a, L, spec.three_point() ? 3 : 4, spec.v_load_m_s, in.kn, in.kt, in.rb, w, h,
+      in.density_scale, run.dt_s, in.steps, in.version, in.commit, in.wall_s);
+  if (!in.extra_json.empty()) result.insert(result.rfind("\n}"), in.extra_json);
+  // Flexural strength from the peak force (spec §8) and the outer-fibre strain at the peak, with
+  // the formulas of the recorded curve.
+  out.sigma_f_Pa = flexural_stress(spec, frac.f_max, w, h);
+  out.eps_peak = flexural_strain(spec, frac.dz_at_f_max, h);
+  if (run.failure) {
+    const StrengthSpec& strength = *in.strength;
+    const bool from_file = strength.distribution == StrengthSpec::Distribution::file;
+    auto num = [&](double v) { return from_file ? std::string("null") : json_number(v, 10); };
+    const bool broke = frac.first_break_dz >= 0;
+    result.insert(
+        result.rfind("\n}"),
+        fmt::format(",\n  \"strength_distribution\": \"{}\",\n  \"sigma_c_Pa\": {},\n"
+                    "  \"tau_c_Pa\": {},\n  \"F_max_N\": {:.10g},\n  \"dz_at_F_max_m\": {:.10g},\n"
+                    "  \"flexural_strength_Pa\": {:.10g},\n  \"strain_at_peak\": {:.10g},\n"
+                    "  \"n_broken_bonds\": {},\n  \"first_break_m\": {},\n"
+                    "  \"first_break_position_m\": {},\n  \"work_of_fracture_J_per_m2\": {:.10g},\n"
+                    "  \"fracture_energy_J\": {:.10g},\n  \"kinetic_to_elastic_max_to_end\": {:.6g},\n"
+                    "  \"stopped_by\": \"{}\"",
+                    to_string(strength.distribution), num(strength.sigma_c_Pa),
+                    num(strength.tau_c_Pa), frac.f_max, frac.dz_at_f_max, out.sigma_f_Pa,
+                    out.eps_peak, in.n_broken,
+                    broke ? fmt::format("{:.10g}", frac.first_break_dz) : "null",
+                    broke ? fmt::format("[{:.10g}, {:.10g}, {:.10g}]", frac.first_x, frac.first_y,
+                                        frac.first_z)
+                          : "null",
+                    frac.work / (w * h), in.fracture_energy_J, frac.ke_max_to_end,
+                    frac.stopped_by_drop > 0 ? "force_drop" : "dz_max"));
+  }
+  out.json = result;
+  Result& res = out.result;
+  res.E_Pa = E, res.E_std_err_Pa = E_err, res.E_voigt_Pa = run.E_voigt_Pa, res.fit_r2 = fit.r2;
+  res.slope_N_per_m = fit.slope, res.kinetic_to_elastic_max = run.fit.ke_max;
+  res.quasi_static = quasi_static;
+  res.a_m = a, res.span_m = L, res.v_load_m_per_s = spec.v_load_m_s;
+  res.kn_N_per_m3 = in.kn, res.kt_N_per_m3 = in.kt, res.rb_m = in.rb, res.dt_s = run.dt_s;
+  res.density_scale = in.density_scale, res.wall_time_s = in.wall_s, res.steps = in.steps;
+  res.three_point = spec.three_point();
+  if (run.failure) {
+    res.fracture = true;
+    res.F_max_N = frac.f_max;
+    res.flexural_strength_Pa = out.sigma_f_Pa;
+    res.strain_at_peak = out.eps_peak;
+    res.work_of_fracture_J_per_m2 = frac.work / (w * h);
+    res.n_broken_bonds = in.n_broken;
+  }
+  return out;
+}
+
+Result read_result(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string j = ss.str();
+  auto num = [&](const char* key) {
+    const std::string k = std::string("\"") + key + "\": ";
+    const auto p = j.find(k);
+    if (p == std::string::npos)
+      throw InputError(fmt::format("{}: no key '{}' (not a flexdem bend result?)", path, key));
+    // null (JSON has no NaN): a value that could not be computed, e.g. E without fit points.
+    if (j.compare(p + k.size(), 4, "null") == 0) return std::numeric_limits<double>::quiet_NaN();
+    return std::strtod(j.c_str() + p + k.size(), nullptr);
+  };
+  Result r;
+  r.E_Pa = num("E_Pa"), r.E_std_err_Pa = num("E_std_err_Pa"), r.E_voigt_Pa = num("E_voigt_Pa");
+  r.fit_r2 = num("fit_r2"), r.slope_N_per_m = num("slope_N_per_m");
+  r.kinetic_to_elastic_max = num("kinetic_to_elastic_max");
+  r.quasi_static = j.find("\"quasi_static\": true") != std::string::npos;
+  r.a_m = num("a_m"), r.span_m = num("span_m"), r.v_load_m_per_s = num("v_load_m_per_s");
+  r.kn_N_per_m3 = num("kn_N_per_m3"), r.kt_N_per_m3 = num("kt_N_per_m3"), r.rb_m = num("rb_m");
+  r.dt_s = num("dt_s"), r.density_scale = num("density_scale"), r.wall_time_s = num("wall_time_s");
+  r.steps = static_cast<std::int64_t>(num("steps"));
+  r.three_point = j.find("\"test\": \"3-point\"") != std::string::npos;
+  if (j.find("\"F_max_N\": ") != std::string::npos) {
+    r.fracture = true;
+    r.F_max_N = num("F_max_N"), r.flexural_strength_Pa = num("flexural_strength_Pa");
+    r.strain_at_peak = num("strain_at_peak");
+    r.work_of_fracture_J_per_m2 = num("work_of_fracture_J_per_m2");
+    r.n_broken_bonds = static_cast<std::int64_t>(num("n_broken_bonds"));
+  }
+  return r;
+}
+
+}  // namespace flexdem::bending

@@ -1,0 +1,113 @@
+#pragma once
+// What a bending run (tests_virtual/bending.hpp) keeps besides the engine State: the observers
+// (fit-window points, fracture), everything a resumed run needs (its checkpoint sections) and
+// the result record (result.json). `flexdem bend` (app/bend_command.cpp) is a thin command over
+// these: it sources the specimen (tests_virtual/specimen.hpp), runs the protocol, and writes the
+// files.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "io/checkpoint.hpp"
+#include "scene/bond_strength.hpp"
+#include "step/bond_breaks.hpp"
+#include "tests_virtual/bending.hpp"
+
+namespace flexdem::bending {
+
+/// The points of the fit window and the quasi-static indicator over them.
+struct FitObserver {
+  std::array<double, 2> window{0.3, 1.0};  // fractions of dz_max
+  std::vector<double> dz_m, f_N;          // the points in the window
+  double ke_max = 0;                      // largest kinetic / elastic energy among them
+  /// Takes the record if it lies in the window and no bond has broken yet (E is the modulus of
+  /// the undamaged beam).
+  void add(const Record& r, double dz_max_m, bool broken);
+};
+
+/// With bond failure on (docs/failure.md): the peak of the force on the upper supports, the work
+/// of the supports (trapezoid of F dz over every loading step), the first break, the
+/// post-peak quasi-static indicator and the stop at a force drop.
+struct FractureObserver {
+  double f_max = 0, dz_at_f_max = 0, work = 0, f_prev = 0, dz_prev = 0;
+  double first_break_dz = -1, first_x = 0, first_y = 0, first_z = 0;
+  double n_broken = 0, ke_max_to_end = 0, stopped_by_drop = 0;
+  double below_since_dz = -1;  // where the force last fell below the stop level, or -1
+  double elastic_max = 0;      // largest elastic energy recorded so far [J]
+  /// Bonds broken in the last step, with the upper supports at dz.
+  void on_breaks(const std::vector<BondBreak>& breaks, double dz_m);
+  /// Every record: the post-peak indicator (kinetic over the largest elastic energy so far,
+  /// since the elastic energy falls towards zero as the beam breaks).
+  void on_record(const Record& r);
+  /// After every loading step, with force f on the upper supports at dz: true when the test is
+  /// over: bonds have broken and the force has stayed below stop_drop of its peak over a
+  /// further stop_hold times the displacement at the peak (so a momentary dip, the beam
+  /// springing off a support as a break releases a stress wave, does not end it).
+  bool after_loading_step(double f_N, double dz_m, double stop_drop, double stop_hold);
+  std::vector<double> pack() const;
+  void unpack(const std::vector<double>& v);
+};
+
+/// Everything of a bending run besides the engine State that a resumed run needs: the
+/// specimen's reference data, the protocol's progress, the observers and the output files'
+/// bookkeeping. save/load write and read it as the "bend.*" checkpoint sections
+/// (docs/file-formats.md).
+struct RunState {
+  std::array<double, 3> box_m{0, 0, 0};  // nominal [L, w, h]
+  double E_voigt_Pa = 0, energy0_J = 0, support_length_m = 0, dt_s = 0;
+  std::vector<double> ux0, uz0;  // [n] particle x and z at the start (displacements)
+  Progress progress;
+  FitObserver fit;
+  FractureObserver fracture;
+  bool failure = false;          // the run checks bond failure (fracture is kept)
+  // Output bookkeeping: snapshots written, and the files' sizes at the checkpoint.
+  std::size_t next_snap = 0;
+  std::vector<double> pvd_times;
+  std::vector<std::string> pvd_tags;
+  std::int64_t csv_bytes = 0, net_bytes = 0, breaks_bytes = -1;  // -1: no breaks.csv
+  double wall_s = 0;             // wall time of the run before this process
+  void save(io::CheckpointWriter& w) const;
+  /// Reads the sections; `n_particles` checks the displacement references.
+  void load(const io::CheckpointReader& r, std::size_t n_particles);
+};
+
+/// What one bending run found; result.json holds the same values (and more).
+struct Result {
+  double E_Pa = 0, E_std_err_Pa = 0, E_voigt_Pa = 0, fit_r2 = 0, slope_N_per_m = 0;
+  double kinetic_to_elastic_max = 0;
+  bool quasi_static = false;
+  double a_m = 0, span_m = 0, v_load_m_per_s = 0, kn_N_per_m3 = 0, kt_N_per_m3 = 0, rb_m = 0;
+  double dt_s = 0, density_scale = 1, wall_time_s = 0;
+  std::int64_t steps = 0;
+  bool three_point = true;
+  // With bond failure on (docs/failure.md); `fracture` false and the rest 0 otherwise.
+  bool fracture = false;
+  double F_max_N = 0, flexural_strength_Pa = 0, strain_at_peak = 0, work_of_fracture_J_per_m2 = 0;
+  std::int64_t n_broken_bonds = 0;
+};
+
+/// The modulus and the fracture values of a finished run, and result.json's text. `extra` is
+/// appended inside the JSON object (run facts: hash, timing).
+struct Summary {
+  Result result;
+  Fit fit;
+  double sigma_f_Pa = 0, eps_peak = 0;
+  std::string json;
+};
+struct SummaryInput {
+  const Spec* spec;
+  const RunState* run;
+  const StrengthSpec* strength;
+  double kn, kt, rb, density_scale;
+  std::int64_t steps, n_broken;
+  double fracture_energy_J, wall_s;
+  std::string version, commit, extra_json;
+};
+Summary summarize(const SummaryInput& in);
+
+/// The values of a result.json that summarize wrote (a finished case of a resumed sweep).
+/// Throws InputError when a key is missing.
+Result read_result(const std::string& path);
+
+}  // namespace flexdem::bending
