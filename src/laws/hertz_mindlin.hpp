@@ -7,7 +7,9 @@
 //
 // Pure: geometry, parameters and history in, loads out. No I/O, no allocation, no virtual call.
 #include <cmath>
+#include <cstddef>
 
+#include "laws/contact_pair.hpp"
 #include "laws/pair_stiffness.hpp"
 
 namespace flexdem::laws {
@@ -22,24 +24,29 @@ struct HertzMindlin {
     double beta;     // ln e / sqrt(ln^2 e + pi^2), <= 0
     double mu;       // Coulomb friction coefficient
   };
-  struct Geometry {
-    double dx, dy, dz;     // x_j - x_i [m]
-    double ri, rj;         // radii used for contact (contact or physical) [m]
-    double dvx, dvy, dvz;  // v_j - v_i [m/s]
-    double wix, wiy, wiz;  // omega_i
-    double wjx, wjy, wjz;  // omega_j
-    double m_eff;          // m* = m_i m_j/(m_i+m_j) [kg]
-  };
+  using Geometry = ContactGeometry;  // laws/contact_pair.hpp
   /// Tangential displacement d_t [m], kept in the tangent plane.
   struct History {
     double tx, ty, tz;
   };
-  struct Load {
-    double fx, fy, fz;     // force on j [N]; i gets the negative
-    double mix, miy, miz;  // moment on i [N m]
-    double mjx, mjy, mjz;  // moment on j [N m]
-    double dissipated;     // energy dissipated in this step [J] (damping and slip)
-  };
+  using Load = ContactLoad;
+
+  // ---- what the generic contact stage needs (laws/contact_pair.hpp, step/contact_stage.hpp) ----
+  /// From the model's pair table (core/model.hpp, PairParams).
+  template <class PP>
+  static Params params(const PP& pp) {
+    return {pp.E_star_Pa, pp.G_star_Pa, pp.beta, pp.friction};
+  }
+  /// The tangential displacement lives in the contact list's dtx, dty, dtz (neighbor/contacts.hpp),
+  /// which the Verlet rebuild carries over by particle ids.
+  template <class C>
+  static History history_at(const C& c, std::size_t k) {
+    return {c.dtx[k], c.dty[k], c.dtz[k]};
+  }
+  template <class C>
+  static void store_history(C& c, std::size_t k, const History& h) {
+    c.dtx[k] = h.tx, c.dty[k] = h.ty, c.dtz[k] = h.tz;
+  }
 
   [[gnu::always_inline]] static inline void eval(const Geometry& g, const Params& p, History& h,
                                                  double dt, Load& out) {

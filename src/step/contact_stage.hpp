@@ -1,15 +1,79 @@
 #pragma once
-// The contact stage (spec §2): Hertz–Mindlin over the Verlet candidate pairs, per pair into
-// per-pair-end slots (step/workspace.hpp, PairLoads) that the gather sums in partner-id order.
-// Work is cut into fixed blocks (kPairBlock) independent of the thread count.
+// The contact stage (spec §2): one generic loop that drives a contact law over the Verlet
+// candidate pairs (laws/contact_pair.hpp says what the law provides), per pair into per-pair-end
+// slots (step/workspace.hpp, PairLoads) that the gather sums in partner-id order. Work is cut
+// into fixed blocks (kPairBlock) independent of the thread count. The engine's law is
+// Hertz–Mindlin (contact_forces).
+#include <algorithm>
+#include <cmath>
+
+#include "core/blocks.hpp"
 #include "core/model.hpp"
+#include "core/parallel.hpp"
+#include "core/reduce.hpp"
 #include "core/state.hpp"
+#include "laws/contact_pair.hpp"
+#include "laws/hertz_mindlin.hpp"
 #include "step/workspace.hpp"
 
 namespace flexdem {
 
-/// Hertz–Mindlin contacts (spec §2) over the Verlet candidate pairs; writes w.contact_loads and
-/// w.contact_dissipated. Returns the energy dissipated in the step [J] (deterministic sum).
+/// Contact law C over the Verlet candidate pairs, by a step of dt (0: loads without advancing
+/// history); writes w.contact_loads and w.contact_dissipated. Returns the energy dissipated in
+/// the step [J] (deterministic sum).
+template <class C>
+double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
+  const Particles& p = s.particles;
+  Contacts& c = s.contacts;
+  const std::size_t nc = c.size();
+  w.contact_loads.resize(nc);
+  w.contact_dissipated.resize(nc);
+  if (nc == 0) return 0.0;  // bonded specimens often have none: skip the parallel regions
+  PairLoads& L = w.contact_loads;
+  const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
+  const bool core_on = s.use_contact_radius && m.core_repulsion_E_star_Pa > 0;
+  const std::size_t nblocks = (nc + kPairBlock - 1) / kPairBlock;
+  parallel::for_each_block(nblocks, [&](std::size_t blk) {
+    const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
+    for (std::size_t k = k0; k < k1; ++k) {
+      const std::uint32_t i = c.i[k], j = c.j[k];
+      const typename C::Params prm = C::params(m.pp(p.material[i], p.material[j]));
+      const double m_eff = 1.0 / (p.inv_mass[i] + p.inv_mass[j]);
+      const laws::ContactGeometry g{p.x[j] - p.x[i],   p.y[j] - p.y[i],   p.z[j] - p.z[i],
+                                    r[i],              r[j],              p.vx[j] - p.vx[i],
+                                    p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i],
+                                    p.wy[i],           p.wz[i],           p.wx[j],
+                                    p.wy[j],           p.wz[j],           m_eff};
+      typename C::History h = C::history_at(c, k);
+      laws::ContactLoad out;
+      C::eval(g, prm, h, dt, out);
+      C::store_history(c, k, h);
+      if (core_on) {
+        // Generation only: elastic Hertz repulsion of the physical cores (see Model).
+        const double dx = g.dx, dy = g.dy, dz = g.dz;
+        const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+        const double ov = p.radius[i] + p.radius[j] - dist;
+        if (ov > 0) {
+          const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+          const double f =
+              laws::HertzMindlin::elastic_normal_force(m.core_repulsion_E_star_Pa, Rs, ov) / dist;
+          out.fx += f * dx, out.fy += f * dy, out.fz += f * dz;
+        }
+      }
+      double* sl = L.slot(k);
+      sl[0] = out.mix, sl[1] = out.miy, sl[2] = out.miz;
+      sl[3] = out.fx, sl[4] = out.fy, sl[5] = out.fz;
+      sl[6] = out.mjx, sl[7] = out.mjy, sl[8] = out.mjz;
+      w.contact_dissipated[k] = out.dissipated;
+    }
+  });
+  const auto d = deterministic_sum<1>(nc, [&](std::size_t k, std::array<double, 1>& acc) {
+    acc[0] += w.contact_dissipated[k];
+  });
+  return d[0];
+}
+
+/// The engine's contacts: Hertz–Mindlin (spec §2).
 double contact_forces(const Model& m, State& s, Workspace& w, double dt_hist);
 
 }  // namespace flexdem

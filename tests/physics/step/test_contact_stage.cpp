@@ -1,0 +1,106 @@
+// The contact stage is generic over the contact law (step/contact_stage.hpp, laws/contact_pair.hpp):
+// a second law, a linear normal spring written here in a dozen lines, runs through the same loop
+// as Hertz–Mindlin and gives its force k (r_i + r_j - d) on overlapping pairs; Hertz–Mindlin
+// through the stage gives the law's own eval bit for bit.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "laws/contact_pair.hpp"
+#include "laws/hertz_mindlin.hpp"
+#include "neighbor/verlet_list.hpp"
+#include "step/contact_stage.hpp"
+#include "step/gather.hpp"
+#include "support/scenes.hpp"
+
+namespace flexdem {
+namespace {
+
+/// A linear normal contact: F_j = k ov n while the spheres overlap by ov, no friction, no
+/// damping, no history. Only its stiffness comes from the model: k = E* x 1 um.
+struct LinearNormalContact {
+  struct Params {
+    double k;  // [N/m]
+  };
+  struct History {};
+  template <class PP>
+  static Params params(const PP& pp) {
+    return {pp.E_star_Pa * 1e-6};
+  }
+  template <class C>
+  static History history_at(const C&, std::size_t) {
+    return {};
+  }
+  template <class C>
+  static void store_history(C&, std::size_t, const History&) {}
+  static void eval(const laws::ContactGeometry& g, const Params& p, History&, double,
+                   laws::ContactLoad& out) {
+    out = {};
+    const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
+    const double ov = g.ri + g.rj - dist;
+    if (ov <= 0) return;
+    const double f = p.k * ov / dist;  // along +n on j
+    out.fx = f * g.dx, out.fy = f * g.dy, out.fz = f * g.dz;
+  }
+};
+
+/// Three spheres in a row, each pair overlapping by a different amount, with the Verlet list
+/// built.
+State row_of_three(const Model& m) {
+  State s;
+  s.particles.add(1, {0, 0, 0}, 10e-6, 10e-6, 3980);
+  s.particles.add(2, {19.9e-6, 0.3e-6, 0}, 10e-6, 10e-6, 3980);
+  s.particles.add(3, {39.7e-6, 0, 0.2e-6}, 10e-6, 10e-6, 3980);
+  verlet_rebuild(s.particles, Partners{}, m.neighbor_skin_m, false, s.contacts);
+  return s;
+}
+
+TEST(ContactStage, a_second_law_runs_through_the_same_loop_with_its_own_force) {
+  const Model m = testing::alumina_model(1e-9);
+  State s = row_of_three(m);
+  ASSERT_EQ(s.contacts.size(), 2u);  // 1-2 and 2-3 (1 and 3 are beyond the skin)
+  Workspace w;
+  w.contact_partners = build_partners(s.particles.size(), s.contacts.i, s.contacts.j,
+                                      s.particles.id);
+  contact_stage<LinearNormalContact>(m, s, w, 1e-9);
+  gather_pair_loads(s.particles, w);
+  const double k = m.pp(0, 0).E_star_Pa * 1e-6;
+  const Particles& p = s.particles;
+  // Particle 1 touches 2 only: it is pushed away from 2 by k ov along the line of centres.
+  const Vec3 d12 = p.pos(1) - p.pos(0);
+  const double ov12 = 20e-6 - norm(d12);
+  const Vec3 f1 = d12 / norm(d12) * (-k * ov12);
+  EXPECT_NEAR(p.fx[0], f1.x, 1e-12 * k * ov12);
+  EXPECT_NEAR(p.fy[0], f1.y, 1e-12 * k * ov12);
+  EXPECT_EQ(p.tx[0], 0.0);
+  // Forces balance over the three (a central law).
+  EXPECT_NEAR(p.fx[0] + p.fx[1] + p.fx[2], 0.0, 1e-15 * k * ov12);
+}
+
+TEST(ContactStage, hertz_mindlin_through_the_stage_is_its_eval_bit_for_bit) {
+  const Model m = testing::alumina_model(1e-9);
+  State s = row_of_three(m);
+  s.particles.vx[1] = 0.02, s.particles.wz[2] = 300;
+  Workspace w;
+  contact_forces(m, s, w, 1e-9);
+  const Particles& p = s.particles;
+  for (std::size_t k = 0; k < s.contacts.size(); ++k) {
+    const std::uint32_t i = s.contacts.i[k], j = s.contacts.j[k];
+    const laws::HertzMindlin::Geometry g{
+        p.x[j] - p.x[i],   p.y[j] - p.y[i],   p.z[j] - p.z[i],   p.radius[i], p.radius[j],
+        p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i],     p.wy[i],
+        p.wz[i],           p.wx[j],           p.wy[j],           p.wz[j],
+        1.0 / (p.inv_mass[i] + p.inv_mass[j])};
+    laws::HertzMindlin::History h{0, 0, 0};
+    laws::HertzMindlin::Load out;
+    laws::HertzMindlin::eval(g, laws::HertzMindlin::params(m.pp(0, 0)), h, 1e-9, out);
+    const double* sl = w.contact_loads.slot(k);
+    EXPECT_EQ(sl[3], out.fx) << k;
+    EXPECT_EQ(sl[4], out.fy) << k;
+    EXPECT_EQ(sl[8], out.mjz) << k;
+    EXPECT_EQ(s.contacts.dtx[k], h.tx) << k;
+  }
+}
+
+}  // namespace
+}  // namespace flexdem
