@@ -32,6 +32,7 @@
 #include "core/version.hpp"
 #include "integrate/time_step.hpp"
 #include "io/checkpoint.hpp"
+#include "io/breaks_csv.hpp"
 #include "io/checkpoint_state.hpp"
 #include "io/csv_series.hpp"
 #include "io/state_file.hpp"
@@ -335,18 +336,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     brk = std::fopen(breaks_path.c_str(), resume ? "a" : "w");
     if (!brk) throw std::runtime_error("cannot write " + breaks_path);
     if (!resume)
-      std::fprintf(brk, "step,time_s,id_i,id_j,x_m,y_m,z_m,mode,sigma_max_Pa,tau_max_Pa,"
-                        "energy_J\n");
+      std::fputs(io::kBreaksCsvHeader, brk);
   }
-  auto write_breaks = [&] {
-    for (const BondBreak& br : e.last_breaks())
-      std::fprintf(brk, "%lld,%.17g,%lld,%lld,%.10g,%.10g,%.10g,%s,%.10g,%.10g,%.10g\n",
-                   static_cast<long long>(br.step), br.time_s, static_cast<long long>(br.id_i),
-                   static_cast<long long>(br.id_j), br.x, br.y, br.z,
-                   br.mode == laws::BondFailure::tension ? "tension" : "shear",
-                   br.sigma_max_Pa, br.tau_max_Pa, br.energy_J);
-    std::fflush(brk);  // so that the file can be followed while the run goes on
-  };
   auto snapshot = [&](double dz) {
     const ForceNetwork fnw = force_network(m, s, box);
     for (int ix = 0; ix < fnw.nx; ++ix)
@@ -402,7 +393,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   const double stop_drop = c.real("test.stop_drop"), stop_hold = c.real("test.stop_hold");
   auto after_step = [&](const bending::Progress& pr) {
     if (brk && !e.last_breaks().empty()) {
-      write_breaks();
+      io::write_break_rows(brk, e.last_breaks());
       frac.on_breaks(e.last_breaks(), upper_dz(pr));
     }
     if (pr.phase == bending::Progress::done) return true;

@@ -17,6 +17,7 @@
 #include "integrate/time_step.hpp"
 #include "io/config.hpp"
 #include "io/csv_series.hpp"
+#include "io/breaks_csv.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
 #include "scene/scene.hpp"
@@ -26,7 +27,7 @@ namespace flexdem::app {
 
 namespace {
 
-std::vector<std::string> series_columns(const Model& m) {
+std::vector<std::string> series_columns(const Model& m, bool failure) {
   std::vector<std::string> c = {"step", "time_s"};
   for (const auto& b : m.bodies)
     for (const char* q : {"x_m", "y_m", "z_m", "fx_N", "fy_N", "fz_N", "tx_Nm", "ty_Nm", "tz_Nm"})
@@ -34,10 +35,12 @@ std::vector<std::string> series_columns(const Model& m) {
   for (const char* q : {"kinetic_J", "bond_elastic_J", "contact_elastic_J", "dissipated_J",
                         "body_work_J", "energy_balance_J"})
     c.push_back(q);
+  // With failure: the bonds broken so far, and the energy they took with them.
+  if (failure) c.push_back("broken_bonds"), c.push_back("fracture_J");
   return c;
 }
 
-std::vector<double> series_row(const State& s) {
+std::vector<double> series_row(const State& s, bool failure) {
   std::vector<double> v = {static_cast<double>(s.step), s.time_s};
   for (const auto& b : s.bodies)
     for (double q : {b.position.x, b.position.y, b.position.z, b.force.x, b.force.y, b.force.z,
@@ -53,6 +56,7 @@ std::vector<double> series_row(const State& s) {
   // Stored + dissipated (+ taken by broken bonds) - work done on the system: zero up to the
   // integration error.
   v.push_back(e.total() + e.dissipated + e.fracture - e.body_work);
+  if (failure) v.push_back(static_cast<double>(s.bonds.broken())), v.push_back(e.fracture);
   return v;
 }
 
@@ -116,10 +120,18 @@ int run_command(const RunOptions& opt) {
   fmt::print("flexdem {} (commit {}): {}; {} steps of {:.4g} s on {} thread(s)\n", version(),
              git_commit(), sc.description, steps, m.dt_s, threads);
 
-  io::CsvSeries series(dir + "/series.csv", series_columns(m));
+  // Bond failure ([strength], docs/failure.md): breaks.csv and two more series columns.
+  const bool failure = engine.workspace().bond_failure || s.bonds.broken() > 0;
+  io::CsvSeries series(dir + "/series.csv", series_columns(m, failure));
+  std::FILE* brk = nullptr;
+  if (failure) {
+    brk = std::fopen((dir + "/breaks.csv").c_str(), "w");
+    if (!brk) throw std::runtime_error("cannot write " + dir + "/breaks.csv");
+    std::fputs(io::kBreaksCsvHeader, brk);
+  }
   Snapshots snaps{dir, {}, {}};
   update_energy(m, s);
-  series.row(series_row(s));
+  series.row(series_row(s, failure));
   snaps.write(m, s);
 
   const std::int64_t report_every = std::max<std::int64_t>(1, steps / 10);
@@ -127,9 +139,10 @@ int run_command(const RunOptions& opt) {
     if (s.use_contact_radius && s.time_s >= sc.run.radius_switch_time_s)
       engine.set_use_contact_radius(false);
     engine.step();
+    if (brk && !engine.last_breaks().empty()) io::write_break_rows(brk, engine.last_breaks());
     if (s.step % sc.run.series_every == 0 || k == steps) {
       update_energy(m, s);
-      series.row(series_row(s));
+      series.row(series_row(s, failure));
     }
     if (sc.run.vtk_every > 0 && s.step % sc.run.vtk_every == 0 && k != steps) snaps.write(m, s);
     if (k % report_every == 0)
@@ -137,6 +150,7 @@ int run_command(const RunOptions& opt) {
                  100.0 * static_cast<double>(k) / static_cast<double>(steps));
   }
   series.close();
+  if (brk) std::fclose(brk);
   snaps.write(m, s);
 
   io::StateFile f;
@@ -157,18 +171,20 @@ int run_command(const RunOptions& opt) {
       "  \"n_bonds\": {},\n  \"steps\": {},\n  \"dt_s\": {:.17g},\n  \"time_s\": {:.17g},\n"
       "  \"threads\": {},\n  \"state_hash\": \"{}\",\n  \"energy_J\": {{\"kinetic\": {:.17g}, "
       "\"bond_elastic\": {:.17g}, \"contact_elastic\": {:.17g}, \"dissipated\": {:.17g}, "
-      "\"body_work\": {:.17g}}},\n  \"wall_time_s\": {:.3f}\n}}\n",
+      "\"body_work\": {:.17g}, \"fracture\": {:.17g}}},\n  \"n_broken_bonds\": {},\n"
+      "  \"wall_time_s\": {:.3f}\n}}\n",
       version(), git_commit(), s.particles.size(), s.bonds.size(), s.step, m.dt_s, s.time_s,
       threads, hash, s.energy.kinetic_translational + s.energy.kinetic_rotational,
       s.energy.bond_elastic, s.energy.contact_elastic, s.energy.dissipated, s.energy.body_work,
-      wall);
+      s.energy.fracture, s.bonds.broken(), wall);
   write_text_atomic(dir + "/summary.json", summary);
   fmt::print("done: {} steps in {:.2f} s wall ({:.3g} steps/s); state hash {}\n", s.step, wall,
              static_cast<double>(steps) / wall, hash);
 
-  fmt::print("outputs in {}/: series.csv, particles.pvd, bonds.pvd, final.state, summary.json, "
+  if (failure) fmt::print("bonds broken: {} (breaks.csv)\n", s.bonds.broken());
+  fmt::print("outputs in {}/: series.csv, {}particles.pvd, bonds.pvd, final.state, summary.json, "
              "config.resolved.toml\n",
-             dir);
+             dir, failure ? "breaks.csv, " : "");
   return 0;
 }
 

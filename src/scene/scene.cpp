@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "io/state_file.hpp"
+#include "scene/bond_strength.hpp"
 #include "scene/bonding.hpp"
 #include "scene/material_config.hpp"
 #include "scene/lattice.hpp"
@@ -40,6 +41,7 @@ cfg::Schema scene_schema() {
                                                          "\"gap\" rule.");
   s.boolean("bond.hertz").def(true).doc("Elastic Hertz normal force between bonded particles "
                                         "while their physical radii overlap (spec §2).");
+  add_strength_keys(s);
 
   s.table("particles", "Where the particles come from.");
   s.string("particles.source").def("lattice").choices({"lattice", "file"})
@@ -185,6 +187,15 @@ Scene build_scene(const cfg::Config& c) {
     create_bonds(m, s, bs);
   }
   m.bond_hertz = c.boolean("bond.hertz");
+  // Bond strengths (spec §8, docs/failure.md), as in flexdem bend: "none" never breaks, "file"
+  // keeps those of the state file.
+  const StrengthSpec strength = read_strength(c);
+  if (strength.distribution == StrengthSpec::Distribution::file && source != "file")
+    throw cfg::ConfigError(fmt::format("{}: strength.distribution = \"file\" needs "
+                                       "particles.source = \"file\" (a state file with strengths)",
+                                       src));
+  assign_strengths(strength, static_cast<std::uint64_t>(c.integer("strength.seed")),
+                   s.bonds.parallel());
 
   run.radius_switch_time_s = c.real("run.radius_switch_time");
   if (source == "lattice") s.use_contact_radius = run.radius_switch_time_s > 0;

@@ -2,6 +2,7 @@
 // the value and the unit, and leaves no output directory behind.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <cstdlib>
@@ -231,3 +232,24 @@ TEST_F(BendBadInput, fit_window_outside_the_recorded_curve_is_rejected) {
 }
 
 }  // namespace
+
+// flexdem run takes [strength] like flexdem bend: the pressed lattice beam of the example breaks
+// bonds, and the run writes breaks.csv, the two failure columns of series.csv, and the count in
+// summary.json.
+TEST_F(CliBadInput, run_with_strengths_breaks_bonds_and_records_them) {
+  const Result r = run("run " + std::string(FLEXDEM_SOURCE_DIR) + "/examples/lattice-beam.toml -o " +
+                       (dir / "out").string() +
+                       " --set run.duration=30us --set output.vtk_every=0"
+                       " --set strength.distribution=constant --set strength.sigma_c=5MPa"
+                       " --set strength.tau_c=5MPa");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string breaks = flexdem::testing::slurp(dir / "out" / "breaks.csv");
+  ASSERT_EQ(breaks.rfind("step,time_s,id_i,id_j,", 0), 0u) << breaks.substr(0, 200);
+  const auto lines = std::count(breaks.begin(), breaks.end(), '\n');
+  EXPECT_GT(lines, 1) << "no bond broke:\n" << r.output;
+  const std::string series = flexdem::testing::slurp(dir / "out" / "series.csv");
+  EXPECT_NE(series.find(",broken_bonds,fracture_J\n"), std::string::npos);
+  const std::string summary = flexdem::testing::slurp(dir / "out" / "summary.json");
+  EXPECT_NE(summary.find("\"n_broken_bonds\": " + std::to_string(lines - 1)), std::string::npos)
+      << summary;
+}

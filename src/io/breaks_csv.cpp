@@ -1,0 +1,17 @@
+#include "io/breaks_csv.hpp"
+
+#include <stdexcept>
+
+namespace flexdem::io {
+
+void write_break_rows(std::FILE* f, const std::vector<BondBreak>& breaks) {
+  for (const BondBreak& br : breaks)
+    std::fprintf(f, "%lld,%.17g,%lld,%lld,%.10g,%.10g,%.10g,%s,%.10g,%.10g,%.10g\n",
+                 static_cast<long long>(br.step), br.time_s, static_cast<long long>(br.id_i),
+                 static_cast<long long>(br.id_j), br.x, br.y, br.z,
+                 br.mode == laws::BondFailure::tension ? "tension" : "shear", br.sigma_max_Pa,
+                 br.tau_max_Pa, br.energy_J);
+  if (std::fflush(f) != 0) throw std::runtime_error("cannot write breaks.csv");
+}
+
+}  // namespace flexdem::io
