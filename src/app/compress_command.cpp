@@ -86,6 +86,11 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
         "specimen file; generate the specimen with `flexdem generate` first and give its "
         "specimen.state as specimen.file",
         src));
+  if (c.string("strength.distribution") != "none")
+    throw InputError(fmt::format(
+        "{}: key 'strength.distribution' = \"{}\": flexdem compress measures the modulus and "
+        "does not report bond failure; use flexdem bend for strengths (docs/failure.md)",
+        src, c.string("strength.distribution")));
   compression::Spec spec;
   spec.tension = c.string("test.mode") == "tension";
   spec.strain_max = c.real("test.strain_max");

@@ -188,14 +188,16 @@ Scene build_scene(const cfg::Config& c) {
   }
   m.bond_hertz = c.boolean("bond.hertz");
   // Bond strengths (spec §8, docs/failure.md), as in flexdem bend: "none" never breaks, "file"
-  // keeps those of the state file.
+  // keeps those of the state file. A state file read without strength.distribution keeps its
+  // strengths, as it did before runs read [strength].
   const StrengthSpec strength = read_strength(c);
   if (strength.distribution == StrengthSpec::Distribution::file && source != "file")
     throw cfg::ConfigError(fmt::format("{}: strength.distribution = \"file\" needs "
                                        "particles.source = \"file\" (a state file with strengths)",
                                        src));
-  assign_strengths(strength, static_cast<std::uint64_t>(c.integer("strength.seed")),
-                   s.bonds.parallel());
+  if (!(source == "file" && !c.present("strength.distribution")))
+    assign_strengths(strength, static_cast<std::uint64_t>(c.integer("strength.seed")),
+                     s.bonds.parallel());
 
   run.radius_switch_time_s = c.real("run.radius_switch_time");
   if (source == "lattice") s.use_contact_radius = run.radius_switch_time_s > 0;

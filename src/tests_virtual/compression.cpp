@@ -39,6 +39,9 @@ Layout setup(const Spec& spec, State& s, double w_m, double h_m) {
   if (!(spec.v_load_m_s > 0))
     throw std::invalid_argument(
         fmt::format("compression: v_load = {:g} m/s must be positive", spec.v_load_m_s));
+  if (!(spec.ramp >= 0 && spec.ramp < 1))
+    throw std::invalid_argument(
+        fmt::format("compression: ramp = {:g} must lie in [0, 1)", spec.ramp));
   if (!(spec.gauge > 0 && spec.gauge < 1))
     throw std::invalid_argument(
         fmt::format("compression: gauge = {:g} must lie in (0, 1)", spec.gauge));
@@ -62,11 +65,15 @@ Layout setup(const Spec& spec, State& s, double w_m, double h_m) {
   // free particles within one mean diameter of its mark.
   const double xc = 0.5 * (xmin + xmax), half = 0.5 * spec.gauge * (xmax - xmin);
   const double mark_l = xc - half, mark_r = xc + half;
-  if (!(mark_l - d > inner_left && mark_r + d < inner_right))
+  // Each mark a grip thickness (and a particle diameter) or more inside the grips, where the
+  // state is uniaxial.
+  const double clear = std::max(grip, d);
+  if (!(mark_l - clear >= inner_left && mark_r + clear <= inner_right))
     throw std::invalid_argument(fmt::format(
         "compression: the gauge marks at x = {:g} and {:g} m (gauge = {:g} of the beam) reach "
-        "into the grips, whose inner particles lie at x = {:g} and {:g} m (grip = {:g} m): use a "
-        "shorter gauge, thinner grips or a longer beam",
+        "into the grips, whose inner particles lie at x = {:g} and {:g} m: each mark must lie "
+        "a grip thickness ({:g} m) inside them; use a shorter gauge, thinner grips or a longer "
+        "beam",
         mark_l, mark_r, spec.gauge, inner_left, inner_right, grip));
   for (std::size_t a = 0; a < n; ++a) {
     const auto k = static_cast<std::uint32_t>(a);
@@ -109,7 +116,14 @@ Record measure(const Spec& spec, const Layout& lay, const Model& m, State& s) {
   const double gr = mean_x(p, lay.gauge_right) - lay.gauge_x0_right;
   r.strain_gauge = -sign * (gr - gl) / (lay.gauge_x0_right - lay.gauge_x0_left);
   r.strain_nominal = 0;  // set by run from the grips' travel
-  r.kinetic_J = s.energy.kinetic_translational + s.energy.kinetic_rotational;
+  // The kinetic energy of the free particles only: the grips move at the speed they are given,
+  // and their motion is the loading, not a dynamic error of the test.
+  double kin = 0;
+  for (std::size_t a = 0; a < p.size(); ++a)
+    if (p.motion[a] == Motion::free)
+      kin += 0.5 / p.inv_mass[a] * (p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a]) +
+             0.5 / p.inv_inertia[a] * (p.wx[a] * p.wx[a] + p.wy[a] * p.wy[a] + p.wz[a] * p.wz[a]);
+  r.kinetic_J = kin;
   r.elastic_J = s.energy.bond_elastic + s.energy.contact_elastic;
   return r;
 }
@@ -117,6 +131,7 @@ Record measure(const Spec& spec, const Layout& lay, const Model& m, State& s) {
 void run(const Spec& spec, const Layout& lay, const Model& m, State& s, Engine& e,
          std::int64_t record_every, const std::function<void(const Record&)>& record,
          Progress& pr, const std::function<bool(const Progress&)>& after_step) {
+  if (record_every < 1) throw std::invalid_argument("compression: record_every must be >= 1");
   Particles& p = s.particles;
   const double u_max = grip_travel_m(spec, lay);
   // With a ramp the speed rises as v(t) = v_load (1 - cos(pi t / tau)) / 2 over

@@ -34,8 +34,8 @@ struct Spec {
   bool tension = false;         // pull instead of push
 };
 
-/// The particles a test holds and watches; fixed at setup, so a resumed run can rebuild it from
-/// the State (the grips are the prescribed particles, the gauge slabs are stored ids).
+/// The particles a test holds and watches, chosen once by setup() on the undeformed beam (calling
+/// setup again on a deformed beam would choose others and re-zero the gauges).
 struct Layout {
   std::vector<std::uint32_t> left, right;            // grip particles (storage indices)
   std::vector<std::uint32_t> gauge_left, gauge_right;  // free particles of the gauge slabs
@@ -52,7 +52,8 @@ struct Record {
   double strain_gauge;    // extensometer strain (above)
   double stress_Pa;       // mean grip reaction over w h, compression (tension) positive
   double f_left_N, f_right_N;  // x-force of the beam on each grip
-  double kinetic_J, elastic_J;
+  double kinetic_J;  // of the free particles (the grips' motion is the loading)
+  double elastic_J;
 };
 
 /// Chooses the grips and gauge slabs of the beam in `s` (nominal width w and height h) and makes

@@ -252,4 +252,19 @@ TEST_F(CliBadInput, run_with_strengths_breaks_bonds_and_records_them) {
   const std::string summary = flexdem::testing::slurp(dir / "out" / "summary.json");
   EXPECT_NE(summary.find("\"n_broken_bonds\": " + std::to_string(lines - 1)), std::string::npos)
       << summary;
+  // Its final state, run again without a [strength] table, keeps the strengths it carries
+  // (strength.distribution given: "none" makes them unbreakable).
+  const std::string again = "run " + (dir / "out2" / "in.toml").string();
+  fs::create_directories(dir / "out2");
+  std::ofstream(dir / "out2" / "in.toml")
+      << "[particles]\nsource = \"file\"\nfile = \"" << (dir / "out" / "final.state").string()
+      << "\"\n[run]\nsteps = 2\n";
+  Result r2 = run(again + " -o " + (dir / "out2" / "a").string());
+  ASSERT_EQ(r2.status, 0) << r2.output;
+  EXPECT_NE(flexdem::testing::slurp(dir / "out2" / "a" / "final.state").find(" 5e+06 5e+06 "),
+            std::string::npos);
+  r2 = run(again + " -o " + (dir / "out2" / "b").string() + " --set strength.distribution=none");
+  ASSERT_EQ(r2.status, 0) << r2.output;
+  EXPECT_EQ(flexdem::testing::slurp(dir / "out2" / "b" / "final.state").find(" 5e+06 5e+06 "),
+            std::string::npos);
 }

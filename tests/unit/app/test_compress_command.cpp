@@ -76,7 +76,10 @@ TEST_F(CompressCommand, bad_values_name_the_key_and_a_generated_specimen_points_
   auto r = compress("strain_max = -1e-3\n");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("test.strain_max"), std::string::npos) << r.output;
-  r = compress("mode = \"shear\"\n");
+  r = compress("", "[strength]\ndistribution = \"constant\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("strength.distribution"), std::string::npos) << r.output;
+    r = compress("mode = \"shear\"\n");
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("test.mode"), std::string::npos) << r.output;
   std::ofstream(dir / "g.toml") << "[specimen]\nsource = \"generate\"\n";
