@@ -20,6 +20,7 @@
 #include "io/checkpoint_state.hpp"
 #include "io/csv_series.hpp"
 #include "step/engine.hpp"
+#include "tests_virtual/bend_run.hpp"  // json_number
 #include "tests_virtual/bending.hpp"  // fit_line
 #include "tests_virtual/compression.hpp"
 #include "tests_virtual/specimen.hpp"
@@ -68,12 +69,6 @@ cfg::Schema compress_schema() {
   s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
   return s;
 }
-
-namespace {
-std::string json_number(double v, int digits) {
-  return std::isfinite(v) ? fmt::format("{:.{}g}", v, digits) : "null";
-}
-}  // namespace
 
 CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool force,
                             const std::string& command_line) {
@@ -203,7 +198,7 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
       "  \"rb_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n  \"steps\": {},\n"
       "  \"state_hash\": \"{:016x}\",\n  \"threads\": {},\n  \"flexdem_version\": \"{}\",\n"
       "  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f}\n}}\n",
-      json_number(fit.slope, 10), json_number(fit.slope_std_err, 6), E_voigt, win[0], win[1],
+      bending::json_number(fit.slope, 10), bending::json_number(fit.slope_std_err, 6), E_voigt, win[0], win[1],
       fit.r2, ke_max, quasi_static ? "true" : "false", mode, spec.strain_max, stress_end,
       spec.v_load_m_s, lay.grip_length_m, lay.gauge_x0_right - lay.gauge_x0_left,
       lay.left.size(), lay.right.size(), w, h, sp.kn_N_m3, sp.kt_N_m3, sp.rb_m,

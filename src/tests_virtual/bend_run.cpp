@@ -12,12 +12,9 @@
 
 namespace flexdem::bending {
 
-namespace {
-/// A number for JSON: null when it is not finite (JSON has no NaN).
 std::string json_number(double v, int digits) {
   return std::isfinite(v) ? fmt::format("{:.{}g}", v, digits) : "null";
 }
-}  // namespace
 
 void FitObserver::add(const Record& r, double dz_max_m, bool broken) {
   if (r.dz_m >= window[0] * dz_max_m * (1 - 1e-9) && r.dz_m <= window[1] * dz_max_m * (1 + 1e-9) &&

@@ -106,6 +106,10 @@ struct SummaryInput {
 };
 Summary summarize(const SummaryInput& in);
 
+/// A number for a result file's JSON with `digits` significant digits: null when it is not
+/// finite (JSON has no NaN).
+std::string json_number(double v, int digits);
+
 /// The values of a result.json that summarize wrote (a finished case of a resumed sweep).
 /// Throws InputError when a key is missing.
 Result read_result(const std::string& path);
