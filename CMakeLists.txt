@@ -21,6 +21,13 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Threads REQUIRED)
+# PETSc (Debian's petsc-dev, built on OpenMPI) for the quasi-static solver's sparse solves on one
+# or many processes (src/quasi_static/). Only its include directories and libraries are taken from
+# pkg-config: its other flags (_FORTIFY_SOURCE) would break the debug and sanitizer builds.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PETSC REQUIRED PETSc)
+set(MPI_CXX_SKIP_MPICXX ON)  # the C interface only; the C++ bindings are deprecated
+find_package(MPI REQUIRED COMPONENTS CXX)
 
 add_library(flexdem_options INTERFACE)
 # -fno-math-errno lets sqrt compile to one instruction so the law loops vectorise; it does not
@@ -82,7 +89,10 @@ add_library(flexdem_lib STATIC ${FLEXDEM_SOURCES} ${CMAKE_BINARY_DIR}/generated/
 add_dependencies(flexdem_lib flexdem_version_gen)
 target_include_directories(flexdem_lib PUBLIC ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(flexdem_lib PUBLIC flexdem_options Eigen3::Eigen tomlplusplus::tomlplusplus
-  CLI11::CLI11 fmt::fmt Threads::Threads)
+  CLI11::CLI11 fmt::fmt Threads::Threads MPI::MPI_CXX)
+target_include_directories(flexdem_lib SYSTEM PUBLIC ${PETSC_INCLUDE_DIRS})
+target_link_directories(flexdem_lib PUBLIC ${PETSC_LIBRARY_DIRS})
+target_link_libraries(flexdem_lib PUBLIC ${PETSC_LIBRARIES})
 target_compile_definitions(flexdem_lib PUBLIC FLEXDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 file(GLOB FLEXDEM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)

@@ -39,8 +39,10 @@
 #include "scene/bonding.hpp"
 #include "scene/material_config.hpp"
 #include "step/engine.hpp"
+#include "quasi_static/linear_solver.hpp"
 #include "tests_virtual/bend_run.hpp"
 #include "tests_virtual/bending.hpp"
+#include "tests_virtual/bending_static.hpp"
 #include "tests_virtual/specimen.hpp"
 
 namespace flexdem::app {
@@ -82,6 +84,27 @@ cfg::Schema bend_schema() {
       .doc("See test.stop_drop: how long (as a fraction of the displacement at the peak force) "
            "the force must stay low, so that a momentary dip (the beam springing off a support "
            "as a break releases a stress wave) does not end the test.");
+  s.string("test.solver").def("explicit").choices({"explicit", "static"})
+      .doc("\"explicit\": time integration at test.v_load (spec §5); \"static\": the "
+           "quasi-static limit, the equilibrium of the bonded network at each load increment by "
+           "Newton's method on PETSc (spec §9, docs/static-solver.md).");
+  s.integer("test.increments").def(10).ge(1)
+      .doc("test.solver = \"static\": load increments over test.fit_window; the increments "
+           "from 0 to the window's start are as long.");
+  s.real("test.tolerance", Dim::none).def(1e-8).gt(0)
+      .doc("test.solver = \"static\": Newton converges when every particle's net force (and "
+           "moment over the mean radius) is below this fraction of the support force.");
+  s.integer("test.max_iterations").def(60).ge(1)
+      .doc("test.solver = \"static\": Newton iterations per increment before the run stops "
+           "with an error.");
+  s.string("test.linear_solver").def("auto").choices({"auto", "cholesky", "cg-gamg", "cg-hypre"})
+      .doc("test.solver = \"static\": \"cholesky\" (MUMPS, its factor reused as the "
+           "preconditioner of conjugate gradients), \"cg-gamg\" or \"cg-hypre\" (conjugate "
+           "gradients with algebraic multigrid); \"auto\": cholesky up to 200,000 particles "
+           "(docs/static-solver.md).");
+  s.string("test.petsc_options").def("")
+      .doc("test.solver = \"static\": extra PETSc options, e.g. \"-ksp_monitor\" or "
+           "\"-pc_factor_mat_solver_type petsc\".");
   s.real("test.density_scale", Dim::none).def(1.0).gt(0)
       .doc("Multiplies every particle's mass and inertia (density scaling for quasi-static "
            "runs); the result records it.");
@@ -201,6 +224,19 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                                    src, f));
 
   const StrengthSpec strength = read_strength(c);
+  const bool is_static = c.string("test.solver") == "static";
+  bending::StaticSpec ss;
+  ss.increments = static_cast<int>(c.integer("test.increments"));
+  ss.fit_window = {win[0], win[1]};
+  ss.tolerance = c.real("test.tolerance");
+  ss.max_iterations = static_cast<int>(c.integer("test.max_iterations"));
+  ss.linear_solver = c.string("test.linear_solver");
+  ss.petsc_options = c.string("test.petsc_options");
+  if (is_static && strength.failure())
+    throw InputError(fmt::format("{}: test.solver = \"static\" does not model bond failure yet: "
+                                 "leave out [strength] (or set strength.distribution = \"none\"), "
+                                 "or use test.solver = \"explicit\"",
+                                 src));
 
   Model m;
   virtual_test::configure_model(c, m);
@@ -258,7 +294,13 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   for (double r : s.particles.radius) rmin = std::min(rmin, r);
   m.neighbor_skin_m = 0.1 * rmin;
   std::optional<Engine> engine;
-  if (resume) {
+  if (is_static) {
+    // No time steps: the records carry the time an explicit run at test.v_load would reach.
+    m.dt_s = 0;
+    run.dt_s = 0;
+    update_energy(m, s);
+    run.energy0_J = s.energy.total();
+  } else if (resume) {
     engine.emplace(m, s, Engine::Resume{});
   } else {
     engine.emplace(m, s);
@@ -278,12 +320,13 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     update_energy(m, s);
     run.energy0_J = s.energy.total();
   }
-  Engine& e = *engine;
   const double energy0 = run.energy0_J;
   bending::Progress& progress = run.progress;
   bending::FractureObserver& frac = run.fracture;
-  e.enable_timing(true);  // a clock read per stage: the result says where the time goes
-  const std::int64_t steps = bending::loading_steps(spec, m.dt_s);
+  // A clock read per stage: the result says where the time goes.
+  if (engine) engine->enable_timing(true);
+  const std::int64_t steps =
+      is_static ? bending::static_increments(ss) : bending::loading_steps(spec, m.dt_s);
   if (!resume) {
     if (c.string("specimen.source") != "generate") {
       prepare_output_dir(dir, force);
@@ -291,10 +334,18 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     }
     write_text_atomic(dir + "/config.resolved.toml", resolved(m.dt_s));
   }
-  fmt::print("flexdem bend: {} particles, {} bonds; {}-point bending, L = {:.4g} mm, a = {:.4g} "
-             "mm, v = {:.3g} mm/s to {:.3g} um; dt = {:.4g} s ({} loading steps) on {} thread(s)\n",
-             s.particles.size(), s.bonds.size(), spec.three_point() ? 3 : 4, L * 1e3, a * 1e3,
-             spec.v_load_m_s * 1e3, spec.dz_max_m * 1e6, m.dt_s, steps, parallel::threads());
+  if (is_static)
+    fmt::print("flexdem bend: {} particles, {} bonds; {}-point bending, L = {:.4g} mm, a = {:.4g} "
+               "mm, quasi-static to {:.3g} um in {} increments (Newton, linear solver {}) on {} "
+               "process(es)\n",
+               s.particles.size(), s.bonds.size(), spec.three_point() ? 3 : 4, L * 1e3, a * 1e3,
+               spec.dz_max_m * 1e6, steps, ss.linear_solver, quasi_static::mpi_size());
+  else
+    fmt::print("flexdem bend: {} particles, {} bonds; {}-point bending, L = {:.4g} mm, a = {:.4g} "
+               "mm, v = {:.3g} mm/s to {:.3g} um; dt = {:.4g} s ({} loading steps) on {} "
+               "thread(s)\n",
+               s.particles.size(), s.bonds.size(), spec.three_point() ? 3 : 4, L * 1e3, a * 1e3,
+               spec.v_load_m_s * 1e3, spec.dz_max_m * 1e6, m.dt_s, steps, parallel::threads());
   if (resume)
     fmt::print("resuming at step {} ({}, {} of {} loading steps done) from {}\n", s.step,
                progress.phase == bending::Progress::approach ? "approach" : "loading",
@@ -306,7 +357,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                         "elastic_J"})
     cols.push_back(q);
   // With failure: the bonds broken so far, and the energy they took with them.
-  const bool failure = e.workspace().bond_failure || s.bonds.broken() > 0;
+  const bool failure = (engine && engine->workspace().bond_failure) || s.bonds.broken() > 0;
   run.failure = failure;
   if (failure) cols.push_back("broken_bonds"), cols.push_back("fracture_J");
   std::optional<io::CsvSeries> csv_opt;
@@ -390,9 +441,9 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   auto upper_dz = [&](const bending::Progress& pr) { return bending::upper_dz_m(pr, s); };
   const double stop_drop = c.real("test.stop_drop"), stop_hold = c.real("test.stop_hold");
   auto after_step = [&](const bending::Progress& pr) {
-    if (brk && !e.last_breaks().empty()) {
-      io::write_break_rows(brk, e.last_breaks());
-      frac.on_breaks(e.last_breaks(), upper_dz(pr));
+    if (brk && !engine->last_breaks().empty()) {
+      io::write_break_rows(brk, engine->last_breaks());
+      frac.on_breaks(engine->last_breaks(), upper_dz(pr));
     }
     if (pr.phase == bending::Progress::done) return true;
     const auto act = policy.at(s.step);
@@ -400,7 +451,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     if (act == CheckpointPolicy::stop) stopped_by = policy.stopped_by();
     return act != CheckpointPolicy::stop;
   };
-  bending::run(spec, m, s, e, every, [&](const bending::Record& r) {
+  auto on_record = [&](const bending::Record& r) {
     // Energy guard: without sources the kinetic energy cannot exceed the work the supports did
     // on the beam (plus what it held at the start, ~0 for a relaxed specimen). Twice that means
     // the integration is unstable; stop before the numbers become NaN.
@@ -445,11 +496,17 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
       std::fflush(stdout);
       last_print = now;
     }
-  }, progress, after_step, [&] {
-    if (!failure) return false;
-    return frac.after_loading_step(bending::upper_force_N(s), upper_dz(progress), stop_drop,
-                                   stop_hold);
-  });
+  };
+  bending::StaticStats sst;
+  if (is_static) {
+    sst = bending::run_static(spec, ss, m, s, progress, on_record);
+  } else {
+    bending::run(spec, m, s, *engine, every, on_record, progress, after_step, [&] {
+      if (!failure) return false;
+      return frac.after_loading_step(bending::upper_force_N(s), upper_dz(progress), stop_drop,
+                                     stop_hold);
+    });
+  }
   if (tty) fmt::print("\n");
   // A beam broken through before dz_max gets a last snapshot (force network and VTK) of its
   // broken state, where the remaining test.snapshots would have come.
@@ -468,25 +525,40 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   const auto t_end = std::chrono::steady_clock::now();
   const double wall = wall_before + std::chrono::duration<double>(t_end - wall0).count();
   const double wall_steps = std::chrono::duration<double>(t_end - t_load).count();
-  const StageTimes& st = e.stage_times();
-  const double other = std::max(0.0, wall_steps - st.total());
   const std::int64_t steps_here = std::max<std::int64_t>(1, s.step - step_at_start);
+  std::string extra;
+  StageTimes st;
+  double other = 0;
+  if (is_static) {
+    extra = fmt::format(
+        ",\n  \"solver\": \"static\",\n  \"increments\": {},\n  \"newton_iterations\": {},\n"
+        "  \"linear_solver\": \"{}\",\n  \"linear_iterations\": {},\n  \"factorizations\": {},\n"
+        "  \"residual_rel\": {},\n  \"solve_wall_time_s\": {:.3f},\n  \"solve_seconds\": "
+        "{{\"evaluation\": {:.3f}, \"assembly\": {:.3f}, \"linear\": {:.3f}}},\n  \"processes\": "
+        "{},\n  \"state_hash\": \"{:016x}\"",
+        sst.increments - 1, sst.newton_iterations, sst.linear_solver, sst.linear_iterations,
+        sst.factorizations, bending::json_number(sst.residual_rel, 4), sst.solve_wall_time_s,
+        sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.ranks, io::state_bits_hash(s));
+  } else {
+    st = engine->stage_times();
+    other = std::max(0.0, wall_steps - st.total());
+    const std::string stage_json = fmt::format(
+        "{{\"integrate\": {:.3f}, \"neighbors\": {:.3f}, \"contacts\": {:.3f}, \"bonds\": {:.3f}, "
+        "\"gather\": {:.3f}, \"supports\": {:.3f}, \"drift_records_other\": {:.3f}}}",
+        st.integrate, st.neighbors, st.contacts, st.bonds, st.gather, st.supports, other);
+    extra = fmt::format(",\n  \"solver\": \"explicit\",\n  \"state_hash\": \"{:016x}\",\n  "
+                        "\"steps_wall_time_s\": {:.3f},\n  \"steps_per_s\": {:.1f},\n  "
+                        "\"threads\": {},\n  \"stage_seconds\": {}",
+                        io::state_bits_hash(s), wall_steps,
+                        static_cast<double>(steps_here) / wall_steps, parallel::threads(),
+                        stage_json);
+  }
   const double per_step_us = 1e6 * wall_steps / static_cast<double>(steps_here);
-  const std::string stage_json = fmt::format(
-      "{{\"integrate\": {:.3f}, \"neighbors\": {:.3f}, \"contacts\": {:.3f}, \"bonds\": {:.3f}, "
-      "\"gather\": {:.3f}, \"supports\": {:.3f}, \"drift_records_other\": {:.3f}}}",
-      st.integrate, st.neighbors, st.contacts, st.bonds, st.gather, st.supports, other);
   // The result record (tests_virtual/bend_run.hpp), with where the time went (approach and
   // loading steps); the bonds broken by the end (a specimen file may bring broken ones too).
   bending::SummaryInput in{&spec, &run, &strength, kn, kt, rb, ds, s.step,
                            static_cast<std::int64_t>(s.bonds.broken()), s.energy.fracture, wall,
-                           version(), git_commit(),
-                           fmt::format(",\n  \"state_hash\": \"{:016x}\",\n  \"steps_wall_time_s\": "
-                                       "{:.3f},\n  \"steps_per_s\": {:.1f},\n  \"threads\": {},\n"
-                                       "  \"stage_seconds\": {}",
-                                       io::state_bits_hash(s), wall_steps,
-                                       static_cast<double>(steps_here) / wall_steps,
-                                       parallel::threads(), stage_json)};
+                           version(), git_commit(), extra};
   const bending::Summary sum = bending::summarize(in);
   const bending::Fit& fit = sum.fit;
   if (fit.n < 3 && !failure)
@@ -511,9 +583,17 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                    : std::string(),
                frac.stopped_by_drop > 0 ? "the force drop" : "test.dz_max");
   fmt::print("E = {:.4g} GPa (+- {:.2g}), slope {:.4g} N/m, r2 = {:.6f}, kinetic/elastic max "
-             "{:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
+             "{:.3g} ({}quasi-static), {} {} in {:.1f} s\n",
              res.E_Pa * 1e-9, res.E_std_err_Pa * 1e-9, fit.slope, fit.r2, run.fit.ke_max,
-             res.quasi_static ? "" : "NOT ", s.step, wall);
+             res.quasi_static ? "" : "NOT ", s.step, is_static ? "increments" : "steps", wall);
+  if (is_static)
+    fmt::print("static solve: {} increments, {} Newton iterations, largest residual {:.2g} of the "
+               "support force; {:.2f} s (evaluation {:.2f} s, assembly {:.2f} s, linear solves "
+               "{:.2f} s: {}, {} iterations, {} factorisation(s)) on {} process(es)\n",
+               sst.increments - 1, sst.newton_iterations, sst.residual_rel, sst.solve_wall_time_s,
+               sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.linear_solver,
+               sst.linear_iterations, sst.factorizations, sst.ranks);
+  else
   fmt::print("time per step {:.1f} us on {} thread(s): integrate {:.0f} %, neighbours {:.0f} %, "
              "contacts {:.0f} %, bonds {:.0f} %, gather {:.0f} %, supports and damping {:.0f} %, "
              "drift removal, records and other {:.0f} %\n",

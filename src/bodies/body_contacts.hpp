@@ -23,6 +23,12 @@ inline const avec<double>& body_contact_radii(const Model& m, const State& s) {
                                                             : s.particles.radius;
 }
 
+/// Overlap dn [m], unit normal n (from the body towards the particle) and equivalent radius Re [m]
+/// of a sphere of radius r at (x, y, z) against a body; false when they do not touch. With
+/// margin > 0 [m], also true for a sphere within margin of touching (then dn is minus the gap).
+bool body_geometry(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
+                   double r, double& dn, Vec3& n, double& Re, double margin = 0.0);
+
 /// Overlap [m] of a sphere of radius r at (x, y, z) with a body; 0 when they do not touch.
 double body_overlap(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
                     double r);

@@ -51,31 +51,34 @@ void Engine::derive_bond_topology() {
   ws_.breaks.clear();
 }
 
-void Engine::derive_bond_exclusions() {
+Partners intact_bond_partners(const State& s) {
   // Intact bonds only, of every law: a broken bond's pair is an ordinary contact candidate
   // (spec §8). Pairs are listed table by table; the partner lists are sorted by partner id, so
   // the order of the tables does not matter.
-  const std::size_t n = state_.particles.size();
+  const std::size_t n = s.particles.size();
   std::size_t tables_used = 0;
   bool all_intact = true;
-  state_.bonds.for_each([&](const auto& b) {
+  s.bonds.for_each([&](const auto& b) {
     tables_used += b.size() > 0;
     all_intact = all_intact && std::all_of(b.intact.begin(), b.intact.end(),
                                            [](std::uint8_t v) { return v != 0; });
   });
   if (tables_used == 1 && all_intact) {  // the usual case: no copy
-    state_.bonds.for_each([&](const auto& b) {
-      if (b.size() > 0) ws_.bond_partners = build_partners(n, b.i, b.j, state_.particles.id);
+    Partners out;
+    s.bonds.for_each([&](const auto& b) {
+      if (b.size() > 0) out = build_partners(n, b.i, b.j, s.particles.id);
     });
-    return;
+    return out;
   }
   avec<std::uint32_t> i, j;
-  state_.bonds.for_each([&](const auto& b) {
+  s.bonds.for_each([&](const auto& b) {
     for (std::size_t k = 0; k < b.size(); ++k)
       if (b.intact[k]) i.push_back(b.i[k]), j.push_back(b.j[k]);
   });
-  ws_.bond_partners = build_partners(n, i, j, state_.particles.id);
+  return build_partners(n, i, j, s.particles.id);
 }
+
+void Engine::derive_bond_exclusions() { ws_.bond_partners = intact_bond_partners(state_); }
 
 void Engine::refresh() {
   derive_bond_topology();

@@ -15,6 +15,10 @@ struct StageTimes {
   double total() const { return integrate + neighbors + contacts + bonds + gather + supports; }
 };
 
+/// Each particle's partners in intact bonds of every law (storage indices): the pairs the
+/// contact list leaves out. A broken bond's pair is an ordinary contact candidate (spec §8).
+Partners intact_bond_partners(const State& s);
+
 class Engine {
  public:
   /// Prepares the workspace and evaluates the forces of the initial state (no history advance),

@@ -1,0 +1,87 @@
+#pragma once
+// The sparse linear solves of the quasi-static solver, on PETSc (Debian's petsc-dev over
+// OpenMPI): the tangent stiffness assembled from the laws' blocks as a matrix of 6 x 6 blocks,
+// one block row per particle, and a Krylov or direct solver chosen by name.
+//
+// Rows are distributed over the MPI ranks in slabs along x: the particles sorted by x, cut into
+// contiguous ranges of equal count (Layout). Each rank assembles the block rows of the particles
+// it owns; PETSc does the distributed solve. Vectors outside this file are replicated [6 n]
+// arrays in storage order.
+//
+// Methods (test.linear_solver; docs/static-solver.md has the measurements behind the default):
+//   "cholesky"  sparse Cholesky of the symmetric (SBAIJ) matrix by MUMPS, on one or many ranks,
+//               as the preconditioner of conjugate gradients: the first solve is direct, and the
+//               factor is kept for later tangents (the next Newton iterations and increments)
+//               while CG converges in at most 25 iterations with it, then made anew;
+//   "cg-gamg"   conjugate gradients with PETSc's smoothed-aggregation multigrid (GAMG), given the
+//               six rigid-body modes of every particle as near-null space (AIJ, block size 6);
+//   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (AIJ, block size 6);
+//   "auto"      cholesky up to `direct_max_particles`, cg-gamg above.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "quasi_static/system.hpp"
+
+namespace flexdem::quasi_static {
+
+/// Initialises PETSc (and MPI) on first call; finalised when the process exits. PETSc's own
+/// signal handlers stay off, so flexdem's interrupt handling is unchanged. Extra PETSc options
+/// ("-ksp_monitor ...") are inserted when given.
+void petsc_init(const std::string& options = {});
+int mpi_rank();
+int mpi_size();
+/// Sum over the ranks (deterministic for a fixed rank count).
+double mpi_sum(double v);
+/// Largest value over the ranks.
+double mpi_max(double v);
+/// The methods test.linear_solver accepts.
+const std::vector<std::string>& linear_methods();
+
+/// Which rank owns which particle: slabs along x.
+struct Layout {
+  std::vector<std::uint32_t> global;  // [n] global block row of each particle (storage order)
+  std::vector<std::uint32_t> local;   // particles this rank owns, by global row
+  std::vector<std::uint8_t> owned;    // [n] 1 where this rank owns the particle
+  std::uint32_t row_begin = 0, row_end = 0;  // this rank's global block rows
+  std::vector<std::uint32_t> rank_begin;     // [ranks + 1] first global row of each rank
+};
+Layout slab_layout(const std::vector<double>& x);
+
+struct LinearStats {
+  int iterations = 0;       // Krylov iterations (1 for a direct solve)
+  double seconds_setup = 0; // assembly and factorisation / preconditioner set-up [s]
+  double seconds_solve = 0; // the solve itself [s]
+  bool refactored = false;  // cholesky: a new factorisation was made for this solve
+};
+
+class LinearSolver {
+ public:
+  /// `method` as above (not "auto"); `x, y, z` the particle centres [m] (rigid-body modes);
+  /// `rtol` the relative residual of an iterative solve.
+  LinearSolver(const Layout& layout, const std::string& method, const std::vector<double>& x,
+               const std::vector<double>& y, const std::vector<double>& z, double rtol);
+  ~LinearSolver();
+  LinearSolver(const LinearSolver&) = delete;
+  LinearSolver& operator=(const LinearSolver&) = delete;
+
+  /// K = sum of the evaluation's blocks plus diag(ground) ([6 n], replicated). The sparsity
+  /// pattern is built on the first call and whenever the pairs change.
+  void assemble(const Evaluation& ev, const std::vector<double>& ground);
+  /// Solves K dq = rhs ([6 n], replicated); dq comes back replicated on every rank.
+  LinearStats solve(const std::vector<double>& rhs, std::vector<double>& dq);
+
+  /// Relative residual of the next iterative solves (the Newton solve sets it from how far the
+  /// residual is from its tolerance: an inexact Newton method).
+  void set_rtol(double rtol);
+
+  const std::string& method() const { return method_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  std::string method_;
+};
+
+}  // namespace flexdem::quasi_static

@@ -1,0 +1,80 @@
+#pragma once
+// Static equilibrium of the particle system at fixed support positions (spec §9): Newton–Raphson
+// on the net force and moment of every particle, with a backtracking line search.
+//
+// Iteration: K dq = f(q), q <- q + alpha dq, with K the tangent of quasi_static/system.hpp plus a
+// ground stiffness, f the particles' net loads, and alpha = 1, 1/2, 1/4, ... the first step that
+// lowers the residual norm.
+//
+// Rigid-body modes (remove_drift): frictionless cylinders hold the beam neither in x and y nor
+// against a turn about z. As the explicit run removes the mass-weighted mean x and y velocity and
+// the rigid yaw rate after every step (tests_virtual/bending.hpp), the static solve constrains
+// the mass-weighted mean x and y displacement and the rigid yaw angle (about the centre of mass,
+// the particles' own turns included) to zero: after every update these rigid parts are removed
+// from q, and the residual is taken without the loads such constraints carry (the net x and y
+// force and z moment spread over the particles in proportion to mass and inertia, the Lagrange
+// multipliers of the constraints). The ground stiffness, 1e-8 of the mean bond stiffness per
+// unit mass (and inertia), makes K definite along these and any other unheld mode (a beam not
+// yet resting on its supports); it enters only the Jacobian, so the equilibrium is unchanged.
+//
+// Convergence: max over particles of max(|F|, |M| / r_mean) below `tolerance` times the
+// reference force (the test's support force), else the solve stops with a message.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/system.hpp"
+
+namespace flexdem::quasi_static {
+
+struct NewtonOptions {
+  double tolerance = 1e-8;     // residual over the reference force
+  int max_iterations = 60;
+  int max_halvings = 12;       // line search
+  bool remove_drift = true;
+  double ground = 1e-8;        // ground stiffness relative to the mean pair stiffness
+  double linear_rtol = 1e-10;  // the tightest relative residual asked of a linear solve
+};
+
+struct NewtonResult {
+  int iterations = 0;          // Newton iterations (linear solves)
+  int linear_iterations = 0;   // Krylov iterations summed (1 per direct solve)
+  int factorizations = 0;      // cholesky: new factors made
+  double residual_N = 0;       // final residual (see above) [N]
+  double residual_rel = 0;     // over the reference force
+  double seconds_assembly = 0, seconds_linear = 0, seconds_evaluation = 0;
+  Evaluation last;             // the evaluation at the converged q
+};
+
+/// Finds q with equilibrium, starting from q (the predictor; [6 n], replicated, updated in place).
+/// `reference_N(ev)` gives the force the residual is measured against from an evaluation (for
+/// the bending test: the total force on the supports). Throws NumericalError when the residual
+/// does not fall below the tolerance in max_iterations.
+NewtonResult equilibrate(const Model& m, const State& s, const System& sys, const Layout& layout,
+                         LinearSolver& solver, const NewtonOptions& opt,
+                         const std::function<double(const Evaluation&)>& reference_N,
+                         std::vector<double>& q);
+
+/// The rigid-mode projections (exposed for tests): removes from q the mass-weighted mean x and y
+/// displacement and the rigid yaw; removes from the loads f their rigid resultant (net x and y
+/// force, net z moment about the centre of mass).
+struct DriftModes {
+  DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned);
+  void project_displacement(std::vector<double>& q) const;
+  void project_load(std::vector<double>& f) const;
+  /// Constraint k (0: mean x, 1: mean y, 2: yaw) as a vector c [6 n]: c . q is the constrained
+  /// quantity (mass times the mean displacement, the rigid angular displacement L_z).
+  void constraint(int k, std::vector<double>& c) const;
+  /// c_k . q over every particle (q replicated).
+  double apply(const std::vector<double>& q, int k) const;
+
+ private:
+  const Particles& p_;
+  const std::vector<std::uint8_t>& owned_;
+  double M_ = 0, X_ = 0, Y_ = 0, Izz_ = 0;
+};
+
+}  // namespace flexdem::quasi_static

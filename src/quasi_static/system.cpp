@@ -1,0 +1,242 @@
+#include "quasi_static/system.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+
+#include "bodies/body_contacts.hpp"
+#include "laws/hertz_mindlin.hpp"
+#include "laws/pair_stiffness.hpp"
+#include "neighbor/verlet_list.hpp"
+#include "step/engine.hpp"
+
+namespace flexdem::quasi_static {
+
+namespace {
+
+/// One bond row copied out of its table, viewed as the law's columns (c[col][k] is the copy for
+/// every k): the law's eval_row then reads the committed parameters and history and writes the
+/// advanced history into the copy, never into the committed table.
+template <std::size_t N>
+struct RowCopy {
+  struct Column {
+    double* v;
+    double& operator[](std::size_t) const { return *v; }
+  };
+  std::array<double, N> value{};
+  std::array<Column, N> col;
+  RowCopy() {
+    for (std::size_t c = 0; c < N; ++c) col[c].v = &value[c];
+  }
+  RowCopy(const RowCopy&) = delete;
+  RowCopy& operator=(const RowCopy&) = delete;
+  template <class Table>
+  void load(const Table& b, std::size_t k) {
+    for (std::size_t c = 0; c < N; ++c) value[c] = b.col[c][k];
+  }
+};
+
+inline void add_pair_loads(std::vector<double>& load, std::uint32_t i, std::uint32_t j, double fx,
+                           double fy, double fz, double mix, double miy, double miz, double mjx,
+                           double mjy, double mjz, bool own_i, bool own_j) {
+  if (own_i) {
+    double* a = &load[6 * std::size_t{i}];
+    a[0] -= fx, a[1] -= fy, a[2] -= fz, a[3] += mix, a[4] += miy, a[5] += miz;
+  }
+  if (own_j) {
+    double* a = &load[6 * std::size_t{j}];
+    a[0] += fx, a[1] += fy, a[2] += fz, a[3] += mjx, a[4] += mjy, a[5] += mjz;
+  }
+}
+
+}  // namespace
+
+System::System(const Model& m, const State& committed, const SystemOptions& opt)
+    : m_(m), s0_(committed), opt_(opt), n_(committed.particles.size()) {
+  if (committed.use_contact_radius)
+    throw std::logic_error("quasi_static::System: contact radii are on (a generation's state); "
+                           "the static solver works on physical radii");
+  // Candidate unbonded pairs, with the committed tangential history carried over by ids.
+  contacts_ = committed.contacts;
+  verlet_rebuild(committed.particles, intact_bond_partners(committed), opt.contact_margin_m, false,
+                 contacts_);
+}
+
+void System::evaluate(const std::vector<double>& q, bool tangent, Evaluation& out,
+                      const std::vector<std::uint8_t>& owned) const {
+  run(q, tangent, out, owned, nullptr, nullptr);
+}
+
+void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
+                 const std::vector<std::uint8_t>& owned, BondSet* bonds_out,
+                 Contacts* contacts_out) const {
+  const Particles& p = s0_.particles;
+  const std::size_t n = n_;
+  if (q.size() != 6 * n) throw std::logic_error("quasi_static::System: q has the wrong size");
+  auto own = [&](std::uint32_t a) { return owned.empty() || owned[a] != 0; };
+  out.load.assign(6 * n, 0.0);
+  out.pairs.clear();
+  out.selves.clear();
+  out.body_force.assign(m_.bodies.size(), Vec3{});
+  out.body_torque.assign(m_.bodies.size(), Vec3{});
+  out.active_contacts = out.support_contacts = 0;
+  auto X = [&](std::uint32_t a, int c) {
+    const double base = c == 0 ? p.x[a] : c == 1 ? p.y[a] : p.z[a];
+    return base + q[6 * std::size_t{a} + c];
+  };
+
+  // ---- bonds of every law: the law's incremental update for the relative increment ----
+  s0_.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    const typename L::Context x = L::context(m_, L::cache(b));
+    RowCopy<L::n_columns> row;
+    BondTable<L>* out_table = bonds_out ? &bonds_out->template of<L>() : nullptr;
+    L::with_variant(x, [&](auto variant) {
+      for (std::size_t k = 0; k < b.size(); ++k) {
+        if (!b.intact[k]) continue;
+        const std::uint32_t i = b.i[k], j = b.j[k];
+        if (!own(i) && !own(j)) continue;
+        const double* qi = &q[6 * std::size_t{i}];
+        const double* qj = &q[6 * std::size_t{j}];
+        const laws::BondGeometry g{X(j, 0) - X(i, 0), X(j, 1) - X(i, 1), X(j, 2) - X(i, 2),
+                                   p.radius[i], p.radius[j],
+                                   qj[0] - qi[0], qj[1] - qi[1], qj[2] - qi[2],
+                                   qi[3], qi[4], qi[5], qj[3], qj[4], qj[5]};
+        row.load(b, k);
+        laws::BondLoad ld;
+        double mn = 0, ms = 0;
+        L::template eval_row<false>(row.col, k, g, x, variant, 1.0, ld, mn, ms);
+        add_pair_loads(out.load, i, j, ld.fx, ld.fy, ld.fz, ld.mix, ld.miy, ld.miz, ld.mjx,
+                       ld.mjy, ld.mjz, own(i), own(j));
+        if (out_table)
+          for (std::size_t c = 0; c < L::n_columns; ++c)
+            if (L::fields[c].kind == laws::FieldKind::history) out_table->col[c][k] = row.value[c];
+        if (tangent) {
+          const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
+          const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
+          double li, lj;
+          laws::bond_arms(dist, g.ri, g.rj, li, lj);
+          // The tangent springs at the committed history (they depend on the parameters and the
+          // trial overlap only). A contact part (the parallel bond's Hertz force where the
+          // physical radii overlap) is in the active set like any contact: within active_gap of
+          // touching, its stiffness is taken at no less than min_overlap.
+          const double ov = g.ri + g.rj - dist;
+          const laws::PairSprings sp = L::tangent_springs_at(
+              b.col, k, ov > -opt_.active_gap_m ? std::max(ov, opt_.min_overlap_m) : ov, x);
+          PairBlock& blk = out.pairs.emplace_back();
+          blk.i = i, blk.j = j;
+          laws::pair_tangent(nv, li, lj, sp, blk.K);
+        }
+      }
+    });
+  });
+
+  // ---- unbonded Hertz–Mindlin contacts, without damping ----
+  const Contacts& c = contacts_;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const std::uint32_t i = c.i[k], j = c.j[k];
+    if (!own(i) && !own(j)) continue;
+    const double* qi = &q[6 * std::size_t{i}];
+    const double* qj = &q[6 * std::size_t{j}];
+    laws::HertzMindlin::Params prm = laws::HertzMindlin::params(m_.pp(p.material[i], p.material[j]));
+    prm.beta = 0.0;
+    const double mi = p.mass(i), mj = p.mass(j);
+    const laws::ContactGeometry g{X(j, 0) - X(i, 0), X(j, 1) - X(i, 1), X(j, 2) - X(i, 2),
+                                  p.radius[i], p.radius[j],
+                                  qj[0] - qi[0], qj[1] - qi[1], qj[2] - qi[2],
+                                  qi[3], qi[4], qi[5], qj[3], qj[4], qj[5], mi * mj / (mi + mj)};
+    laws::HertzMindlin::History h = laws::HertzMindlin::history_at(c, k);
+    laws::ContactLoad ld;
+    laws::HertzMindlin::eval(g, prm, h, 1.0, ld);
+    add_pair_loads(out.load, i, j, ld.fx, ld.fy, ld.fz, ld.mix, ld.miy, ld.miz, ld.mjx, ld.mjy,
+                   ld.mjz, own(i), own(j));
+    if (contacts_out) laws::HertzMindlin::store_history(*contacts_out, k, h);
+    if (tangent) {
+      PairBlock& blk = out.pairs.emplace_back();
+      blk.i = i, blk.j = j;
+      const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
+      const double dn = g.ri + g.rj - dist;
+      if (dn > -opt_.active_gap_m) {
+        ++out.active_contacts;
+        const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
+        laws::HertzMindlin::tangent_stiffness(nv, g.ri, g.rj, std::max(dn, opt_.min_overlap_m),
+                                              prm, blk.K);
+      } else {
+        std::fill(&blk.K[0][0], &blk.K[0][0] + 144, 0.0);
+      }
+    }
+  }
+
+  // ---- Hertz contacts with the supports, at their prescribed positions ----
+  for (std::uint32_t a = 0; a < n; ++a) {
+    if (!own(a)) continue;
+    SelfBlock* self = nullptr;
+    for (std::size_t bi = 0; bi < m_.bodies.size(); ++bi) {
+      double dn, Re;
+      Vec3 nr;
+      if (!body_geometry(m_.bodies[bi], s0_.bodies[bi], X(a, 0), X(a, 1), X(a, 2), p.radius[a], dn,
+                         nr, Re, tangent ? opt_.active_gap_m : 0.0))
+        continue;
+      const double E_star = m_.bp(bi, p.material[a]).E_star_Pa;
+      if (dn > 0) {
+        double Sn;
+        const double fn = laws::HertzBody::normal_force(E_star, 0.0, Re, dn, p.mass(a), 0.0, Sn);
+        double* la = &out.load[6 * std::size_t{a}];
+        la[0] += fn * nr.x, la[1] += fn * nr.y, la[2] += fn * nr.z;
+        // As the explicit stage records it: the force on the body, its torque about the body's
+        // position from the contact point on the particle's surface.
+        const Vec3 f = nr * fn;
+        const Vec3 at{X(a, 0), X(a, 1), X(a, 2)};
+        const Vec3 cp = at - nr * (p.radius[a] - 0.5 * dn);
+        out.body_force[bi] -= f;
+        out.body_torque[bi] += cross(cp - s0_.bodies[bi].position, -f);
+        ++out.support_contacts;
+      }
+      if (tangent) {
+        if (!self) {
+          self = &out.selves.emplace_back();
+          self->i = a;
+          std::fill(&self->K[0][0], &self->K[0][0] + 36, 0.0);
+        }
+        const double k = laws::HertzBody::normal_stiffness(E_star, Re, std::max(dn, opt_.min_overlap_m));
+        const double nv[3] = {nr.x, nr.y, nr.z};
+        for (int r = 0; r < 3; ++r)
+          for (int s = 0; s < 3; ++s) self->K[r][s] += k * nv[r] * nv[s];
+      }
+    }
+  }
+}
+
+void System::commit(const std::vector<double>& q, State& s) const {
+  if (&s != &s0_) throw std::logic_error("quasi_static::System::commit: not its committed state");
+  Evaluation ev;
+  BondSet bonds = s.bonds;
+  Contacts contacts = contacts_;
+  run(q, false, ev, {}, &bonds, &contacts);
+  s.bonds = std::move(bonds);
+  s.contacts = std::move(contacts);
+  Particles& p = s.particles;
+  for (std::size_t a = 0; a < n_; ++a) {
+    const double* qa = &q[6 * a];
+    p.x[a] += qa[0], p.y[a] += qa[1], p.z[a] += qa[2];
+    p.vx[a] = p.vy[a] = p.vz[a] = 0.0;
+    p.wx[a] = p.wy[a] = p.wz[a] = 0.0;
+    p.fx[a] = ev.load[6 * a], p.fy[a] = ev.load[6 * a + 1], p.fz[a] = ev.load[6 * a + 2];
+    p.tx[a] = ev.load[6 * a + 3], p.ty[a] = ev.load[6 * a + 4], p.tz[a] = ev.load[6 * a + 5];
+    // Orientation: turn by the small rotation theta (first order, then normalised; the
+    // orientation of a sphere enters no force).
+    const double hx = 0.5 * qa[3], hy = 0.5 * qa[4], hz = 0.5 * qa[5];
+    const double w = p.qw[a], x = p.qx[a], y = p.qy[a], z = p.qz[a];
+    double nw = w - hx * x - hy * y - hz * z, nx = x + hx * w + hy * z - hz * y,
+           ny = y - hx * z + hy * w + hz * x, nz = z + hx * y - hy * x + hz * w;
+    const double inv = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+    p.qw[a] = nw * inv, p.qx[a] = nx * inv, p.qy[a] = ny * inv, p.qz[a] = nz * inv;
+  }
+  for (std::size_t b = 0; b < s.bodies.size(); ++b) {
+    s.bodies[b].force = ev.body_force[b];
+    s.bodies[b].torque = ev.body_torque[b];
+    s.bodies[b].velocity = Vec3{};
+  }
+}
+
+}  // namespace flexdem::quasi_static

@@ -1,0 +1,142 @@
+#include "tests_virtual/bending_static.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "analysis/energy.hpp"
+#include "core/errors.hpp"
+#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/newton.hpp"
+#include "quasi_static/system.hpp"
+
+namespace flexdem::bending {
+
+namespace {
+constexpr std::size_t kFirstUpper = 2;  // add_supports: lower left, lower right, then the upper
+}
+
+int static_increments(const StaticSpec& ss) {
+  const double h = (ss.fit_window[1] - ss.fit_window[0]) / ss.increments;
+  return static_cast<int>(std::ceil(1.0 / h - 1e-9));
+}
+
+StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, State& s,
+                       Progress& pr, const std::function<void(const Record&)>& record) {
+  namespace qs = quasi_static;
+  const auto wall0 = std::chrono::steady_clock::now();
+  qs::petsc_init(ss.petsc_options);
+  Particles& p = s.particles;
+  const std::size_t nb = s.bodies.size(), n = p.size();
+  StaticStats st;
+  st.ranks = qs::mpi_size();
+  // Supports touching the beam: add_supports left them approach_gap away.
+  for (std::size_t k = 0; k < nb; ++k) {
+    const double side = k < kFirstUpper ? -1.0 : 1.0;
+    s.bodies[k].position.z -= side * spec.approach_gap_m;
+    s.bodies[k].velocity = Vec3{};
+  }
+  pr.z0.resize(nb);
+  for (std::size_t k = 0; k < nb; ++k) pr.z0[k] = s.bodies[k].position.z;
+  pr.phase = Progress::loading;
+  pr.approach_steps = 0;
+
+  const int total = static_increments(ss);
+  const double h = (ss.fit_window[1] - ss.fit_window[0]) * spec.dz_max_m / ss.increments;
+  st.linear_solver = ss.linear_solver == "auto"
+                         ? (n <= ss.direct_max_particles ? "cholesky" : "cg-gamg")
+                         : ss.linear_solver;
+  std::vector<double> px(p.x.begin(), p.x.end()), py(p.y.begin(), p.y.end()),
+      pz(p.z.begin(), p.z.end());
+  const qs::Layout layout = qs::slab_layout(px);
+  std::optional<qs::LinearSolver> solver;
+  solver.emplace(layout, st.linear_solver, px, py, pz, ss.linear_rtol);
+
+  double rmin = 1e300;
+  for (double r : p.radius) rmin = std::min(rmin, r);
+  qs::SystemOptions so;
+  so.active_gap_m = h;
+  so.min_overlap_m = 1e-3 * h;
+  so.contact_margin_m = std::max(10.0 * h, 0.05 * rmin);
+  qs::NewtonOptions no;
+  no.tolerance = ss.tolerance;
+  no.max_iterations = ss.max_iterations;
+  no.remove_drift = spec.remove_drift;
+  no.linear_rtol = ss.linear_rtol;
+  // The residual is measured against the force the supports carry (the mean of the lower and
+  // upper totals), and never against less than the force one bond of mean stiffness carries when
+  // an increment stretches it (the specimen's own equilibrium at dz = 0, before any support
+  // force).
+  double f_scale = 0;
+  auto reference = [&](const qs::Evaluation& ev) {
+    double f = 0;
+    for (std::size_t k = 0; k < nb; ++k) f += std::fabs(ev.body_force[k].z);
+    return std::max(0.5 * f, f_scale);
+  };
+
+  std::vector<double> q(6 * n, 0.0), q_prev(6 * n, 0.0);
+  double dz_prev = 0;
+  for (int k = 0; k <= total; ++k) {
+    const double dz = std::min(k * h, spec.dz_max_m);
+    for (std::size_t b = kFirstUpper; b < nb; ++b) s.bodies[b].position.z = pr.z0[b] - dz;
+    // Predictor: the last increment's displacements scaled to this step.
+    std::fill(q.begin(), q.end(), 0.0);
+    if (k > 1) {
+      const double ratio = (dz - dz_prev) / h;
+      for (std::size_t c = 0; c < q.size(); ++c) q[c] = ratio * q_prev[c];
+    }
+    const qs::System sys(m, s, so);
+    if (k == 0) {
+      // Before the supports carry force: the force one bond of mean stiffness carries when an
+      // increment stretches it.
+      qs::Evaluation ev;
+      sys.evaluate(q, true, ev, layout.owned);
+      double kn = 0, np = 0;
+      for (const qs::PairBlock& b : ev.pairs) {
+        const double t = b.K[0][0] + b.K[1][1] + b.K[2][2];
+        if (t > 0) kn += t / 3, np += 1;
+      }
+      kn = qs::mpi_sum(kn), np = qs::mpi_sum(np);
+      f_scale = np > 0 ? kn / np * h : 0.0;
+    }
+    qs::NewtonResult nr;
+    try {
+      nr = qs::equilibrate(m, s, sys, layout, *solver, no, reference, q);
+    } catch (const NumericalError& e) {
+      throw NumericalError(fmt::format("increment {} of {} (dz = {:.4g} um): {}", k, total,
+                                       dz * 1e6, e.what()));
+    }
+    sys.commit(q, s);
+    q_prev = q;
+    dz_prev = dz;
+    st.increments = k + 1;
+    st.newton_iterations += nr.iterations;
+    st.linear_iterations += nr.linear_iterations;
+    st.factorizations += nr.factorizations;
+    st.residual_rel = std::max(st.residual_rel, nr.residual_rel);
+    st.assembly_s += nr.seconds_assembly;
+    st.linear_s += nr.seconds_linear;
+    st.evaluation_s += nr.seconds_evaluation;
+    pr.load_steps = k;
+    s.step = k;
+    s.time_s = dz / spec.v_load_m_s;
+    update_energy(m, s);
+    Record r;
+    r.step = k;
+    r.time_s = s.time_s;
+    r.dz_m = upper_dz_m(pr, s);
+    r.f_upper_N = upper_force_N(s);
+    for (std::size_t b = 0; b < nb; ++b) r.support_fz_N.push_back(s.bodies[b].force.z);
+    r.kinetic_J = 0.0;
+    r.elastic_J = s.energy.bond_elastic + s.energy.contact_elastic;
+    record(r);
+  }
+  pr.phase = Progress::done;
+  st.solve_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return st;
+}
+
+}  // namespace flexdem::bending

@@ -1,0 +1,55 @@
+#pragma once
+// The bending test of tests_virtual/bending.hpp solved quasi-statically (spec §9,
+// test.solver = "static"): the same supports, loaded by displacement control in increments, with
+// the static equilibrium of the bonded network found at each (quasi_static/newton.hpp). There is
+// no time, no loading speed and no kinetic energy; the records carry the loading time an explicit
+// run at test.v_load would have reached, so the two series line up.
+//
+// Loading: the supports are placed touching the beam (approach gap 0; the approach an explicit
+// run needs is not). Increment 0 is the equilibrium of the specimen itself with the supports
+// touching; increment k moves the upper support(s) down to dz = min(k h, dz_max), with
+// h = (fit end - fit start) dz_max / increments, so `increments` points fall in the fit window.
+// Each Newton solve starts from the previous increment's displacements scaled to the new step
+// (the linear predictor).
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "tests_virtual/bending.hpp"
+
+namespace flexdem::bending {
+
+struct StaticSpec {
+  int increments = 10;              // load increments over the fit window
+  std::array<double, 2> fit_window = {0.3, 1.0};
+  double tolerance = 1e-8;          // Newton residual over the support force
+  int max_iterations = 60;          // Newton iterations per increment
+  std::string linear_solver = "auto";
+  double linear_rtol = 1e-10;       // relative residual of an iterative linear solve
+  std::size_t direct_max_particles = 200000;  // "auto": direct Cholesky up to this size
+  std::string petsc_options;        // extra PETSc options ("-ksp_monitor ...")
+};
+
+struct StaticStats {
+  int increments = 0;               // solved, increment 0 included
+  int newton_iterations = 0;        // summed over the increments
+  int linear_iterations = 0;        // Krylov iterations summed (1 per direct solve)
+  int factorizations = 0;           // cholesky: factors made
+  double residual_rel = 0;          // the largest final residual of any increment
+  double solve_wall_time_s = 0;     // evaluation, assembly and linear solves
+  double assembly_s = 0, linear_s = 0, evaluation_s = 0;
+  std::string linear_solver;        // the method used ("auto" resolved)
+  int ranks = 1;
+};
+
+/// Total increments from 0 to dz_max (increment 0 not counted).
+int static_increments(const StaticSpec& ss);
+
+/// Runs the test on (m, s) with the supports already added (add_supports). `record` is called for
+/// every increment, increment 0 included; `step` in the record is the increment number.
+StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, State& s,
+                       Progress& progress, const std::function<void(const Record&)>& record);
+
+}  // namespace flexdem::bending

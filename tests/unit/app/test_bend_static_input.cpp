@@ -1,0 +1,70 @@
+// Bad input to the quasi-static bending solver (docs/static-solver.md) fails before any work,
+// with a message naming the key, the value and, where there is one, the unit.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "support/cli.hpp"
+#include "support/temp_dir.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+class BendStaticInput : public ::testing::Test {
+ protected:
+  fs::path dir;
+  void SetUp() override {
+    dir = flexdem::test::temp_dir("flexdem-bend-static-" +
+                                  std::string(::testing::UnitTest::GetInstance()
+                                                  ->current_test_info()
+                                                  ->name()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  // A small lattice beam; `extra` is appended to its [test] table.
+  flexdem::testing::CliResult bend(const std::string& test_keys, const std::string& more = "") {
+    const fs::path cfg = dir / "case.toml";
+    std::ofstream(cfg) << "[specimen]\nsource = \"lattice\"\n[test]\nspan = \"0.8 mm\"\n"
+                       << test_keys << "\n" << more;
+    return flexdem::testing::run_flexdem("bend " + cfg.string() + " -o " + (dir / "out").string());
+  }
+};
+
+TEST_F(BendStaticInput, unknown_solver_is_named_with_the_choices) {
+  const auto r = bend("solver = \"implicit\"");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'test.solver'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("implicit"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("static"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST_F(BendStaticInput, zero_increments_names_the_key_and_its_bound) {
+  const auto r = bend("solver = \"static\"\nincrements = 0");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'test.increments'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(">= 1"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST_F(BendStaticInput, non_positive_tolerance_names_the_key_and_its_bound) {
+  const auto r = bend("solver = \"static\"\ntolerance = -1e-8");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'test.tolerance'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("> 0"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST_F(BendStaticInput, bond_failure_is_refused_with_the_static_solver) {
+  const auto r = bend("solver = \"static\"",
+                      "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("does not model bond failure"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out" / "result.json"));
+}
+
+}  // namespace
