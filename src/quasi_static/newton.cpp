@@ -17,16 +17,25 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// x = S^-1 g for a 3 x 3 matrix (Cramer's rule; S is symmetric positive definite here).
-void solve3(const double (&S)[3][3], const double (&g)[3], double (&x)[3]) {
-  auto det = [](double a, double b, double c, double d, double e, double f, double gg, double h,
-                double i) { return a * (e * i - f * h) - b * (d * i - f * gg) + c * (d * h - e * gg); };
-  const double D = det(S[0][0], S[0][1], S[0][2], S[1][0], S[1][1], S[1][2], S[2][0], S[2][1], S[2][2]);
-  for (int k = 0; k < 3; ++k) {
-    double M[3][3];
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) M[r][c] = c == k ? g[r] : S[r][c];
-    x[k] = det(M[0][0], M[0][1], M[0][2], M[1][0], M[1][1], M[1][2], M[2][0], M[2][1], M[2][2]) / D;
+/// x = S^-1 g for a small dense matrix (Gaussian elimination with partial pivoting).
+template <int N>
+void solve_small(double (&S)[N][N], double (&g)[N], double (&x)[N]) {
+  for (int c = 0; c < N; ++c) {
+    int piv = c;
+    for (int r = c + 1; r < N; ++r)
+      if (std::fabs(S[r][c]) > std::fabs(S[piv][c])) piv = r;
+    std::swap(S[c], S[piv]);
+    std::swap(g[c], g[piv]);
+    for (int r = c + 1; r < N; ++r) {
+      const double f = S[r][c] / S[c][c];
+      for (int k = c; k < N; ++k) S[r][k] -= f * S[c][k];
+      g[r] -= f * g[c];
+    }
+  }
+  for (int r = N - 1; r >= 0; --r) {
+    double v = g[r];
+    for (int k = r + 1; k < N; ++k) v -= S[r][k] * x[k];
+    x[r] = v / S[r][r];
   }
 }
 
@@ -35,82 +44,96 @@ void solve3(const double (&S)[3][3], const double (&g)[3], double (&x)[3]) {
 DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned)
     : p_(p), owned_(owned) {
   // Over every particle (the positions are replicated on every rank).
-  double mx = 0, my = 0;
+  double M = 0, mx = 0, my = 0, mz = 0;
   for (std::size_t a = 0; a < p.size(); ++a) {
     const double mass = p.mass(a);
-    M_ += mass, mx += mass * p.x[a], my += mass * p.y[a];
+    M += mass, mx += mass * p.x[a], my += mass * p.y[a], mz += mass * p.z[a];
   }
-  X_ = mx / M_, Y_ = my / M_;
+  X_ = mx / M, Y_ = my / M, Z_ = mz / M;
+  // Gram matrix G = N^T M N of the modes.
+  for (int r = 0; r < kModes; ++r)
+    for (int c = 0; c < kModes; ++c) G_[r][c] = 0;
   for (std::size_t a = 0; a < p.size(); ++a) {
-    const double dx = p.x[a] - X_, dy = p.y[a] - Y_;
-    Izz_ += p.mass(a) * (dx * dx + dy * dy) + p.inertia(a);
+    double n[kModes][6];
+    mode(a, n);
+    const double w[6] = {p.mass(a), p.mass(a), p.mass(a), p.inertia(a), p.inertia(a), p.inertia(a)};
+    for (int r = 0; r < kModes; ++r)
+      for (int c = 0; c < kModes; ++c)
+        for (int d = 0; d < 6; ++d) G_[r][c] += n[r][d] * w[d] * n[c][d];
   }
 }
 
+void DriftModes::mode(std::size_t a, double (&n)[kModes][6]) const {
+  const double dx = p_.x[a] - X_, dy = p_.y[a] - Y_, dz = p_.z[a] - Z_;
+  const double modes[kModes][6] = {
+      {1, 0, 0, 0, 0, 0},      // translation in x
+      {0, 1, 0, 0, 0, 0},      // translation in y
+      {-dy, dx, 0, 0, 0, 1},   // yaw: turn about z through the centre of mass
+      {0, -dz, dy, 1, 0, 0},   // roll: turn about x through the centre of mass
+  };
+  for (int k = 0; k < kModes; ++k)
+    for (int d = 0; d < 6; ++d) n[k][d] = modes[k][d];
+}
+
 void DriftModes::project_displacement(std::vector<double>& q) const {
-  // The explicit drift removal's formulas (tests_virtual/bending.cpp) with velocities -> q.
-  double ux = 0, uy = 0, Lz = 0;
+  // q <- q - N G^-1 N^T M q: the rigid part of q (in the mass metric) removed, as the explicit
+  // drift removal removes the rigid part of the velocities (tests_virtual/bending.cpp).
+  double g[kModes], x[kModes], S[kModes][kModes];
+  for (int k = 0; k < kModes; ++k) g[k] = apply(q, k);
+  for (int r = 0; r < kModes; ++r)
+    for (int c = 0; c < kModes; ++c) S[r][c] = G_[r][c];
+  solve_small<kModes>(S, g, x);
   for (std::size_t a = 0; a < p_.size(); ++a) {
-    const double mass = p_.mass(a);
-    const double* qa = &q[6 * a];
-    ux += mass * qa[0], uy += mass * qa[1];
-    Lz += mass * ((p_.x[a] - X_) * qa[1] - (p_.y[a] - Y_) * qa[0]) + p_.inertia(a) * qa[5];
-  }
-  ux /= M_, uy /= M_;
-  const double w = Lz / Izz_;
-  for (std::size_t a = 0; a < p_.size(); ++a) {
-    double* qa = &q[6 * a];
-    qa[0] -= ux - w * (p_.y[a] - Y_);
-    qa[1] -= uy + w * (p_.x[a] - X_);
-    qa[5] -= w;
+    double n[kModes][6];
+    mode(a, n);
+    for (int d = 0; d < 6; ++d)
+      for (int k = 0; k < kModes; ++k) q[6 * a + d] -= n[k][d] * x[k];
   }
 }
 
 void DriftModes::constraint(int k, std::vector<double>& c) const {
   c.assign(6 * p_.size(), 0.0);
   for (std::size_t a = 0; a < p_.size(); ++a) {
-    const double mass = p_.mass(a);
-    double* ca = &c[6 * a];
-    if (k == 0) ca[0] = mass;
-    if (k == 1) ca[1] = mass;
-    if (k == 2) {
-      ca[0] = -mass * (p_.y[a] - Y_), ca[1] = mass * (p_.x[a] - X_);
-      ca[5] = p_.inertia(a);
-    }
+    double n[kModes][6];
+    mode(a, n);
+    for (int d = 0; d < 6; ++d) c[6 * a + d] = n[k][d] * (d < 3 ? p_.mass(a) : p_.inertia(a));
   }
 }
 
 double DriftModes::apply(const std::vector<double>& q, int k) const {
   double v = 0;
   for (std::size_t a = 0; a < p_.size(); ++a) {
-    const double mass = p_.mass(a);
-    const double* qa = &q[6 * a];
-    if (k == 0) v += mass * qa[0];
-    if (k == 1) v += mass * qa[1];
-    if (k == 2) v += mass * ((p_.x[a] - X_) * qa[1] - (p_.y[a] - Y_) * qa[0]) + p_.inertia(a) * qa[5];
+    double n[kModes][6];
+    mode(a, n);
+    for (int d = 0; d < 6; ++d) v += n[k][d] * (d < 3 ? p_.mass(a) : p_.inertia(a)) * q[6 * a + d];
   }
   return v;
 }
 
 void DriftModes::project_load(std::vector<double>& f) const {
+  // f <- f - M N G^-1 N^T f: the loads of the constraints (their Lagrange multipliers) taken
+  // out, the resultant spread as a rigid acceleration field would be.
   auto own = [&](std::size_t a) { return owned_.empty() || owned_[a] != 0; };
-  double fx = 0, fy = 0, mz = 0;
+  double g[kModes] = {}, x[kModes], S[kModes][kModes];
   for (std::size_t a = 0; a < p_.size(); ++a) {
     if (!own(a)) continue;
-    const double* fa = &f[6 * a];
-    fx += fa[0], fy += fa[1];
-    mz += (p_.x[a] - X_) * fa[1] - (p_.y[a] - Y_) * fa[0] + fa[5];
+    double n[kModes][6];
+    mode(a, n);
+    for (int k = 0; k < kModes; ++k)
+      for (int d = 0; d < 6; ++d) g[k] += n[k][d] * f[6 * a + d];
   }
-  fx = mpi_sum(fx), fy = mpi_sum(fy), mz = mpi_sum(mz);
-  // The loads of the constraints: the resultant spread as a rigid acceleration field would be.
-  const double ax = fx / M_, ay = fy / M_, alpha = mz / Izz_;
+  for (double& v : g) v = mpi_sum(v);
+  for (int r = 0; r < kModes; ++r)
+    for (int c = 0; c < kModes; ++c) S[r][c] = G_[r][c];
+  solve_small<kModes>(S, g, x);
   for (std::size_t a = 0; a < p_.size(); ++a) {
     if (!own(a)) continue;
-    const double mass = p_.mass(a);
-    double* fa = &f[6 * a];
-    fa[0] -= mass * (ax - alpha * (p_.y[a] - Y_));
-    fa[1] -= mass * (ay + alpha * (p_.x[a] - X_));
-    fa[5] -= p_.inertia(a) * alpha;
+    double n[kModes][6];
+    mode(a, n);
+    for (int d = 0; d < 6; ++d) {
+      const double w = d < 3 ? p_.mass(a) : p_.inertia(a);
+      for (int k = 0; k < kModes; ++k) f[6 * a + d] -= w * n[k][d] * x[k];
+    }
   }
 }
 
@@ -143,6 +166,10 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     two = std::sqrt(mpi_sum(s2));
     inf = mpi_max(mx);
   };
+  // Contacts within the active gap but not yet touching resist in the Jacobian (system.hpp):
+  // that holds a beam which has not settled on its supports, or rests on one particle per support.
+  // (Leaving them out once the touching set stopped changing stalled Newton on a 931-sphere beam
+  // resting on three particles, whose roll about x only the open contacts hold.)
   auto evaluate = [&](const std::vector<double>& qq, Evaluation& ev) {
     const auto t0 = std::chrono::steady_clock::now();
     sys.evaluate(qq, true, ev, owned);
@@ -177,7 +204,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
                                 : opt.ground * std::max(kr_mean, 1e-300) * p.inertia(a) / imean;
 
   std::vector<double> dq, qt, ck;
-  std::vector<double> Z[3];
+  std::vector<double> Z[DriftModes::kModes];
   Evaluation trial;
   for (;;) {
     const double ref = std::max(reference_N(ev), 1e-300);
@@ -205,24 +232,24 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       // form: with K Z = C (one solve per constraint) and S = C^T Z,
       //   dq <- dq - Z S^-1 C^T dq,
       // so C^T dq = 0: the step keeps the mean x, y displacement and the rigid yaw at zero.
-      // Any Z keeps the constraints exactly; its accuracy only sets how close the step is to
-      // the constrained Newton step. So Z is solved once per equilibrium (the first tangent), to
-      // 1e-6.
-      double S[3][3], g[3];
-      if (Z[0].empty()) {
-        solver.set_rtol(1e-6);
-        for (int k = 0; k < 3; ++k) {
-          drift.constraint(k, ck);
-          ls = solver.solve(ck, Z[k]);
-          res.linear_iterations += ls.iterations;
-        }
+      // Any Z keeps the constraints exactly, but only the Z of this tangent gives the
+      // constrained Newton step: Z = K^-1 C is the response to the rigid loads, which the
+      // support contacts dominate, so a Z kept from an earlier tangent slowed Newton to a ratio
+      // of about 0.8 per iteration on the reference specimen (about 0.2 with a fresh one).
+      constexpr int K = DriftModes::kModes;
+      double S[K][K], g[K], l[K];
+      solver.set_rtol(1e-6);
+      for (int k = 0; k < K; ++k) {
+        drift.constraint(k, ck);
+        ls = solver.solve(ck, Z[k]);
+        res.linear_iterations += ls.iterations;
       }
-      for (int k = 0; k < 3; ++k) g[k] = drift.apply(dq, k);
-      for (int r = 0; r < 3; ++r)
-        for (int k = 0; k < 3; ++k) S[r][k] = drift.apply(Z[k], r);
-      double l[3];
-      solve3(S, g, l);
-      for (std::size_t c = 0; c < dq.size(); ++c) dq[c] -= Z[0][c] * l[0] + Z[1][c] * l[1] + Z[2][c] * l[2];
+      for (int k = 0; k < K; ++k) g[k] = drift.apply(dq, k);
+      for (int r = 0; r < K; ++r)
+        for (int k = 0; k < K; ++k) S[r][k] = drift.apply(Z[k], r);
+      solve_small<K>(S, g, l);
+      for (std::size_t c = 0; c < dq.size(); ++c)
+        for (int k = 0; k < K; ++k) dq[c] -= Z[k][c] * l[k];
     }
     res.seconds_linear += seconds_since(t0);
     ++res.iterations;

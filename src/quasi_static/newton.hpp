@@ -58,23 +58,27 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
                          const std::function<double(const Evaluation&)>& reference_N,
                          std::vector<double>& q);
 
-/// The rigid-mode projections (exposed for tests): removes from q the mass-weighted mean x and y
-/// displacement and the rigid yaw; removes from the loads f their rigid resultant (net x and y
-/// force, net z moment about the centre of mass).
+/// The rigid modes the constraints hold (exposed for tests): translation in x and y, the turn
+/// about z (yaw) and the turn about x (roll), both through the centre of mass, with the particles'
+/// own turns. Constraint k is c_k = M n_k (M: masses and inertias, n_k: the mode), so c_k . q is
+/// the mass-weighted rigid displacement of q in mode k.
 struct DriftModes {
+  static constexpr int kModes = 4;
   DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned);
+  /// Removes from q its rigid part in the mass metric: q <- q - N G^-1 N^T M q.
   void project_displacement(std::vector<double>& q) const;
+  /// Removes from the loads f the constraints' reactions: f <- f - M N G^-1 N^T f.
   void project_load(std::vector<double>& f) const;
-  /// Constraint k (0: mean x, 1: mean y, 2: yaw) as a vector c [6 n]: c . q is the constrained
-  /// quantity (mass times the mean displacement, the rigid angular displacement L_z).
   void constraint(int k, std::vector<double>& c) const;
   /// c_k . q over every particle (q replicated).
   double apply(const std::vector<double>& q, int k) const;
 
  private:
+  void mode(std::size_t a, double (&n)[kModes][6]) const;
   const Particles& p_;
   const std::vector<std::uint8_t>& owned_;
-  double M_ = 0, X_ = 0, Y_ = 0, Izz_ = 0;
+  double X_ = 0, Y_ = 0, Z_ = 0;
+  double G_[kModes][kModes];
 };
 
 }  // namespace flexdem::quasi_static

@@ -16,6 +16,7 @@
 
 #include "support/temp_dir.hpp"
 #include "support/cli.hpp"
+#include "support/small_beam.hpp"
 #include "support/sweep_csv.hpp"
 
 namespace {
@@ -25,21 +26,7 @@ using flexdem::testing::read_sweep_csv;
 using flexdem::testing::run_flexdem;
 using Rows = std::vector<std::map<std::string, std::string>>;
 
-// 931 spheres of the reference PSD in a 0.95 mm x 170 um x 170 um beam at solid fraction 0.56
-// (a beam this thin jams at the reference 0.588).
-constexpr const char* kGenerator = R"(
-seed = 1
-[psd]
-kind = "lognormal"
-d50_3 = "31 um"
-sigma_ln = 0.1
-truncate_sigma = 2.5
-[specimen]
-n = 931
-solid_volume = 1.5375e-11
-box = ["0.95 mm", "170 um", "170 um"]
-shell = "6 um"
-)";
+constexpr const char* kGenerator = flexdem::testing::kSmallRandomBeamGenerator;
 
 // 3-point bending over L = 0.8 mm to 1.5 um, with a smooth start over the first 35 % and the
 // fit over the last 60 % (at constant speed).

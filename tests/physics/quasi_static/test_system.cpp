@@ -1,0 +1,111 @@
+// The quasi-static system (quasi_static/system.hpp): the stiffness blocks it assembles equal the
+// derivative of the loads it evaluates, by central finite differences, for every entry of a
+// bond's 12 x 12 block (rotations included), and the support contact's block is the Hertz
+// normal stiffness with the documented geometric term left out.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "bodies/bodies.hpp"
+#include "quasi_static/system.hpp"
+#include "support/scenes.hpp"
+
+namespace flexdem {
+namespace {
+
+using quasi_static::Evaluation;
+using quasi_static::System;
+
+// Two unequal spheres along an oblique normal with a 3 um gap, bonded at rest (zero loads).
+void two_bonded_spheres(Model& m, State& s) {
+  m = testing::alumina_model(0.0);
+  const double ri = 14e-6, rj = 9e-6, gap = 3e-6;
+  const double v[3] = {0.3, -0.5, 0.81};
+  const double L = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  const double d = ri + rj + gap;
+  s.particles.add(0, Vec3{0, 0, 0}, ri, ri, 3950.0);
+  s.particles.add(1, Vec3{d * v[0] / L, d * v[1] / L, d * v[2] / L}, rj, rj, 3950.0);
+  testing::bond(m, s, 0, 1, 1e15, 1e15 / 1.16, 11e-6);
+}
+
+TEST(QuasiStaticSystem, bond_block_is_the_derivative_of_the_loads_for_every_entry) {
+  Model m;
+  State s;
+  two_bonded_spheres(m, s);
+  const System sys(m, s, quasi_static::SystemOptions{});
+  std::vector<double> q(12, 0.0);
+  Evaluation ev;
+  sys.evaluate(q, true, ev);
+  ASSERT_EQ(ev.pairs.size(), 1u);
+  const auto& K = ev.pairs[0].K;
+  // Entries mix N/m, N/rad and N m/rad: each is compared with the largest entry of its own kind
+  // (force or moment row, displacement or rotation column).
+  double kmax[2][2] = {};
+  for (int r = 0; r < 12; ++r)
+    for (int c = 0; c < 12; ++c) {
+      double& k = kmax[(r % 6) >= 3][(c % 6) >= 3];
+      k = std::max(k, std::fabs(K[r][c]));
+    }
+  for (const auto& row : kmax)
+    for (double k : row) ASSERT_GT(k, 0.0);
+  // Column c of -K is d(load)/d(q_c); steps of 1e-12 m and 1e-7 rad (loads are linear in q to
+  // first order, the second-order terms are the turn of the normal).
+  for (int c = 0; c < 12; ++c) {
+    const double h = (c % 6) < 3 ? 1e-12 : 1e-7;
+    std::vector<double> qp(12, 0.0), qm(12, 0.0);
+    qp[c] = h, qm[c] = -h;
+    Evaluation ep, em;
+    sys.evaluate(qp, false, ep);
+    sys.evaluate(qm, false, em);
+    for (int r = 0; r < 12; ++r) {
+      const double fd = -(ep.load[r] - em.load[r]) / (2 * h);
+      EXPECT_NEAR(fd, K[r][c], 1e-6 * kmax[(r % 6) >= 3][(c % 6) >= 3]) << "row " << r << " column " << c;
+    }
+  }
+}
+
+TEST(QuasiStaticSystem, support_block_is_the_hertz_normal_stiffness_without_the_geometric_term) {
+  Model m = testing::alumina_model(0.0);
+  State s;
+  const double r = 10e-6, R = 100e-6, overlap = 50e-9;
+  s.particles.add(0, Vec3{0, 0, 0}, r, r, 3950.0);
+  BodyShape sh;
+  sh.name = "upper";
+  sh.radius_m = R;
+  sh.length_m = 1e-3;
+  m.bodies.push_back(sh);
+  m.finalize_pairs(1.0, 0.0);
+  BodyState bs;
+  bs.position = Vec3{0, 0, r + R - overlap};  // cylinder above, pressing down
+  s.bodies.push_back(bs);
+  const System sys(m, s, quasi_static::SystemOptions{});
+  std::vector<double> q(6, 0.0);
+  Evaluation ev;
+  sys.evaluate(q, true, ev);
+  ASSERT_EQ(ev.selves.size(), 1u);
+  const auto& K = ev.selves[0].K;
+  const double F = -ev.load[2];  // the support pushes the particle down
+  ASSERT_GT(F, 0.0);
+  auto fd = [&](int c, int row) {
+    const double h = 1e-12;
+    std::vector<double> qp(6, 0.0), qm(6, 0.0);
+    qp[c] = h, qm[c] = -h;
+    Evaluation ep, em;
+    sys.evaluate(qp, false, ep);
+    sys.evaluate(qm, false, em);
+    return -(ep.load[row] - em.load[row]) / (2 * h);
+  };
+  // Along the normal: the Hertz stiffness dF/d(overlap) = 3F / (2 overlap).
+  EXPECT_NEAR(K[2][2], 1.5 * F / overlap, 1e-9 * K[2][2]);
+  EXPECT_NEAR(fd(2, 2), K[2][2], 1e-6 * K[2][2]);
+  // Across it, in x: the loads' derivative is the turn of the normal, -F / (R + r - overlap),
+  // which the block leaves out (docs/static-solver.md).
+  EXPECT_EQ(K[0][0], 0.0);
+  EXPECT_NEAR(fd(0, 0), -F / (R + r - overlap), 1e-6 * F / R);
+  // Along the cylinder's axis nothing changes.
+  EXPECT_NEAR(fd(1, 1), 0.0, 1e-9 * K[2][2]);
+}
+
+}  // namespace
+}  // namespace flexdem
