@@ -41,13 +41,14 @@ void solve_small(double (&S)[N][N], double (&g)[N], double (&x)[N]) {
 
 }  // namespace
 
-DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned)
-    : p_(p), owned_(owned) {
+DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned,
+                       const std::vector<double>* q)
+    : p_(p), q_(q), owned_(owned) {
   // Over every particle (the positions are replicated on every rank).
   double M = 0, mx = 0, my = 0, mz = 0;
   for (std::size_t a = 0; a < p.size(); ++a) {
     const double mass = p.mass(a);
-    M += mass, mx += mass * p.x[a], my += mass * p.y[a], mz += mass * p.z[a];
+    M += mass, mx += mass * px(a), my += mass * py(a), mz += mass * pz(a);
   }
   X_ = mx / M, Y_ = my / M, Z_ = mz / M;
   // Gram matrix G = N^T M N of the modes.
@@ -64,7 +65,7 @@ DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owne
 }
 
 void DriftModes::mode(std::size_t a, double (&n)[kModes][6]) const {
-  const double dx = p_.x[a] - X_, dy = p_.y[a] - Y_, dz = p_.z[a] - Z_;
+  const double dx = px(a) - X_, dy = py(a) - Y_, dz = pz(a) - Z_;
   const double modes[kModes][6] = {
       {1, 0, 0, 0, 0, 0},      // translation in x
       {0, 1, 0, 0, 0, 0},      // translation in y
@@ -175,7 +176,9 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     sys.evaluate(qq, true, ev, owned);
     if (mpi_size() > 1)
       for (Vec3& f : ev.body_force) f = Vec3{mpi_sum(f.x), mpi_sum(f.y), mpi_sum(f.z)};
-    if (opt.remove_drift) drift.project_load(ev.load);
+    // The constraints' reactions with the modes at the trial positions: the residual is then
+    // the one the converged state shows when evaluated afresh.
+    if (opt.remove_drift) DriftModes(p, owned, &qq).project_load(ev.load);
     res.seconds_evaluation += seconds_since(t0);
   };
 

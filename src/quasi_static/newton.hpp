@@ -64,7 +64,9 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
 /// the mass-weighted rigid displacement of q in mode k.
 struct DriftModes {
   static constexpr int kModes = 4;
-  DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned);
+  /// Modes at the particles' positions, or at the positions moved by q [6 n] when given.
+  DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned,
+             const std::vector<double>* q = nullptr);
   /// Removes from q its rigid part in the mass metric: q <- q - N G^-1 N^T M q.
   void project_displacement(std::vector<double>& q) const;
   /// Removes from the loads f the constraints' reactions: f <- f - M N G^-1 N^T f.
@@ -75,7 +77,11 @@ struct DriftModes {
 
  private:
   void mode(std::size_t a, double (&n)[kModes][6]) const;
+  double px(std::size_t a) const { return p_.x[a] + (q_ ? (*q_)[6 * a] : 0.0); }
+  double py(std::size_t a) const { return p_.y[a] + (q_ ? (*q_)[6 * a + 1] : 0.0); }
+  double pz(std::size_t a) const { return p_.z[a] + (q_ ? (*q_)[6 * a + 2] : 0.0); }
   const Particles& p_;
+  const std::vector<double>* q_;
   const std::vector<std::uint8_t>& owned_;
   double X_ = 0, Y_ = 0, Z_ = 0;
   double G_[kModes][kModes];

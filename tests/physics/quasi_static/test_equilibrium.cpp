@@ -1,8 +1,8 @@
 // Equilibrium (spec §9): after the last increment of a static bending run on a small random
 // bonded beam, every particle's net force and moment, evaluated independently by the explicit
 // engine's force stages, is below the Newton tolerance times the support force, once the loads of
-// the drift constraints (the net x and y force and z moment spread over the particles by mass and
-// inertia, quasi_static/newton.hpp) are taken out.
+// the drift constraints (their rigid resultant spread over the particles by mass and inertia,
+// quasi_static/newton.hpp, with the modes at the final positions) are taken out.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -27,11 +27,7 @@ namespace fs = std::filesystem;
 
 constexpr const char* kGenerator = testing::kSmallRandomBeamGenerator;
 
-// DISABLED: fails at commit 2 of session 9 (2026-12-18). The static solve converges (residual
-// below 1e-8 of the support force by its own evaluation), but the explicit engine's force
-// evaluation of the final state finds 9.1e-8 N (5.9e-7 of the support force) in y on particle 930
-// of this beam. The cause is not found yet (docs/static-solver.md, "Not done yet").
-TEST(QuasiStaticEquilibrium, DISABLED_every_particle_is_in_equilibrium_after_the_last_increment) {
+TEST(QuasiStaticEquilibrium, every_particle_is_in_equilibrium_after_the_last_increment) {
   const fs::path dir = flexdem::test::temp_dir("flexdem-static-equilibrium");
   fs::remove_all(dir);
   fs::create_directories(dir);
