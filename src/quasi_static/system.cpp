@@ -63,13 +63,13 @@ System::System(const Model& m, const State& committed, const SystemOptions& opt)
 }
 
 void System::evaluate(const std::vector<double>& q, bool tangent, Evaluation& out,
-                      const std::vector<std::uint8_t>& owned, double open_factor) const {
-  run(q, tangent, out, owned, nullptr, nullptr, open_factor);
+                      const std::vector<std::uint8_t>& owned) const {
+  run(q, tangent, out, owned, nullptr, nullptr);
 }
 
 void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
                  const std::vector<std::uint8_t>& owned, BondSet* bonds_out,
-                 Contacts* contacts_out, double open_factor) const {
+                 Contacts* contacts_out) const {
   const Particles& p = s0_.particles;
   const std::size_t n = n_;
   if (q.size() != 6 * n) throw std::logic_error("quasi_static::System: q has the wrong size");
@@ -80,12 +80,6 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
   out.body_force.assign(m_.bodies.size(), Vec3{});
   out.body_torque.assign(m_.bodies.size(), Vec3{});
   out.active_contacts = out.support_contacts = 0;
-  out.touching_hash = 0;
-  auto mix = [](std::uint64_t a, std::uint64_t b) {  // order-independent set hash
-    std::uint64_t x = (a << 32) ^ b ^ 0x9e3779b97f4a7c15ull;
-    x ^= x >> 33, x *= 0xff51afd7ed558ccdull, x ^= x >> 33;
-    return x;
-  };
   auto X = [&](std::uint32_t a, int c) {
     const double base = c == 0 ? p.x[a] : c == 1 ? p.y[a] : p.z[a];
     return base + q[6 * std::size_t{a} + c];
@@ -162,15 +156,11 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
       blk.i = i, blk.j = j;
       const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
       const double dn = g.ri + g.rj - dist;
-      if (dn > 0) out.touching_hash += mix(i, j);
       if (dn > -opt_.active_gap_m) {
         ++out.active_contacts;
         const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
         laws::HertzMindlin::tangent_stiffness(nv, g.ri, g.rj, std::max(dn, opt_.min_overlap_m),
                                               prm, blk.K);
-        if (dn <= 0)
-          for (auto& row : blk.K)
-            for (double& v : row) v *= open_factor;
       } else {
         std::fill(&blk.K[0][0], &blk.K[0][0] + 144, 0.0);
       }
@@ -201,7 +191,6 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
         out.body_force[bi] -= f;
         out.body_torque[bi] += cross(cp - s0_.bodies[bi].position, -f);
         ++out.support_contacts;
-        out.touching_hash += mix(a, 0xffffffffull - bi);
       }
       if (tangent) {
         if (!self) {
@@ -209,8 +198,7 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
           self->i = a;
           std::fill(&self->K[0][0], &self->K[0][0] + 36, 0.0);
         }
-        const double k = laws::HertzBody::normal_stiffness(E_star, Re, std::max(dn, opt_.min_overlap_m)) *
-                         (dn > 0 ? 1.0 : open_factor);
+        const double k = laws::HertzBody::normal_stiffness(E_star, Re, std::max(dn, opt_.min_overlap_m));
         const double nv[3] = {nr.x, nr.y, nr.z};
         for (int r = 0; r < 3; ++r)
           for (int s = 0; s < 3; ++s) self->K[r][s] += k * nv[r] * nv[s];
@@ -224,7 +212,7 @@ void System::commit(const std::vector<double>& q, State& s) const {
   Evaluation ev;
   BondSet bonds = s.bonds;
   Contacts contacts = contacts_;
-  run(q, false, ev, {}, &bonds, &contacts, 1.0);
+  run(q, false, ev, {}, &bonds, &contacts);
   s.bonds = std::move(bonds);
   s.contacts = std::move(contacts);
   Particles& p = s.particles;

@@ -59,7 +59,6 @@ struct Evaluation {
   std::vector<Vec3> body_torque;     // [n_bodies] its torque about the body's position [N m]
   std::size_t active_contacts = 0;   // unbonded contacts in the active set
   std::size_t support_contacts = 0;  // particle-support contacts with overlap > 0
-  std::uint64_t touching_hash = 0;   // identifies the set of contacts with overlap > 0
 };
 
 /// The system of one increment: the committed state it starts from, its candidate contacts and
@@ -72,7 +71,7 @@ class System {
   /// particles with owned[a] != 0 get loads, and only pairs touching one are evaluated (a
   /// distributed run's slab; empty: all).
   void evaluate(const std::vector<double>& q, bool tangent, Evaluation& out,
-                const std::vector<std::uint8_t>& owned = {}, double open_factor = 1.0) const;
+                const std::vector<std::uint8_t>& owned = {}) const;
 
   /// Takes the increment q: positions, orientations and every history advance to it in `s`
   /// (the committed state this System was built from), and the supports' reactions are stored.
@@ -91,8 +90,7 @@ class System {
   // The work shared by evaluate and commit; writes the advanced histories into `bonds`,
   // `contacts` when given.
   void run(const std::vector<double>& q, bool tangent, Evaluation& out,
-           const std::vector<std::uint8_t>& owned, BondSet* bonds, Contacts* contacts,
-           double open_factor) const;
+           const std::vector<std::uint8_t>& owned, BondSet* bonds, Contacts* contacts) const;
 };
 
 }  // namespace flexdem::quasi_static
