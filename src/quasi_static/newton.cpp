@@ -145,7 +145,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   (void)m;
   const Particles& p = s.particles;
   const std::size_t n = p.size();
-  const std::vector<std::uint8_t>& owned = mpi_size() > 1 ? layout.owned : std::vector<std::uint8_t>{};
+  const std::vector<std::uint8_t> owned = mpi_size() > 1 ? layout.owned : std::vector<std::uint8_t>{};
   const DriftModes drift(p, owned);
   double r_mean = 0;
   for (std::size_t a = 0; a < n; ++a) r_mean += p.radius[a] / static_cast<double>(n);
@@ -234,7 +234,8 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       // The step of the constrained problem (the KKT system [K C; C^T 0]) by its range-space
       // form: with K Z = C (one solve per constraint) and S = C^T Z,
       //   dq <- dq - Z S^-1 C^T dq,
-      // so C^T dq = 0: the step keeps the mean x, y displacement and the rigid yaw at zero.
+      // so C^T dq = 0: the step keeps the mean x and y displacement and the rigid yaw and roll
+      // at zero.
       // Any Z keeps the constraints exactly, but only the Z of this tangent gives the
       // constrained Newton step: Z = K^-1 C is the response to the rigid loads, which the
       // support contacts dominate, so a Z kept from an earlier tangent slowed Newton to a ratio

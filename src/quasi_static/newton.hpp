@@ -10,12 +10,15 @@
 // against a turn about z. As the explicit run removes the mass-weighted mean x and y velocity and
 // the rigid yaw rate after every step (tests_virtual/bending.hpp), the static solve constrains
 // the mass-weighted mean x and y displacement and the rigid yaw angle (about the centre of mass,
-// the particles' own turns included) to zero: after every update these rigid parts are removed
-// from q, and the residual is taken without the loads such constraints carry (the net x and y
-// force and z moment spread over the particles in proportion to mass and inertia, the Lagrange
-// multipliers of the constraints). The ground stiffness, 1e-8 of the mean bond stiffness per
-// unit mass (and inertia), makes K definite along these and any other unheld mode (a beam not
-// yet resting on its supports); it enters only the Jacobian, so the equilibrium is unchanged.
+// the particles' own turns included) to zero, and also the rigid roll about x, which a beam
+// resting on one particle per support has no stiffness against (the explicit run lets it roll
+// until a second contact forms; the reaction is a pure moment about x and changes no support
+// force). Each Newton step is the constrained step (the range-space form of the KKT system,
+// newton.cpp), and the residual is taken without the constraints' reactions (their Lagrange
+// multipliers: the rigid resultant spread over the particles in proportion to mass and inertia,
+// DriftModes). The ground stiffness, 1e-8 of the mean pair stiffness per unit mass (and
+// inertia), makes K definite along these and any other unheld mode (a beam not yet resting on
+// its supports); it enters only the Jacobian, so the equilibrium is unchanged.
 //
 // Convergence: max over particles of max(|F|, |M| / r_mean) below `tolerance` times the
 // reference force (the test's support force), else the solve stops with a message.
@@ -82,7 +85,7 @@ struct DriftModes {
   double pz(std::size_t a) const { return p_.z[a] + (q_ ? (*q_)[6 * a + 2] : 0.0); }
   const Particles& p_;
   const std::vector<double>* q_;
-  const std::vector<std::uint8_t>& owned_;
+  std::vector<std::uint8_t> owned_;  // a copy: callers pass temporaries
   double X_ = 0, Y_ = 0, Z_ = 0;
   double G_[kModes][kModes];
 };
