@@ -22,14 +22,9 @@
 
 namespace flexdem::bench {
 
-namespace {
-
-/// A bonded beam with the reference study's size: BCC sites in a 4.27 mm x 235 um x 256 um box,
-/// jittered, with log-normal (in mass) diameters, d50,3 = 31 um, sigma_ln = 0.1, truncated at
-/// 2.5 sigma, shrunk where needed so that no two physical spheres overlap. Bonds join every pair
-/// whose surface gap is at most 12 um (the stand-in until the generator exists).
-State make_bench_beam(const Model& m, std::uint64_t seed, std::size_t target) {
-  const double W = 235e-6, H = 256e-6;
+State make_bench_beam(const Model& m, std::uint64_t seed, std::size_t target,
+                      double cross_section_scale) {
+  const double W = 235e-6 * cross_section_scale, H = 256e-6 * cross_section_scale;
   // BCC: 8 nearest neighbours at a_nn and 6 more at 1.155 a_nn, both within the 12 um gap, so
   // each site has 14 bond partners, close to the ~13 of a random dense packing.
   const double a_nn = 32.0e-6;
@@ -107,6 +102,8 @@ State make_bench_beam(const Model& m, std::uint64_t seed, std::size_t target) {
   }
   return s;
 }
+
+namespace {
 
 /// A generated specimen (a random dense packing from `flexdem generate`), re-bonded by the same
 /// 12 um surface-gap rule as the lattice beam, with the reference bond parameters and the same

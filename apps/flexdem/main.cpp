@@ -25,6 +25,7 @@
 #include "core/errors.hpp"
 #include "core/version.hpp"
 #include "engine_bench.hpp"
+#include "static_bench.hpp"
 #include "io/checkpoint.hpp"
 #include "io/config.hpp"
 #include "io/state_file.hpp"
@@ -132,6 +133,21 @@ int main(int argc, char** argv) {
                          "Give every bond a finite strength that no load reaches, so the bond "
                          "stage runs its failure check (spec §8) without breaking anything");
 
+  bench::StaticBenchOptions sbopt;
+  CLI::App* bench_static = bench->add_subcommand(
+      "static", "Time the quasi-static bending solve on beams of growing size (docs/static-solver.md)");
+  bench_static->add_option("--sizes", sbopt.sizes,
+                           "Beam sizes in particles, e.g. --sizes 10000 100000 1000000")
+      ->default_val(std::vector<std::size_t>{10000});
+  bench_static->add_option("--linear-solver", sbopt.linear_solver,
+                           "test.linear_solver: auto, cholesky, cg-gamg or cg-hypre")
+      ->default_val("auto")
+      ->check(CLI::IsMember({"auto", "cholesky", "cg-gamg", "cg-hypre"}));
+  bench_static->add_option("--increments", sbopt.increments, "test.increments")
+      ->default_val(10)
+      ->check(CLI::PositiveNumber);
+  bench_static->add_option("--json", sbopt.json_path, "Also write the JSON line to this file");
+
   CLI::App* cref = app.add_subcommand(
       "config-reference", "Print the reference of every config key (Markdown)");
   bool cref_generate = false, cref_bend = false, cref_compress = false;
@@ -181,6 +197,7 @@ int main(int argc, char** argv) {
     if (*sweep) return app::sweep_command(sweep_opt);
     if (*resume) return app::resume_command(resume_opt);
     if (*bench_engine) return bench::run_engine_bench(bopt);
+    if (*bench_static) return bench::run_static_bench(sbopt);
     if (*cref) {
       if (cref_bend)
         fmt::print("# flexdem bend configuration reference\n\n"

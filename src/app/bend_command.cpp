@@ -98,10 +98,10 @@ cfg::Schema bend_schema() {
       .doc("test.solver = \"static\": Newton iterations per increment before the run stops "
            "with an error.");
   s.string("test.linear_solver").def("auto").choices({"auto", "cholesky", "cg-gamg", "cg-hypre"})
-      .doc("test.solver = \"static\": \"cholesky\" (MUMPS, its factor reused as the "
-           "preconditioner of conjugate gradients), \"cg-gamg\" or \"cg-hypre\" (conjugate "
-           "gradients with algebraic multigrid); \"auto\": cholesky up to 200,000 particles "
-           "(docs/static-solver.md).");
+      .doc("test.solver = \"static\": \"cholesky\" (a MUMPS factor kept across the Newton "
+           "iterations, updated for the support contacts), \"cg-gamg\" or \"cg-hypre\" "
+           "(conjugate gradients with algebraic multigrid); \"auto\": cholesky up to 200,000 "
+           "particles (docs/static-solver.md).");
   s.string("test.petsc_options").def("")
       .doc("test.solver = \"static\": extra PETSc options, e.g. \"-ksp_monitor\" or "
            "\"-pc_factor_mat_solver_type petsc\".");
@@ -615,8 +615,34 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
 }
 
 int bend_command(const BendOptions& opt) {
-  const cfg::Config c = load_bend_config(opt);
+  cfg::Config c = load_bend_config(opt);
   install_interrupt_handlers();
+  // `mpirun -n N flexdem bend ... test.solver = "static"`: every rank runs the whole test, since
+  // the solver keeps the particle state replicated (quasi_static/linear_solver.hpp) and each
+  // rank needs it; only rank 0 writes DIR and prints. The other ranks write into a private
+  // scratch directory, removed when they are done, and print nothing but errors.
+  if (c.string("test.solver") == "static" && quasi_static::mpi_size() > 1 &&
+      quasi_static::mpi_rank() != 0) {
+    std::error_code ec;
+    const std::filesystem::path scratch =
+        std::filesystem::temp_directory_path(ec) /
+        fmt::format("flexdem-rank{}-{}", quasi_static::mpi_rank(), ::getpid());
+    struct Remove {
+      std::filesystem::path p;
+      ~Remove() {
+        std::error_code e;
+        std::filesystem::remove_all(p, e);
+      }
+    } remove{scratch};
+    BendOptions o = opt;
+    o.overrides.push_back("output.plots=false");
+    c = load_bend_config(o);
+    if (!std::freopen("/dev/null", "w", stdout))
+      throw std::runtime_error("cannot silence the standard output of MPI rank " +
+                               std::to_string(quasi_static::mpi_rank()));
+    run_bend(c, scratch.string(), true, opt.command_line);
+    return 0;
+  }
   run_bend(c, opt.out_dir, opt.force, opt.command_line);
   return 0;
 }

@@ -4,9 +4,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <map>
 #include <numeric>
 #include <stdexcept>
+#include <unordered_map>
 
 #include <fmt/format.h>
 
@@ -19,10 +22,6 @@
 namespace flexdem::quasi_static {
 
 namespace {
-
-// cholesky: a CG solve preconditioned by an old factor that takes more iterations than this
-// triggers a new factorisation at the next assembly.
-constexpr int kRefactorIterations = 25;
 
 void check(PetscErrorCode rc, const char* what) {
   if (rc != 0) throw NumericalError(fmt::format("PETSc: {} failed with error code {}", what, rc));
@@ -49,6 +48,73 @@ void finalize_at_exit() {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// LU factors with partial pivoting of a small dense matrix (the Woodbury capacitance: one row
+/// per support contact), row-major.
+struct DenseLU {
+  std::size_t m = 0;
+  std::vector<double> a;           // [m m] L (unit, below) and U
+  std::vector<std::size_t> piv;    // [m] row swapped into place at each column
+  void factor(std::vector<double> mat, std::size_t size) {
+    m = size, a = std::move(mat), piv.resize(m);
+    for (std::size_t c = 0; c < m; ++c) {
+      std::size_t p = c;
+      for (std::size_t r = c + 1; r < m; ++r)
+        if (std::fabs(a[r * m + c]) > std::fabs(a[p * m + c])) p = r;
+      piv[c] = p;
+      if (p != c)
+        for (std::size_t k = 0; k < m; ++k) std::swap(a[c * m + k], a[p * m + k]);
+      if (a[c * m + c] == 0.0)
+        throw NumericalError("the support update of the factored tangent is singular");
+      for (std::size_t r = c + 1; r < m; ++r) {
+        const double f = a[r * m + c] /= a[c * m + c];
+        for (std::size_t k = c + 1; k < m; ++k) a[r * m + k] -= f * a[c * m + k];
+      }
+    }
+  }
+  void solve(std::vector<double>& x) const {
+    for (std::size_t c = 0; c < m; ++c) {
+      std::swap(x[c], x[piv[c]]);
+      for (std::size_t r = c + 1; r < m; ++r) x[r] -= a[r * m + c] * x[c];
+    }
+    for (std::size_t r = m; r-- > 0;) {
+      for (std::size_t k = r + 1; k < m; ++k) x[r] -= a[r * m + k] * x[k];
+      x[r] /= a[r * m + r];
+    }
+  }
+};
+
+/// Every rank's support springs (each rank evaluates those of the particles it owns), in the
+/// order of (particle, support) on every rank.
+std::vector<SupportSpring> all_springs(const std::vector<SupportSpring>& mine) {
+  std::vector<SupportSpring> all;
+  int size = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (size == 1) {
+    all = mine;
+  } else {
+    constexpr int kDoubles = 6;  // i, body, k, n
+    std::vector<double> send;
+    for (const SupportSpring& sp : mine)
+      send.insert(send.end(), {static_cast<double>(sp.i), static_cast<double>(sp.body), sp.k,
+                               sp.n[0], sp.n[1], sp.n[2]});
+    const int count = static_cast<int>(send.size());
+    std::vector<int> counts(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size), 0);
+    MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, PETSC_COMM_WORLD);
+    for (std::size_t r = 1; r < counts.size(); ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+    std::vector<double> recv(static_cast<std::size_t>(offsets.back() + counts.back()));
+    MPI_Allgatherv(send.data(), count, MPI_DOUBLE, recv.data(), counts.data(), offsets.data(),
+                   MPI_DOUBLE, PETSC_COMM_WORLD);
+    for (std::size_t k = 0; k + kDoubles <= recv.size(); k += kDoubles)
+      all.push_back(SupportSpring{static_cast<std::uint32_t>(recv[k]),
+                                  static_cast<std::uint32_t>(recv[k + 1]), recv[k + 2],
+                                  {recv[k + 3], recv[k + 4], recv[k + 5]}});
+  }
+  std::sort(all.begin(), all.end(), [](const SupportSpring& a, const SupportSpring& b) {
+    return a.i != b.i ? a.i < b.i : a.body < b.body;
+  });
+  return all;
 }
 
 }  // namespace
@@ -132,10 +198,65 @@ struct LinearSolver::Impl {
   KSP ksp = nullptr;
   MatNullSpace near_null = nullptr;
   std::vector<std::uint64_t> pattern;  // the pairs the matrix was preallocated for
-  bool reuse_factor = false;           // cholesky: keep the factor while CG converges fast
-  bool factor_valid = false;           // a factor of this matrix's pattern exists
-  int last_iterations = 0;
+  bool factor_valid = false;           // F is the factor of the assembled matrix's pattern
+
+  // The factored tangent with low-rank support updates (LinearSolver::factor).
+  Mat F = nullptr;  // the factor K_f (owned by the preconditioner)
+  struct Column {
+    std::uint32_t i;        // particle
+    double n[3];            // u_c: the contact's normal when first seen
+    double k_ref;           // its stiffness in K_f (0: not touching then)
+    std::vector<double> w;  // K_f^-1 u_c [6 n], replicated; empty until first needed
+  };
+  std::vector<Column> cols;
+  std::unordered_map<std::uint64_t, std::size_t> col_of;  // (particle, body) -> column
+  std::vector<std::size_t> active;                        // columns with d_c != 0
+  std::vector<double> d;                                  // [active] d_c [N/m]
+  DenseLU cap;                                            // I + D U^T W over the active columns
+  std::map<int, std::vector<double>> kept;                // apply_kept: K_f^-1 rhs by key
+  int substitutions = 0;
+
   explicit Impl(const Layout& l) : layout(l) {}
+
+  /// out = K_f^-1 rhs ([6 n], replicated).
+  void substitute(const std::vector<double>& rhs, std::vector<double>& out) {
+    PetscScalar* v;
+    FLEXDEM_PETSC(VecGetArray(b, &v));
+    for (std::size_t r = 0; r < layout.local.size(); ++r)
+      for (int c = 0; c < 6; ++c) v[6 * r + c] = rhs[6 * std::size_t{layout.local[r]} + c];
+    FLEXDEM_PETSC(VecRestoreArray(b, &v));
+    FLEXDEM_PETSC(MatSolve(F, b, x));
+    ++substitutions;
+    gather(out);
+  }
+  /// The distributed solution x, replicated in storage order.
+  void gather(std::vector<double>& out) {
+    FLEXDEM_PETSC(VecScatterBegin(toall, x, xall, INSERT_VALUES, SCATTER_FORWARD));
+    FLEXDEM_PETSC(VecScatterEnd(toall, x, xall, INSERT_VALUES, SCATTER_FORWARD));
+    const PetscScalar* all;
+    FLEXDEM_PETSC(VecGetArrayRead(xall, &all));
+    out.resize(6 * layout.global.size());
+    for (std::size_t a = 0; a < layout.global.size(); ++a)
+      for (int c = 0; c < 6; ++c) out[6 * a + c] = all[6 * std::size_t{layout.global[a]} + c];
+    FLEXDEM_PETSC(VecRestoreArrayRead(xall, &all));
+  }
+  /// y <- y - W (I + D U^T W)^-1 D U^T y: from K_f^-1 rhs to P^-1 rhs.
+  void correct(std::vector<double>& y) const {
+    const std::size_t m = active.size();
+    if (m == 0) return;
+    std::vector<double> z(m);
+    for (std::size_t r = 0; r < m; ++r) {
+      const Column& c = cols[active[r]];
+      const double* yi = &y[6 * std::size_t{c.i}];
+      z[r] = d[r] * (c.n[0] * yi[0] + c.n[1] * yi[1] + c.n[2] * yi[2]);
+    }
+    cap.solve(z);
+    for (std::size_t r = 0; r < m; ++r) {
+      const std::vector<double>& w = cols[active[r]].w;
+      const double zr = z[r];
+      for (std::size_t k = 0; k < y.size(); ++k) y[k] -= zr * w[k];
+    }
+  }
 };
 
 LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
@@ -154,14 +275,13 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
   PC pc;
   FLEXDEM_PETSC(KSPGetPC(d.ksp, &pc));
   if (method == "cholesky") {
-    // Conjugate gradients preconditioned by the Cholesky factor of a recent tangent: the first
-    // solve is direct, later ones reuse the factor while it is close enough (LinearSolver::solve).
+    // The factor itself is what newton.cpp uses (factor, apply); solve() is then a direct solve
+    // polished by conjugate gradients.
     FLEXDEM_PETSC(KSPSetType(d.ksp, KSPCG));
     FLEXDEM_PETSC(KSPSetNormType(d.ksp, KSP_NORM_UNPRECONDITIONED));
     FLEXDEM_PETSC(KSPSetTolerances(d.ksp, rtol, 0.0, PETSC_DEFAULT, 200));
     FLEXDEM_PETSC(PCSetType(pc, PCCHOLESKY));
     FLEXDEM_PETSC(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-    d.reuse_factor = true;
   } else if (method == "cg-gamg" || method == "cg-hypre") {
     FLEXDEM_PETSC(KSPSetType(d.ksp, KSPCG));
     FLEXDEM_PETSC(KSPSetNormType(d.ksp, KSP_NORM_UNPRECONDITIONED));
@@ -315,12 +435,10 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   }
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
   FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
-  // A new factor when there is none for this pattern, or when the last solve with the old one
-  // took more than kRefactorIterations CG iterations (the tangent has moved away from it).
-  const bool refactor = !d.reuse_factor || !d.factor_valid || d.last_iterations > kRefactorIterations;
-  FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, refactor ? PETSC_FALSE : PETSC_TRUE));
+  // The preconditioner (factor) of the next solve is made for this matrix.
+  FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
   FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.A));
-  if (refactor) d.factor_valid = false;
+  d.factor_valid = false;
 }
 
 void LinearSolver::set_rtol(double rtol) {
@@ -329,6 +447,102 @@ void LinearSolver::set_rtol(double rtol) {
   FLEXDEM_PETSC(KSPGetTolerances(impl_->ksp, &r, &a, &dt, &maxit));
   FLEXDEM_PETSC(KSPSetTolerances(impl_->ksp, rtol, a, dt, maxit));
 }
+
+void LinearSolver::factor(const Evaluation& ev, const std::vector<double>& ground) {
+  Impl& d = *impl_;
+  if (method_ != "cholesky")
+    throw std::logic_error("LinearSolver::factor: only the cholesky method keeps a factor");
+  assemble(ev, ground);
+  FLEXDEM_PETSC(KSPSetUp(d.ksp));
+  PC pc;
+  FLEXDEM_PETSC(KSPGetPC(d.ksp, &pc));
+  FLEXDEM_PETSC(PCSetUp(pc));
+  PCFailedReason why = PC_NOERROR;
+  FLEXDEM_PETSC(PCGetFailedReason(pc, &why));
+  if (why != PC_NOERROR)
+    throw NumericalError(fmt::format(
+        "the Cholesky factorisation of the tangent failed (PETSc reason {}): a singular tangent, "
+        "e.g. a particle held by nothing",
+        static_cast<int>(why)));
+  FLEXDEM_PETSC(PCFactorGetMatrix(pc, &d.F));
+  d.factor_valid = true;
+  d.cols.clear();
+  d.col_of.clear();
+  d.kept.clear();
+  d.active.clear();
+  d.d.clear();
+  for (const SupportSpring& sp : all_springs(ev.springs)) {
+    const std::uint64_t key = (std::uint64_t{sp.i} << 32) | sp.body;
+    d.col_of[key] = d.cols.size();
+    d.cols.push_back(Impl::Column{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, sp.k, {}});
+  }
+}
+
+bool LinearSolver::has_factor() const { return impl_->F != nullptr && impl_->factor_valid; }
+
+void LinearSolver::update_supports(const Evaluation& ev) {
+  Impl& d = *impl_;
+  std::vector<double> dc(d.cols.size());
+  for (std::size_t c = 0; c < d.cols.size(); ++c) dc[c] = -d.cols[c].k_ref;
+  for (const SupportSpring& sp : all_springs(ev.springs)) {
+    const std::uint64_t key = (std::uint64_t{sp.i} << 32) | sp.body;
+    auto it = d.col_of.find(key);
+    if (it == d.col_of.end()) {
+      it = d.col_of.emplace(key, d.cols.size()).first;
+      d.cols.push_back(Impl::Column{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, {}});
+      dc.push_back(0.0);
+    }
+    // The spring k n n^T seen along the column's normal u_c (they differ by the particle's turn
+    // round the support since the contact was first seen: about 1e-4 rad).
+    const Impl::Column& c = d.cols[it->second];
+    const double cs = c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
+    dc[it->second] += sp.k * cs * cs;
+  }
+  d.active.clear();
+  d.d.clear();
+  std::vector<double> e;
+  for (std::size_t c = 0; c < d.cols.size(); ++c) {
+    if (dc[c] == 0.0) continue;
+    Impl::Column& col = d.cols[c];
+    if (col.w.empty()) {
+      e.assign(6 * d.layout.global.size(), 0.0);
+      for (int k = 0; k < 3; ++k) e[6 * std::size_t{col.i} + k] = col.n[k];
+      d.substitute(e, col.w);
+    }
+    d.active.push_back(c);
+    d.d.push_back(dc[c]);
+  }
+  const std::size_t m = d.active.size();
+  if (m == 0) return;
+  std::vector<double> C(m * m, 0.0);
+  for (std::size_t r = 0; r < m; ++r) {
+    const Impl::Column& cr = d.cols[d.active[r]];
+    C[r * m + r] = 1.0;
+    for (std::size_t c = 0; c < m; ++c) {
+      const double* w = &d.cols[d.active[c]].w[6 * std::size_t{cr.i}];
+      C[r * m + c] += d.d[r] * (cr.n[0] * w[0] + cr.n[1] * w[1] + cr.n[2] * w[2]);
+    }
+  }
+  d.cap.factor(std::move(C), m);
+}
+
+void LinearSolver::apply(const std::vector<double>& rhs, std::vector<double>& out) {
+  impl_->substitute(rhs, out);
+  impl_->correct(out);
+}
+
+void LinearSolver::apply_kept(int key, const std::vector<double>& rhs, std::vector<double>& out) {
+  Impl& d = *impl_;
+  auto it = d.kept.find(key);
+  if (it == d.kept.end()) {
+    it = d.kept.emplace(key, std::vector<double>{}).first;
+    d.substitute(rhs, it->second);
+  }
+  out = it->second;
+  d.correct(out);
+}
+
+int LinearSolver::substitutions() const { return impl_->substitutions; }
 
 LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<double>& dq) {
   Impl& d = *impl_;
@@ -357,18 +571,6 @@ LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<doub
   PetscInt its = 0;
   FLEXDEM_PETSC(KSPGetIterationNumber(d.ksp, &its));
   st.iterations = static_cast<int>(std::max<PetscInt>(its, 1));
-  d.last_iterations = st.iterations;
-  if (reason < 0 && d.reuse_factor && !st.refactored) {
-    // The old factor was too far off: factor this tangent and solve again.
-    FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
-    FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.A));
-    d.factor_valid = false;
-    const LinearStats again = solve(rhs, dq);
-    LinearStats sum = again;
-    sum.iterations += st.iterations;
-    sum.seconds_setup += st.seconds_setup, sum.seconds_solve += st.seconds_solve;
-    return sum;
-  }
   if (reason < 0) {
     PetscReal rn = 0;
     KSPGetResidualNorm(d.ksp, &rn);

@@ -9,10 +9,9 @@
 // arrays in storage order.
 //
 // Methods (test.linear_solver; docs/static-solver.md has the measurements behind the default):
-//   "cholesky"  sparse Cholesky of the symmetric (SBAIJ) matrix by MUMPS, on one or many ranks,
-//               as the preconditioner of conjugate gradients: the first solve is direct, and the
-//               factor is kept for later tangents (the next Newton iterations and increments)
-//               while CG converges in at most 25 iterations with it, then made anew;
+//   "cholesky"  sparse Cholesky of the symmetric (SBAIJ) matrix by MUMPS, on one or many ranks;
+//               newton.cpp keeps the factor across iterations and increments and updates it for
+//               the supports' contacts (factor, update_supports, apply below);
 //   "cg-gamg"   conjugate gradients with PETSc's smoothed-aggregation multigrid (GAMG), given the
 //               six rigid-body modes of every particle as near-null space (AIJ, block size 6);
 //   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (AIJ, block size 6);
@@ -77,6 +76,35 @@ class LinearSolver {
   void set_rtol(double rtol);
 
   const std::string& method() const { return method_; }
+
+  // ---- The factored tangent with low-rank support updates (method "cholesky") ----
+  // A Newton iteration needs the inverse of its own tangent K = K_f + (support changes) + (the
+  // bonds' small changes since K_f was factored). The supports' contacts change the most
+  // (they open, close and stiffen as Hertz contacts) but touch few particles, each a rank-one
+  // term k n n^T (SupportSpring); so the inverse used is that of
+  //   P = K_f + sum_c u_c d_c u_c^T,   u_c = n_c on the translations of particle i_c,
+  // with d_c the contact's stiffness now less its stiffness in K_f, by the Woodbury identity
+  //   P^-1 = K_f^-1 - W (I + D U^T W)^-1 D U^T K_f^-1,   W = K_f^-1 U,
+  // one column of W per contact, solved once per factor and kept. A solve with P costs one
+  // forward and back substitution with the factor and a dense solve of the contacts' count.
+  // Newton with P is a modified Newton method: what P leaves out (the bonds' and the particle
+  // contacts' change since K_f) sets its linear rate, and newton.cpp factors afresh when that
+  // rate is poor.
+
+  /// Assembles the evaluation's tangent (as assemble) and factors it: K_f. Its support springs
+  /// become the reference of the updates.
+  void factor(const Evaluation& ev, const std::vector<double>& ground);
+  bool has_factor() const;
+  /// P for the evaluation's support springs: new contacts get their column of W.
+  void update_supports(const Evaluation& ev);
+  /// out = P^-1 rhs ([6 n], replicated).
+  void apply(const std::vector<double>& rhs, std::vector<double>& out);
+  /// out = P^-1 rhs where K_f^-1 rhs was solved once for this factor under `key` (the first
+  /// call's rhs): for right-hand sides that change little between calls (the constraint
+  /// vectors of newton.cpp, which move with the particles by about 1e-3 of their size).
+  void apply_kept(int key, const std::vector<double>& rhs, std::vector<double>& out);
+  /// Substitutions with the factor so far (one per solve with P, one per column of W).
+  int substitutions() const;
 
  private:
   struct Impl;

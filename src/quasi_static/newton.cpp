@@ -13,6 +13,10 @@ namespace flexdem::quasi_static {
 
 namespace {
 
+// Modified Newton (cholesky): a step that lowers the residual 2-norm by less than this factor
+// makes the next iteration factor the tangent afresh.
+constexpr double kRefactorRatio = 0.25;
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -167,10 +171,6 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     two = std::sqrt(mpi_sum(s2));
     inf = mpi_max(mx);
   };
-  // Contacts within the active gap but not yet touching resist in the Jacobian (system.hpp):
-  // that holds a beam which has not settled on its supports, or rests on one particle per support.
-  // (Leaving them out once the touching set stopped changing stalled Newton on a 931-sphere beam
-  // resting on three particles, whose roll about x only the open contacts hold.)
   auto evaluate = [&](const std::vector<double>& qq, Evaluation& ev) {
     const auto t0 = std::chrono::steady_clock::now();
     sys.evaluate(qq, true, ev, owned);
@@ -209,8 +209,16 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   std::vector<double> dq, qt, ck;
   std::vector<double> Z[DriftModes::kModes];
   Evaluation trial;
+  const bool direct = solver.method() == "cholesky";
+  bool refactor = false;
+  int since_factor = 0;
+  const bool debug = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
   for (;;) {
     const double ref = std::max(reference_N(ev), 1e-300);
+    if (!std::isfinite(inf))
+      throw NumericalError(fmt::format(
+          "the static solve diverged: after {} Newton iterations the residual is not finite",
+          res.iterations));
     res.residual_N = inf;
     res.residual_rel = inf / ref;
     if (inf <= opt.tolerance * ref) break;
@@ -219,35 +227,66 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
           "the static solve did not converge: after {} Newton iterations the largest residual "
           "force is {:.3g} N, {:.3g} of the support force {:.3g} N (tolerance {:.3g})",
           res.iterations, inf, inf / ref, ref, opt.tolerance));
+    constexpr int K = DriftModes::kModes;
     auto t0 = std::chrono::steady_clock::now();
-    solver.assemble(ev, ground);
-    res.seconds_assembly += seconds_since(t0);
-    // Inexact Newton: the linear solve needs to be only as accurate as the remaining distance
-    // to the tolerance, with a safety factor of 10 (no looser than 1e-2, no tighter than
-    // linear_rtol).
-    solver.set_rtol(std::clamp(0.1 * opt.tolerance * ref / inf, opt.linear_rtol, 1e-2));
-    t0 = std::chrono::steady_clock::now();
-    LinearStats ls = solver.solve(ev.load, dq);
-    res.factorizations += ls.refactored;
-    res.linear_iterations += ls.iterations;
+    if (direct) {
+      // Modified Newton on the factored tangent with the supports' contacts updated
+      // (LinearSolver::factor): a new factor only when there is none or the last step's rate
+      // was poor.
+      if (!solver.has_factor() || refactor) {
+        solver.factor(ev, ground);
+        ++res.factorizations;
+        if (debug)
+          fmt::print(stderr, "newton {}: factor ({} support springs)\n", res.iterations,
+                     ev.springs.size());
+        refactor = false;
+        since_factor = 0;
+      }
+      solver.update_supports(ev);
+      res.seconds_assembly += seconds_since(t0);
+      t0 = std::chrono::steady_clock::now();
+      const int subs = solver.substitutions();
+      solver.apply(ev.load, dq);
+      // Z = P^-1 C from the kept K_f^-1 C: the constraint vectors move with the particles by
+      // about 1e-3 of their size over a test, and any Z keeps the constraints exactly.
+      if (opt.remove_drift)
+        for (int k = 0; k < K; ++k) {
+          drift.constraint(k, ck);
+          solver.apply_kept(k, ck, Z[k]);
+        }
+      res.linear_iterations += solver.substitutions() - subs;
+      ++since_factor;
+    } else {
+      solver.assemble(ev, ground);
+      res.seconds_assembly += seconds_since(t0);
+      // Inexact Newton: the linear solve needs to be only as accurate as the remaining distance
+      // to the tolerance, with a safety factor of 10 (no looser than 1e-2, no tighter than
+      // linear_rtol).
+      solver.set_rtol(std::clamp(0.1 * opt.tolerance * ref / inf, opt.linear_rtol, 1e-2));
+      t0 = std::chrono::steady_clock::now();
+      LinearStats ls = solver.solve(ev.load, dq);
+      res.factorizations += ls.refactored;
+      res.linear_iterations += ls.iterations;
+      if (opt.remove_drift) {
+        // Z = K^-1 C, one solve per constraint. Only the Z of this tangent gives the
+        // constrained Newton step: Z is the response to the rigid loads, which the support
+        // contacts dominate, so a Z kept from an earlier tangent slowed Newton to a ratio of
+        // about 0.8 per iteration on the reference specimen (about 0.2 with a fresh one).
+        solver.set_rtol(1e-6);
+        for (int k = 0; k < K; ++k) {
+          drift.constraint(k, ck);
+          ls = solver.solve(ck, Z[k]);
+          res.linear_iterations += ls.iterations;
+        }
+      }
+    }
     if (opt.remove_drift) {
       // The step of the constrained problem (the KKT system [K C; C^T 0]) by its range-space
-      // form: with K Z = C (one solve per constraint) and S = C^T Z,
+      // form: with K Z = C and S = C^T Z,
       //   dq <- dq - Z S^-1 C^T dq,
       // so C^T dq = 0: the step keeps the mean x and y displacement and the rigid yaw and roll
       // at zero.
-      // Any Z keeps the constraints exactly, but only the Z of this tangent gives the
-      // constrained Newton step: Z = K^-1 C is the response to the rigid loads, which the
-      // support contacts dominate, so a Z kept from an earlier tangent slowed Newton to a ratio
-      // of about 0.8 per iteration on the reference specimen (about 0.2 with a fresh one).
-      constexpr int K = DriftModes::kModes;
       double S[K][K], g[K], l[K];
-      solver.set_rtol(1e-6);
-      for (int k = 0; k < K; ++k) {
-        drift.constraint(k, ck);
-        ls = solver.solve(ck, Z[k]);
-        res.linear_iterations += ls.iterations;
-      }
       for (int k = 0; k < K; ++k) g[k] = drift.apply(dq, k);
       for (int r = 0; r < K; ++r)
         for (int k = 0; k < K; ++k) S[r][k] = drift.apply(Z[k], r);
@@ -257,8 +296,14 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     }
     res.seconds_linear += seconds_since(t0);
     ++res.iterations;
-    // Backtracking line search on the 2-norm of the residual.
+    // Backtracking line search on the 2-norm of the residual, from a step no longer than lets
+    // any support overlap grow by max_approach (system.hpp: a contact at first touch has no
+    // stiffness yet, and the step onto it is unbounded).
     double alpha = 1.0;
+    if (opt.max_approach_m > 0) {
+      const double grow = sys.support_approach(q, dq);
+      if (grow > opt.max_approach_m) alpha = opt.max_approach_m / grow;
+    }
     for (int h = 0; h <= opt.max_halvings; ++h, alpha *= 0.5) {
       qt = q;
       for (std::size_t k = 0; k < qt.size(); ++k) qt[k] += alpha * dq[k];
@@ -266,12 +311,29 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       evaluate(qt, trial);
       double inf_t, two_t;
       norms(trial.load, inf_t, two_t);
-      // The last halving is taken whatever it gives: the iteration limit then ends a solve
-      // that makes no progress.
-      if (two_t < (1.0 - 1e-4 * alpha) * two || h == opt.max_halvings) {
-        if (std::getenv("FLEXDEM_NEWTON_DEBUG"))
-          fmt::print(stderr, "newton {}: alpha {:.3g} inf {:.3g} -> {:.3g}, two {:.3g} -> {:.3g}, active {} support {}\n",
-                     res.iterations, alpha, inf, inf_t, two, two_t, trial.active_contacts, trial.support_contacts);
+      if (!std::isfinite(two_t)) continue;  // too long a step: halve it
+      const bool lower = two_t < (1.0 - 1e-4 * alpha) * two;
+      if (!lower && h == opt.max_halvings && direct && since_factor > 0) {
+        // No step along the direction of a stale factor lowers the residual: factor the
+        // tangent here and try again.
+        refactor = true;
+        break;
+      }
+      // Otherwise the last halving is taken whatever it gives: the iteration limit then ends a
+      // solve that makes no progress.
+      if (lower || h == opt.max_halvings) {
+        if (debug)
+          fmt::print(stderr,
+                     "newton {}: alpha {:.3g} inf {:.3g} -> {:.3g}, two {:.3g} -> {:.3g}, "
+                     "touching contacts {} support {}\n",
+                     res.iterations, alpha, inf, inf_t, two, two_t, trial.active_contacts,
+                     trial.support_contacts);
+        // A stale factor: modified Newton contracts by what P leaves out of the tangent; when a
+        // full step does worse than kRefactorRatio, the next iteration factors afresh. (A step
+        // the line search shortened is held back by a contact, which the support update of
+        // the next iteration takes in without a new factor.)
+        if (direct && since_factor > 0 && alpha == 1.0 && two_t > kRefactorRatio * two)
+          refactor = true;
         q.swap(qt);
         std::swap(ev, trial);
         inf = inf_t, two = two_t;

@@ -4,7 +4,11 @@
 //
 // Iteration: K dq = f(q), q <- q + alpha dq, with K the tangent of quasi_static/system.hpp plus a
 // ground stiffness, f the particles' net loads, and alpha = 1, 1/2, 1/4, ... the first step that
-// lowers the residual norm.
+// lowers the residual norm, from a step no longer than lets a support overlap grow by
+// max_approach (a Hertz contact at first touch has no stiffness to stop it). With the cholesky
+// method K is a kept factor with the current supports' contacts (LinearSolver::factor): modified
+// Newton, refactored when a full step lowers the residual by less than a factor of 4 or no step
+// along its direction lowers it.
 //
 // Rigid-body modes (remove_drift): frictionless cylinders hold the beam neither in x and y nor
 // against a turn about z. As the explicit run removes the mass-weighted mean x and y velocity and
@@ -40,6 +44,7 @@ struct NewtonOptions {
   bool remove_drift = true;
   double ground = 1e-8;        // ground stiffness relative to the mean pair stiffness
   double linear_rtol = 1e-10;  // the tightest relative residual asked of a linear solve
+  double max_approach_m = 0;   // a step grows no support overlap by more than this (0: no limit)
 };
 
 struct NewtonResult {

@@ -67,6 +67,30 @@ void System::evaluate(const std::vector<double>& q, bool tangent, Evaluation& ou
   run(q, tangent, out, owned, nullptr, nullptr);
 }
 
+double System::support_approach(const std::vector<double>& q, const std::vector<double>& dq) const {
+  const Particles& p = s0_.particles;
+  double worst = 0;
+  for (std::size_t a = 0; a < n_; ++a) {
+    const double* qa = &q[6 * a];
+    const double* da = &dq[6 * a];
+    const double d2 = da[0] * da[0] + da[1] * da[1] + da[2] * da[2];
+    for (std::size_t bi = 0; bi < m_.bodies.size(); ++bi) {
+      // Only a particle that the step could bring into contact: within the step's length.
+      double dn0 = 0, dn1 = 0, Re;
+      Vec3 nr;
+      if (!body_geometry(m_.bodies[bi], s0_.bodies[bi], p.x[a] + qa[0], p.y[a] + qa[1],
+                         p.z[a] + qa[2], p.radius[a], dn0, nr, Re, std::sqrt(d2)))
+        continue;
+      if (!body_geometry(m_.bodies[bi], s0_.bodies[bi], p.x[a] + qa[0] + da[0],
+                         p.y[a] + qa[1] + da[1], p.z[a] + qa[2] + da[2], p.radius[a], dn1, nr, Re,
+                         0.0))
+        continue;
+      worst = std::max(worst, dn1 - std::max(dn0, 0.0));
+    }
+  }
+  return worst;
+}
+
 void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
                  const std::vector<std::uint8_t>& owned, BondSet* bonds_out,
                  Contacts* contacts_out) const {
@@ -77,6 +101,7 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
   out.load.assign(6 * n, 0.0);
   out.pairs.clear();
   out.selves.clear();
+  out.springs.clear();
   out.body_force.assign(m_.bodies.size(), Vec3{});
   out.body_torque.assign(m_.bodies.size(), Vec3{});
   out.active_contacts = out.support_contacts = 0;
@@ -118,11 +143,10 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
           laws::bond_arms(dist, g.ri, g.rj, li, lj);
           // The tangent springs at the committed history (they depend on the parameters and the
           // trial overlap only). A contact part (the parallel bond's Hertz force where the
-          // physical radii overlap) is in the active set like any contact: within active_gap of
-          // touching, its stiffness is taken at no less than min_overlap.
+          // physical radii overlap) resists only while it touches, like any contact.
           const double ov = g.ri + g.rj - dist;
           const laws::PairSprings sp = L::tangent_springs_at(
-              b.col, k, ov > 0 ? std::max(ov, opt_.min_overlap_m) : ov, x);
+              b.col, k, ov, x);
           PairBlock& blk = out.pairs.emplace_back();
           blk.i = i, blk.j = j;
           laws::pair_tangent(nv, li, lj, sp, blk.K);
@@ -156,10 +180,10 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
       blk.i = i, blk.j = j;
       const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
       const double dn = g.ri + g.rj - dist;
-      if (dn > -opt_.active_gap_m) {
+      if (dn > 0) {
         ++out.active_contacts;
         const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
-        laws::HertzMindlin::tangent_stiffness(nv, g.ri, g.rj, std::max(dn, opt_.min_overlap_m),
+        laws::HertzMindlin::tangent_stiffness(nv, g.ri, g.rj, dn,
                                               prm, blk.K);
       } else {
         std::fill(&blk.K[0][0], &blk.K[0][0] + 144, 0.0);
@@ -175,7 +199,7 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
       double dn, Re;
       Vec3 nr;
       if (!body_geometry(m_.bodies[bi], s0_.bodies[bi], X(a, 0), X(a, 1), X(a, 2), p.radius[a], dn,
-                         nr, Re, tangent ? opt_.active_gap_m : 0.0))
+                         nr, Re, 0.0))
         continue;
       const double E_star = m_.bp(bi, p.material[a]).E_star_Pa;
       if (dn > 0) {
@@ -198,10 +222,11 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
           self->i = a;
           std::fill(&self->K[0][0], &self->K[0][0] + 36, 0.0);
         }
-        const double k = laws::HertzBody::normal_stiffness(E_star, Re, std::max(dn, opt_.min_overlap_m));
+        const double k = laws::HertzBody::normal_stiffness(E_star, Re, dn);
         const double nv[3] = {nr.x, nr.y, nr.z};
         for (int r = 0; r < 3; ++r)
           for (int s = 0; s < 3; ++s) self->K[r][s] += k * nv[r] * nv[s];
+        out.springs.push_back(SupportSpring{a, static_cast<std::uint32_t>(bi), k, {nr.x, nr.y, nr.z}});
       }
     }
   }

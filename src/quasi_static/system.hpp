@@ -20,10 +20,16 @@
 // the geometric stiffness of loads already carried (the turn of a bond's loads with its normal,
 // the turn of a support's normal as a particle moves round it), terms of order F/d, about 1e-3 of
 // the bond stiffness in a bending test; Newton then converges linearly at about that ratio
-// instead of quadratically (quasi_static/newton.hpp). Contacts whose stiffness is zero at first
-// touch (Hertz: k ~ sqrt(overlap)) get the stiffness at `min_overlap` while they are within
-// `active_gap` of touching: an active set, so a contact that is about to close already resists.
-// Only the Jacobian is changed by this; the loads, and so the equilibrium found, are exact.
+// instead of quadratically (quasi_static/newton.hpp). Contacts are in the tangent while they
+// touch at the trial increment, with the law's stiffness at the trial overlap: the active set is
+// updated at every Newton iteration. A Hertz contact's stiffness is zero at first touch
+// (k ~ sqrt(overlap)): a step onto a support that is not yet touching is held by nothing but the
+// bonds and the ground stiffness, and would overshoot by millimetres; newton.cpp shortens such a
+// step so that no support overlap grows by more than the increment (support_approach). (Giving
+// the open contacts near touching the stiffness of a small overlap, as an earlier version did,
+// made the Jacobian disagree with the loads wherever such a contact stayed open, and Newton
+// converged linearly at a ratio of about 0.3 per iteration on the reference specimen.) Only the
+// Jacobian is changed; the loads are exact.
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -44,20 +50,28 @@ struct SelfBlock {
   double K[6][6];
 };
 
+/// One particle–support contact of the tangent: the stiffness k n n^T on the particle's
+/// translations (a frictionless Hertz contact: rank one, along the normal).
+struct SupportSpring {
+  std::uint32_t i;     // particle (storage index)
+  std::uint32_t body;  // support
+  double k;            // normal stiffness [N/m]
+  double n[3];         // unit normal
+};
+
 struct SystemOptions {
   double contact_margin_m = 0;  // candidate unbonded pairs: gap below this at the increment start
-  double active_gap_m = 0;      // contacts this close to touching count as active in the tangent
-  double min_overlap_m = 0;     // active contacts' stiffness is taken at no less than this overlap
 };
 
 /// What one evaluation at a trial increment gives.
 struct Evaluation {
   std::vector<double> load;          // [6 n] net force [N] and moment [N m] on each particle
   std::vector<PairBlock> pairs;      // bonds, then candidate contacts (fixed order and count)
-  std::vector<SelfBlock> selves;     // particles touching (or near) a support, in storage order
+  std::vector<SelfBlock> selves;     // particles touching a support, in storage order
+  std::vector<SupportSpring> springs;  // the contacts those blocks sum, in the same order
   std::vector<Vec3> body_force;      // [n_bodies] force of the particles on each body [N]
   std::vector<Vec3> body_torque;     // [n_bodies] its torque about the body's position [N m]
-  std::size_t active_contacts = 0;   // unbonded contacts in the active set
+  std::size_t active_contacts = 0;   // unbonded contacts touching (in the tangent)
   std::size_t support_contacts = 0;  // particle-support contacts with overlap > 0
 };
 
@@ -72,6 +86,11 @@ class System {
   /// distributed run's slab; empty: all).
   void evaluate(const std::vector<double>& q, bool tangent, Evaluation& out,
                 const std::vector<std::uint8_t>& owned = {}) const;
+
+  /// How far the step dq [6 n] from q pushes the particles into the supports: the largest
+  /// growth of a particle–support overlap, max over contacts of dn(q + dq) - max(dn(q), 0) [m]
+  /// (0 when no contact closes further). Over every particle.
+  double support_approach(const std::vector<double>& q, const std::vector<double>& dq) const;
 
   /// Takes the increment q: positions, orientations and every history advance to it in `s`
   /// (the committed state this System was built from), and the supports' reactions are stored.

@@ -58,14 +58,13 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
   double rmin = 1e300;
   for (double r : p.radius) rmin = std::min(rmin, r);
   qs::SystemOptions so;
-  so.active_gap_m = h;
-  so.min_overlap_m = 1e-3 * h;
   so.contact_margin_m = std::max(10.0 * h, 0.05 * rmin);
   qs::NewtonOptions no;
   no.tolerance = ss.tolerance;
   no.max_iterations = ss.max_iterations;
   no.remove_drift = spec.remove_drift;
   no.linear_rtol = ss.linear_rtol;
+  no.max_approach_m = h;
   // The residual is measured against the force the supports carry (the mean of the lower and
   // upper totals), and never against less than the force one bond of mean stiffness carries when
   // an increment stretches it (the specimen's own equilibrium at dz = 0, before any support

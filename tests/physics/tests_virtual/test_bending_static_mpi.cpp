@@ -1,0 +1,117 @@
+// The quasi-static bending test on two MPI processes (issue 13; docs/static-solver.md): each rank
+// owns a slab of the beam along x, PETSc solves across both, and the modulus and the
+// force-displacement curve are those of one process within the solver's tolerance. Only rank 0
+// writes the outputs and prints. Skipped, with a message, where mpirun is not installed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "support/cli.hpp"
+#include "support/temp_dir.hpp"
+#include "tests_virtual/bend_run.hpp"
+
+namespace flexdem {
+namespace {
+
+namespace fs = std::filesystem;
+using flexdem::testing::run_flexdem;
+
+// A jittered lattice beam (not the exact lattice: the slabs then cut an
+// irregular bond network), in 3-point bending with the static solver.
+constexpr const char* kConfig = R"(
+[specimen]
+source = "lattice"
+[lattice]
+n = [61, 5, 5]
+jitter = 0.02
+[test]
+span = "1.7 mm"
+dz_max = "0.5 um"
+solver = "static"
+increments = 6
+[output]
+plots = false
+)";
+
+bool have_mpirun() { return std::system("command -v mpirun > /dev/null 2>&1") == 0; }
+
+// Column `name` of a CSV file with a header row.
+std::vector<double> csv_column(const fs::path& f, const std::string& name) {
+  std::ifstream in(f);
+  std::string line, cell;
+  std::getline(in, line);
+  std::stringstream hs(line);
+  int col = -1;
+  for (int k = 0; std::getline(hs, cell, ','); ++k)
+    if (cell == name) col = k;
+  std::vector<double> v;
+  if (col < 0) return v;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    for (int k = 0; std::getline(ls, cell, ','); ++k)
+      if (k == col) v.push_back(std::stod(cell));
+  }
+  return v;
+}
+
+int count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write_once) {
+  if (!have_mpirun())
+    GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
+                    "installs): the two-process check of the static solver is skipped";
+  const fs::path tmp = test::temp_dir("bend_static_mpi");
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  const fs::path cfg = tmp / "beam.toml";
+  std::ofstream(cfg) << kConfig;
+  const fs::path one = tmp / "one", two = tmp / "two";
+
+  const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string());
+  ASSERT_EQ(r1.status, 0) << r1.output;
+  // --oversubscribe: a machine with fewer than two cores (or slots) still runs both ranks.
+  const std::string mpi = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                          "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -n 2 " +
+                          std::string(FLEXDEM_BINARY) + " bend " + cfg.string() + " -o " +
+                          two.string() + " 2>&1";
+  std::FILE* p = popen(mpi.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out2;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out2 += buf;
+  ASSERT_EQ(pclose(p), 0) << out2;
+
+  const bending::Result e1 = bending::read_result((one / "result.json").string());
+  const bending::Result e2 = bending::read_result((two / "result.json").string());
+  // The solver's tolerance is 1e-8 of the support force; the modulus agrees to well within 1e-6.
+  EXPECT_NEAR(e2.E_Pa, e1.E_Pa, 1e-6 * e1.E_Pa);
+  const std::string json2 = testing::slurp(two / "result.json");
+  EXPECT_NE(json2.find("\"processes\": 2"), std::string::npos) << json2;
+
+  const std::vector<double> f1 = csv_column(one / "force_displacement.csv", "F_upper_N");
+  const std::vector<double> f2 = csv_column(two / "force_displacement.csv", "F_upper_N");
+  ASSERT_EQ(f1.size(), f2.size());
+  ASSERT_GE(f1.size(), 4u);
+  const double fmax = std::fabs(f1.back());
+  ASSERT_GT(fmax, 0.0);
+  for (std::size_t k = 0; k < f1.size(); ++k)
+    EXPECT_NEAR(f2[k], f1[k], 1e-6 * fmax) << "increment " << k;
+
+  // Written once: one rank printed the result and the outputs line.
+  EXPECT_EQ(count(out2, "E = "), 1) << out2;
+  EXPECT_EQ(count(out2, "outputs in"), 1) << out2;
+  fs::remove_all(tmp);
+}
+
+}  // namespace
+}  // namespace flexdem
