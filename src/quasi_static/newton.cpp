@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -16,6 +17,9 @@ namespace {
 // Modified Newton (cholesky): a step that lowers the residual 2-norm by less than this factor
 // makes the next iteration factor the tangent afresh.
 constexpr double kRefactorRatio = 0.25;
+// A step shortened so that no support overlap grows by more than max_approach: that step and
+// this many halvings less one are tried, and the best is taken.
+constexpr int kClippedTries = 6;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -171,9 +175,9 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     two = std::sqrt(mpi_sum(s2));
     inf = mpi_max(mx);
   };
-  auto evaluate = [&](const std::vector<double>& qq, Evaluation& ev) {
+  auto evaluate = [&](const std::vector<double>& qq, Evaluation& ev, bool tangent) {
     const auto t0 = std::chrono::steady_clock::now();
-    sys.evaluate(qq, true, ev, owned);
+    sys.evaluate(qq, tangent, ev, owned);
     if (mpi_size() > 1)
       for (Vec3& f : ev.body_force) f = Vec3{mpi_sum(f.x), mpi_sum(f.y), mpi_sum(f.z)};
     // The constraints' reactions with the modes at the trial positions: the residual is then
@@ -184,7 +188,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
 
   if (opt.remove_drift) drift.project_displacement(q);
   Evaluation ev;
-  evaluate(q, ev);
+  evaluate(q, ev, true);
   double inf = 0, two = 0;
   norms(ev.load, inf, two);
   // Ground stiffness: a fraction of the mean translational and rotational pair stiffness per unit
@@ -234,6 +238,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       // (LinearSolver::factor): a new factor only when there is none or the last step's rate
       // was poor.
       if (!solver.has_factor() || refactor) {
+        if (ev.pairs.empty()) evaluate(q, ev, true);  // a trial point's evaluation: no blocks
         solver.factor(ev, ground);
         ++res.factorizations;
         if (debug)
@@ -296,21 +301,45 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     }
     res.seconds_linear += seconds_since(t0);
     ++res.iterations;
-    // Backtracking line search on the 2-norm of the residual, from a step no longer than lets
-    // any support overlap grow by max_approach (system.hpp: a contact at first touch has no
-    // stiffness yet, and the step onto it is unbounded).
+    // Line search on the 2-norm of the residual, from a step no longer than lets any support
+    // overlap grow by max_approach (system.hpp: a contact at first touch has no stiffness yet,
+    // and the step onto it is unbounded).
     double alpha = 1.0;
+    bool clipped = false;
     if (opt.max_approach_m > 0) {
       const double grow = sys.support_approach(q, dq);
-      if (grow > opt.max_approach_m) alpha = opt.max_approach_m / grow;
+      if (grow > opt.max_approach_m) alpha = opt.max_approach_m / grow, clipped = true;
     }
-    for (int h = 0; h <= opt.max_halvings; ++h, alpha *= 0.5) {
-      qt = q;
-      for (std::size_t k = 0; k < qt.size(); ++k) qt[k] += alpha * dq[k];
-      if (opt.remove_drift) drift.project_displacement(qt);
-      evaluate(qt, trial);
-      double inf_t, two_t;
-      norms(trial.load, inf_t, two_t);
+    // The cholesky method needs the tangent blocks only where it factors (above).
+    auto try_step = [&](double a, std::vector<double>& qa, Evaluation& ea, double& inf_a,
+                        double& two_a) {
+      qa = q;
+      for (std::size_t k = 0; k < qa.size(); ++k) qa[k] += a * dq[k];
+      if (opt.remove_drift) drift.project_displacement(qa);
+      evaluate(qa, ea, !direct);
+      norms(ea.load, inf_a, two_a);
+      if (!std::isfinite(two_a)) two_a = inf_a = std::numeric_limits<double>::infinity();
+    };
+    bool taken = false;
+    double inf_t = 0, two_t = 0;
+    if (clipped) {
+      // A step onto supports not yet touching (the first increment, where the beam settles):
+      // the residual along it is not monotone (the upper support's overlap relieved, the lower
+      // ones' grown), so the best of the clipped step and its halvings is taken.
+      std::vector<double> qb;
+      Evaluation eb;
+      double inf_b = 0, two_b = std::numeric_limits<double>::infinity(), alpha_b = alpha;
+      for (int j = 0; j < kClippedTries; ++j, alpha *= 0.5) {
+        try_step(alpha, qt, trial, inf_t, two_t);
+        if (two_t < two_b) qb.swap(qt), std::swap(eb, trial), inf_b = inf_t, two_b = two_t, alpha_b = alpha;
+      }
+      if (two_b < two) {
+        qt.swap(qb), std::swap(trial, eb), inf_t = inf_b, two_t = two_b, alpha = alpha_b;
+        taken = true;
+      }
+    }
+    for (int h = 0; !taken && h <= opt.max_halvings; ++h, alpha *= 0.5) {
+      try_step(alpha, qt, trial, inf_t, two_t);
       if (!std::isfinite(two_t)) continue;  // too long a step: halve it
       const bool lower = two_t < (1.0 - 1e-4 * alpha) * two;
       if (!lower && h == opt.max_halvings && direct && since_factor > 0) {
@@ -321,25 +350,25 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       }
       // Otherwise the last halving is taken whatever it gives: the iteration limit then ends a
       // solve that makes no progress.
-      if (lower || h == opt.max_halvings) {
-        if (debug)
-          fmt::print(stderr,
-                     "newton {}: alpha {:.3g} inf {:.3g} -> {:.3g}, two {:.3g} -> {:.3g}, "
-                     "touching contacts {} support {}\n",
-                     res.iterations, alpha, inf, inf_t, two, two_t, trial.active_contacts,
-                     trial.support_contacts);
-        // A stale factor: modified Newton contracts by what P leaves out of the tangent; when a
-        // full step does worse than kRefactorRatio, the next iteration factors afresh. (A step
-        // the line search shortened is held back by a contact, which the support update of
-        // the next iteration takes in without a new factor.)
-        if (direct && since_factor > 0 && alpha == 1.0 && two_t > kRefactorRatio * two)
-          refactor = true;
-        q.swap(qt);
-        std::swap(ev, trial);
-        inf = inf_t, two = two_t;
-        break;
-      }
+      if (lower || h == opt.max_halvings) taken = true;
+      if (taken) break;
     }
+    if (!taken) continue;
+    if (debug)
+      fmt::print(stderr,
+                 "newton {}: alpha {:.3g}{} inf {:.3g} -> {:.3g}, two {:.3g} -> {:.3g}, touching "
+                 "contacts {} support {}\n",
+                 res.iterations, alpha, clipped ? " (clipped)" : "", inf, inf_t, two, two_t,
+                 trial.active_contacts, trial.support_contacts);
+    // A stale factor: modified Newton contracts by what P leaves out of the tangent; when a
+    // full step does worse than kRefactorRatio, the next iteration factors afresh. (A step the
+    // line search shortened is held back by a contact, which the support update of the next
+    // iteration takes in without a new factor.)
+    if (direct && since_factor > 0 && alpha == 1.0 && two_t > kRefactorRatio * two)
+      refactor = true;
+    q.swap(qt);
+    std::swap(ev, trial);
+    inf = inf_t, two = two_t;
   }
   res.last = std::move(ev);
   return res;

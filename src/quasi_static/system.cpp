@@ -216,17 +216,20 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
         out.body_torque[bi] += cross(cp - s0_.bodies[bi].position, -f);
         ++out.support_contacts;
       }
+      // The contact's spring always (the factored tangent's support update needs it at every
+      // trial point), its block with the tangent.
+      const double k = laws::HertzBody::normal_stiffness(E_star, Re, dn);
+      out.springs.push_back(
+          SupportSpring{a, static_cast<std::uint32_t>(bi), k, {nr.x, nr.y, nr.z}});
       if (tangent) {
         if (!self) {
           self = &out.selves.emplace_back();
           self->i = a;
           std::fill(&self->K[0][0], &self->K[0][0] + 36, 0.0);
         }
-        const double k = laws::HertzBody::normal_stiffness(E_star, Re, dn);
         const double nv[3] = {nr.x, nr.y, nr.z};
         for (int r = 0; r < 3; ++r)
           for (int s = 0; s < 3; ++s) self->K[r][s] += k * nv[r] * nv[s];
-        out.springs.push_back(SupportSpring{a, static_cast<std::uint32_t>(bi), k, {nr.x, nr.y, nr.z}});
       }
     }
   }

@@ -68,7 +68,7 @@ struct Evaluation {
   std::vector<double> load;          // [6 n] net force [N] and moment [N m] on each particle
   std::vector<PairBlock> pairs;      // bonds, then candidate contacts (fixed order and count)
   std::vector<SelfBlock> selves;     // particles touching a support, in storage order
-  std::vector<SupportSpring> springs;  // the contacts those blocks sum, in the same order
+  std::vector<SupportSpring> springs;  // every support contact (also without the tangent)
   std::vector<Vec3> body_force;      // [n_bodies] force of the particles on each body [N]
   std::vector<Vec3> body_torque;     // [n_bodies] its torque about the body's position [N m]
   std::size_t active_contacts = 0;   // unbonded contacts touching (in the tangent)

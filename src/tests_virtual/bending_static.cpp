@@ -76,6 +76,45 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
     return std::max(0.5 * f, f_scale);
   };
 
+  // The first loading increment starts from the beam moved down rigidly until the lower
+  // supports carry what the upper one pushes (net vertical force zero): the beam touches them
+  // only at increment 0's zero overlap, and without that start Newton's first steps meet
+  // no stiffness against a rigid turn about y and stride by radians (docs/static-solver.md).
+  // The net force is monotone in the shift, from downwards at 0 (the lower contacts open) to
+  // upwards at -h (the upper one relieved): regula falsi (Illinois) between the two.
+  auto settle = [&](const qs::System& sys, std::vector<double>& qq) {
+    qs::Evaluation ev;
+    auto net_fz = [&](double dz) {
+      for (std::size_t a = 0; a < n; ++a) qq[6 * a + 2] = dz;
+      sys.evaluate(qq, false, ev, layout.owned);
+      double f = 0;
+      for (std::size_t a = 0; a < n; ++a)
+        if (layout.owned[a]) f += ev.load[6 * a + 2];
+      return qs::mpi_sum(f);
+    };
+    double a = 0, fa = net_fz(0), b = -h, fb = net_fz(-h), x = 0;
+    if (!(fa < 0 && fb > 0)) {  // not bracketed (a beam pressed at no support): no shift
+      for (std::size_t c = 0; c < n; ++c) qq[6 * c + 2] = 0;
+      return;
+    }
+    int side = 0;
+    for (int it = 0; it < 40 && std::fabs(b - a) > 1e-6 * h; ++it) {
+      x = (a * fb - b * fa) / (fb - fa);
+      const double fx = net_fz(x);
+      if (fx == 0) break;
+      if ((fx < 0) == (fa < 0)) {
+        a = x, fa = fx;
+        if (side == -1) fb *= 0.5;
+        side = -1;
+      } else {
+        b = x, fb = fx;
+        if (side == 1) fa *= 0.5;
+        side = 1;
+      }
+      if (std::fabs(fx) < 1e-3 * std::max(std::fabs(fa), std::fabs(fb))) break;
+    }
+    for (std::size_t c = 0; c < n; ++c) qq[6 * c + 2] = x;
+  };
   std::vector<double> q(6 * n, 0.0), q_prev(6 * n, 0.0);
   double dz_prev = 0;
   for (int k = 0; k <= total; ++k) {
@@ -88,6 +127,7 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       for (std::size_t c = 0; c < q.size(); ++c) q[c] = ratio * q_prev[c];
     }
     const qs::System sys(m, s, so);
+    if (k == 1) settle(sys, q);
     if (k == 0) {
       // Before the supports carry force: the force one bond of mean stiffness carries when an
       // increment stretches it.
