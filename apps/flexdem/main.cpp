@@ -138,7 +138,8 @@ int main(int argc, char** argv) {
       "static", "Time the quasi-static bending solve on beams of growing size (docs/static-solver.md)");
   bench_static->add_option("--sizes", sbopt.sizes,
                            "Beam sizes in particles, e.g. --sizes 10000 100000 1000000")
-      ->default_val(std::vector<std::size_t>{10000});
+      ->default_val(std::vector<std::size_t>{10000})
+      ->check(CLI::Range(std::size_t{100}, std::size_t{100000000}));
   bench_static->add_option("--linear-solver", sbopt.linear_solver,
                            "test.linear_solver: auto, cholesky, cg-gamg or cg-hypre")
       ->default_val("auto")
