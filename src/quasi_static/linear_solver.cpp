@@ -216,6 +216,21 @@ struct LinearSolver::Impl {
   std::map<int, std::vector<double>> kept;                // apply_kept: K_f^-1 rhs by key
   int substitutions = 0;
 
+  double scale[6] = {1, 1, 1, 1, 1, 1};  // S: the unknowns PETSc sees are q_c / scale[c]
+
+  // Iterative methods: the KSP's preconditioner is a shell around the multigrid one (`inner`)
+  // that keeps every preconditioned residual on the constraints' complement (set_constraints).
+  PC inner = nullptr;
+  std::vector<Vec> cvec;     // the constraints' columns S c, orthonormal, in PETSc's unknowns
+  std::vector<Vec> zvec;     // M^-1 cvec for the current set-up of `inner`
+  DenseLU gram;              // C^T M^-1 C
+  Vec work = nullptr;        // r - C lambda
+  bool rebuild_pc = true;    // the next solve sets the preconditioner up afresh
+  std::vector<std::pair<std::uint64_t, double>> pc_touching;  // (particle, support), k at set-up
+  Mat P = nullptr;                         // the matrix of the set-up (a copy of A then)
+  std::vector<std::uint64_t> P_pattern;    // the pairs P was made for
+  int its_fresh = 0;         // Krylov iterations of the first solve after a set-up
+
   explicit Impl(const Layout& l) : layout(l) {}
 
   /// out = K_f^-1 rhs ([6 n], replicated).
@@ -223,13 +238,49 @@ struct LinearSolver::Impl {
     PetscScalar* v;
     FLEXDEM_PETSC(VecGetArray(b, &v));
     for (std::size_t r = 0; r < layout.local.size(); ++r)
-      for (int c = 0; c < 6; ++c) v[6 * r + c] = rhs[6 * std::size_t{layout.local[r]} + c];
+      for (int c = 0; c < 6; ++c) v[6 * r + c] = scale[c] * rhs[6 * std::size_t{layout.local[r]} + c];
     FLEXDEM_PETSC(VecRestoreArray(b, &v));
     FLEXDEM_PETSC(MatSolve(F, b, x));
     ++substitutions;
     gather(out);
   }
-  /// The distributed solution x, replicated in storage order.
+  /// out[k] = K_f^-1 rhs[k] for every k in one solve with many right-hand sides: the factor is
+  /// read once for all of them (a substitution is bound by reading the factor from memory, so k
+  /// columns together cost a fraction of k single ones).
+  void substitute_many(const std::vector<const std::vector<double>*>& rhs,
+                       const std::vector<std::vector<double>*>& out) {
+    const PetscInt nk = static_cast<PetscInt>(rhs.size());
+    if (nk == 0) return;
+    if (nk == 1) return substitute(*rhs[0], *out[0]);
+    const PetscInt nloc = 6 * static_cast<PetscInt>(layout.local.size());
+    Mat B, X;
+    FLEXDEM_PETSC(MatCreateDense(PETSC_COMM_WORLD, nloc, PETSC_DECIDE, PETSC_DETERMINE, nk,
+                                 nullptr, &B));
+    FLEXDEM_PETSC(MatCreateDense(PETSC_COMM_WORLD, nloc, PETSC_DECIDE, PETSC_DETERMINE, nk,
+                                 nullptr, &X));
+    PetscScalar* v;
+    PetscInt lda;
+    FLEXDEM_PETSC(MatDenseGetLDA(B, &lda));
+    FLEXDEM_PETSC(MatDenseGetArray(B, &v));
+    for (PetscInt k = 0; k < nk; ++k)
+      for (std::size_t r = 0; r < layout.local.size(); ++r)
+        for (int c = 0; c < 6; ++c)
+          v[k * lda + 6 * static_cast<PetscInt>(r) + c] =
+              scale[c] * (*rhs[k])[6 * std::size_t{layout.local[r]} + c];
+    FLEXDEM_PETSC(MatDenseRestoreArray(B, &v));
+    FLEXDEM_PETSC(MatMatSolve(F, B, X));
+    ++substitutions;
+    for (PetscInt k = 0; k < nk; ++k) {
+      Vec col;
+      FLEXDEM_PETSC(MatDenseGetColumnVecRead(X, k, &col));
+      FLEXDEM_PETSC(VecCopy(col, x));
+      FLEXDEM_PETSC(MatDenseRestoreColumnVecRead(X, k, &col));
+      gather(*out[k]);
+    }
+    FLEXDEM_PETSC(MatDestroy(&B));
+    FLEXDEM_PETSC(MatDestroy(&X));
+  }
+  /// The distributed solution x, replicated in storage order and in SI units (S x).
   void gather(std::vector<double>& out) {
     FLEXDEM_PETSC(VecScatterBegin(toall, x, xall, INSERT_VALUES, SCATTER_FORWARD));
     FLEXDEM_PETSC(VecScatterEnd(toall, x, xall, INSERT_VALUES, SCATTER_FORWARD));
@@ -237,7 +288,8 @@ struct LinearSolver::Impl {
     FLEXDEM_PETSC(VecGetArrayRead(xall, &all));
     out.resize(6 * layout.global.size());
     for (std::size_t a = 0; a < layout.global.size(); ++a)
-      for (int c = 0; c < 6; ++c) out[6 * a + c] = all[6 * std::size_t{layout.global[a]} + c];
+      for (int c = 0; c < 6; ++c)
+        out[6 * a + c] = scale[c] * all[6 * std::size_t{layout.global[a]} + c];
     FLEXDEM_PETSC(VecRestoreArrayRead(xall, &all));
   }
   /// y <- y - W (I + D U^T W)^-1 D U^T y: from K_f^-1 rhs to P^-1 rhs.
@@ -259,12 +311,72 @@ struct LinearSolver::Impl {
   }
 };
 
+namespace {
+// The constrained preconditioner (projected conjugate gradients; Gould, Hribar & Nocedal,
+// SIAM J. Sci. Comput. 23 (2001) 1376): with M the multigrid preconditioner of K and C the
+// constraints' columns,
+//   z = M^-1 r - Z (C^T Z)^-1 C^T M^-1 r,   Z = M^-1 C,
+// so that C^T z = 0 for every r. Conjugate gradients on K with it keep every iterate on
+// C^T x = 0 and converge to the constrained step K x = r - C lambda. (The orthogonal projection
+// of M^-1 r onto C's complement would not do: M^-1 is large along the rigid modes the ground
+// stiffness alone holds, and the projected preconditioner took 150 iterations where this takes
+// as many as the unconstrained solve.)
+PetscErrorCode constrained_setup(PC pc) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  auto* d = static_cast<LinearSolver::Impl*>(ctx);
+  Mat A, P;
+  PetscCall(PCGetOperators(pc, &A, &P));
+  PetscCall(PCSetOperators(d->inner, A, P));
+  PetscCall(PCSetUp(d->inner));
+  const std::size_t m = d->cvec.size();
+  for (Vec& z : d->zvec) PetscCall(VecDestroy(&z));
+  d->zvec.assign(m, nullptr);
+  std::vector<double> G(m * m);
+  for (std::size_t k = 0; k < m; ++k) {
+    PetscCall(VecDuplicate(d->cvec[k], &d->zvec[k]));
+    PetscCall(PCApply(d->inner, d->cvec[k], d->zvec[k]));
+  }
+  for (std::size_t r = 0; r < m; ++r)
+    for (std::size_t c = 0; c < m; ++c) {
+      PetscScalar v;
+      PetscCall(VecDot(d->cvec[r], d->zvec[c], &v));
+      G[r * m + c] = v;
+    }
+  if (m > 0) d->gram.factor(std::move(G), m);
+  return 0;
+}
+
+PetscErrorCode constrained_apply(PC pc, Vec r, Vec z) {
+  void* ctx = nullptr;
+  PetscCall(PCShellGetContext(pc, &ctx));
+  auto* d = static_cast<LinearSolver::Impl*>(ctx);
+  const std::size_t m = d->cvec.size();
+  if (m == 0) return PCApply(d->inner, r, z);
+  // As z = M^-1 (r - C lambda), lambda = (C^T Z)^-1 Z^T r: the same operator, but M^-1 meets a
+  // vector that no longer excites the modes only the ground stiffness holds (C^T M^-1 w = 0).
+  // Written as M^-1 r - Z lambda it subtracts two vectors some 1e8 times larger than their
+  // difference along those modes, and the rounding left in r^T z misled the Krylov method.
+  std::vector<PetscScalar> g(m);
+  PetscCall(VecMDot(r, static_cast<PetscInt>(m), d->zvec.data(), g.data()));
+  std::vector<double> y(g.begin(), g.end());
+  d->gram.solve(y);
+  for (double& v : y) v = -v;
+  PetscCall(VecCopy(r, d->work));
+  PetscCall(VecMAXPY(d->work, static_cast<PetscInt>(m), y.data(), d->cvec.data()));
+  return PCApply(d->inner, d->work, z);
+}
+}  // namespace
+
 LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
                            const std::vector<double>& px, const std::vector<double>& py,
-                           const std::vector<double>& pz, double rtol)
+                           const std::vector<double>& pz, double rtol, double length_m)
     : impl_(std::make_unique<Impl>(layout)), method_(method) {
   petsc_init();
   Impl& d = *impl_;
+  if (!(length_m > 0) || !std::isfinite(length_m))
+    throw std::logic_error("LinearSolver: the rotations' length must be positive");
+  for (int c = 3; c < 6; ++c) d.scale[c] = 1.0 / length_m;
   d.symmetric = method == "cholesky";
   const PetscInt nloc = 6 * static_cast<PetscInt>(layout.row_end - layout.row_begin);
   FLEXDEM_PETSC(VecCreateMPI(PETSC_COMM_WORLD, nloc, PETSC_DETERMINE, &d.b));
@@ -284,13 +396,28 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
     FLEXDEM_PETSC(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
   } else if (method == "cg-gamg" || method == "cg-hypre") {
     FLEXDEM_PETSC(KSPSetType(d.ksp, KSPCG));
-    FLEXDEM_PETSC(KSPSetNormType(d.ksp, KSP_NORM_UNPRECONDITIONED));
-    FLEXDEM_PETSC(KSPSetTolerances(d.ksp, rtol, 0.0, PETSC_DEFAULT, 20000));
+    // The natural norm sqrt(r^T z): with constraints the residual K x - b converges to the
+    // constraints' reaction C lambda, not to zero, while the preconditioned residual z (which
+    // lies on C^T z = 0) does go to zero.
+    FLEXDEM_PETSC(KSPSetNormType(d.ksp, KSP_NORM_NATURAL));
+    // A solve with a kept preconditioner that needs more than 1000 iterations is started again
+    // with a fresh one (solve()).
+    FLEXDEM_PETSC(KSPSetTolerances(d.ksp, rtol, 0.0, PETSC_DEFAULT, 1000));
+    FLEXDEM_PETSC(KSPSetResidualHistory(d.ksp, nullptr, PETSC_DECIDE, PETSC_TRUE));
+    FLEXDEM_PETSC(PCCreate(PETSC_COMM_WORLD, &d.inner));
     if (method == "cg-gamg") {
-      FLEXDEM_PETSC(PCSetType(pc, PCGAMG));
+      FLEXDEM_PETSC(PCSetType(d.inner, PCGAMG));
+      // Measured on the reference specimen (docs/static-solver.md): dropping the weak graph
+      // edges below 0.02 and one smoothing step per level took the solve from 35 s to 24 s.
+      // The user's own -pc_gamg_threshold / -mg_levels_ksp_max_it override these.
+      PetscReal threshold = 0.02;
+      FLEXDEM_PETSC(PCGAMGSetThreshold(d.inner, &threshold, 1));
+      PetscBool has = PETSC_FALSE;
+      FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_levels_ksp_max_it", &has));
+      if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_ksp_max_it", "1"));
     } else {
-      FLEXDEM_PETSC(PCSetType(pc, PCHYPRE));
-      FLEXDEM_PETSC(PCHYPRESetType(pc, "boomeramg"));
+      FLEXDEM_PETSC(PCSetType(d.inner, PCHYPRE));
+      FLEXDEM_PETSC(PCHYPRESetType(d.inner, "boomeramg"));
     }
     // Near-null space: the six rigid-body modes, three translations and three rotations about
     // the centroid (u = e x (x - c), theta = e), orthonormalised.
@@ -314,7 +441,7 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
           const int p1 = (ax + 1) % 3, p2 = (ax + 2) % 3;
           e[p1] = -rel[p2];
           e[p2] = rel[p1];
-          e[3 + ax] = 1.0;
+          e[3 + ax] = length_m;  // theta = 1 in the scaled unknowns l theta
         }
       }
       FLEXDEM_PETSC(VecRestoreArray(modes[k], &v));
@@ -333,12 +460,54 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
     throw std::logic_error("LinearSolver: unknown method " + method);
   }
   // PETSc options given by the user (test.petsc_options, or the command line of PETSc) override
-  // the choices above.
+  // the choices above: -ksp_* for the Krylov method, -pc_* for the multigrid preconditioner
+  // inside the constrained one (iterative methods).
   FLEXDEM_PETSC(KSPSetFromOptions(d.ksp));
+  if (d.inner) {
+    FLEXDEM_PETSC(PCSetFromOptions(d.inner));
+    FLEXDEM_PETSC(PCSetType(pc, PCSHELL));
+    FLEXDEM_PETSC(PCShellSetContext(pc, &d));
+    FLEXDEM_PETSC(PCShellSetSetUp(pc, constrained_setup));
+    FLEXDEM_PETSC(PCShellSetApply(pc, constrained_apply));
+    FLEXDEM_PETSC(PCShellSetName(pc, "constrained multigrid"));
+  }
+}
+
+
+void LinearSolver::set_constraints(const std::vector<std::vector<double>>& C) {
+  Impl& d = *impl_;
+  if (method_ == "cholesky")
+    throw std::logic_error("LinearSolver::set_constraints: for the iterative methods only");
+  for (Vec& v : d.cvec) FLEXDEM_PETSC(VecDestroy(&v));
+  d.cvec.assign(C.size(), nullptr);
+  for (std::size_t k = 0; k < C.size(); ++k) {
+    Vec& v = d.cvec[k];
+    FLEXDEM_PETSC(VecDuplicate(d.b, &v));
+    PetscScalar* a;
+    FLEXDEM_PETSC(VecGetArray(v, &a));
+    // In the unknowns PETSc sees, C^T S x' = 0: the columns S c.
+    for (std::size_t r = 0; r < d.layout.local.size(); ++r)
+      for (int c = 0; c < 6; ++c)
+        a[6 * r + c] = d.scale[c] * C[k][6 * std::size_t{d.layout.local[r]} + c];
+    FLEXDEM_PETSC(VecRestoreArray(v, &a));
+    for (std::size_t j = 0; j < k; ++j) {  // modified Gram–Schmidt: the same span, conditioned
+      PetscScalar dot;
+      FLEXDEM_PETSC(VecDot(v, d.cvec[j], &dot));
+      FLEXDEM_PETSC(VecAXPY(v, -dot, d.cvec[j]));
+    }
+    FLEXDEM_PETSC(VecNormalize(v, nullptr));
+  }
+  if (!d.work) FLEXDEM_PETSC(VecDuplicate(d.b, &d.work));
+  d.rebuild_pc = true;  // Z = M^-1 C belongs to the set-up
 }
 
 LinearSolver::~LinearSolver() {
   Impl& d = *impl_;
+  for (Vec& v : d.cvec) VecDestroy(&v);
+  for (Vec& v : d.zvec) VecDestroy(&v);
+  if (d.inner) PCDestroy(&d.inner);
+  if (d.work) VecDestroy(&d.work);
+  if (d.P) MatDestroy(&d.P);
   if (d.near_null) MatNullSpaceDestroy(&d.near_null);
   if (d.ksp) KSPDestroy(&d.ksp);
   if (d.A) MatDestroy(&d.A);
@@ -402,7 +571,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       const std::uint32_t a = side == 0 ? p.i : p.j;
       if (!l.owned[a]) continue;
       for (int r = 0; r < 6; ++r)
-        for (int c = 0; c < 12; ++c) vals[12 * r + c] = p.K[6 * side + r][c];
+        for (int c = 0; c < 12; ++c) vals[12 * r + c] = d.scale[r] * p.K[6 * side + r][c] * d.scale[c % 6];
       const PetscInt row = g[side];
       if (d.symmetric) {
         // Only blocks on or above the diagonal; the diagonal block is stored whole.
@@ -410,7 +579,8 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
           if (g[other] < row) continue;
           PetscScalar blk[36];
           for (int r = 0; r < 6; ++r)
-            for (int c = 0; c < 6; ++c) blk[6 * r + c] = p.K[6 * side + r][6 * other + c];
+            for (int c = 0; c < 6; ++c)
+              blk[6 * r + c] = d.scale[r] * p.K[6 * side + r][6 * other + c] * d.scale[c];
           FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &g[other], blk, ADD_VALUES));
         }
       } else {
@@ -424,21 +594,58 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
     if (!l.owned[sb.i]) continue;
     double* blk = &diag[36 * (l.global[sb.i] - l.row_begin)];
     for (int r = 0; r < 6; ++r)
-      for (int c = 0; c < 6; ++c) blk[6 * r + c] += sb.K[r][c];
+      for (int c = 0; c < 6; ++c) blk[6 * r + c] += d.scale[r] * sb.K[r][c] * d.scale[c];
   }
   for (std::size_t r = 0; r < nrow; ++r) {
     const std::uint32_t a = l.local[r];
     double* blk = &diag[36 * r];
-    for (int c = 0; c < 6; ++c) blk[7 * c] += ground[6 * std::size_t{a} + c];
+    for (int c = 0; c < 6; ++c) blk[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
     const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
     FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, blk, ADD_VALUES));
   }
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
   FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
-  // The preconditioner (factor) of the next solve is made for this matrix.
-  FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
-  FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.A));
-  d.factor_valid = false;
+  if (d.symmetric) {
+    // The factor of the next solve is made for this matrix.
+    FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
+    FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.A));
+    d.factor_valid = false;
+  } else {
+    // The multigrid hierarchy of an earlier tangent preconditions this one as well: it only
+    // sets how many Krylov iterations a solve takes, never its answer. It is set up afresh on
+    // a new pattern, and when a solve takes more than twice the iterations of the first solve
+    // after the last set-up.
+    if (d.factor_valid == false) d.rebuild_pc = true;
+    // ... and when the support contacts that touch are not those of the set-up: a contact the
+    // preconditioner lacks leaves it far too soft along the mode that contact holds, and CG
+    // with it stalled for thousands of iterations.
+    // (A Hertz contact that has just touched is as bad: its stiffness grows as the square root
+    // of its overlap, so the set-up is redone once any contact is twice as stiff as it was.)
+    std::vector<std::pair<std::uint64_t, double>> touching;
+    for (const SupportSpring& sp : all_springs(ev.springs))
+      if (sp.k > 0) touching.emplace_back((std::uint64_t{sp.i} << 32) | sp.body, sp.k);
+    bool same = touching.size() == d.pc_touching.size();
+    for (std::size_t c = 0; same && c < touching.size(); ++c)
+      same = touching[c].first == d.pc_touching[c].first &&
+             touching[c].second <= 2.0 * d.pc_touching[c].second;
+    if (!same) d.rebuild_pc = true;
+    if (d.rebuild_pc) {
+      d.pc_touching = std::move(touching);
+      // The preconditioner's own copy of the matrix: the multigrid levels keep a reference to
+      // it, and a kept hierarchy whose finest level saw the next tangent's values while its
+      // coarse levels held the old ones stalled CG for thousands of iterations.
+      if (d.P && d.P_pattern != d.pattern) FLEXDEM_PETSC(MatDestroy(&d.P));
+      if (!d.P) {
+        FLEXDEM_PETSC(MatDuplicate(d.A, MAT_COPY_VALUES, &d.P));
+        if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.P, d.near_null));
+        d.P_pattern = d.pattern;
+      } else {
+        FLEXDEM_PETSC(MatCopy(d.A, d.P, SAME_NONZERO_PATTERN));
+      }
+    }
+    FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, d.rebuild_pc ? PETSC_FALSE : PETSC_TRUE));
+    FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.P));
+  }
 }
 
 void LinearSolver::set_rtol(double rtol) {
@@ -448,7 +655,8 @@ void LinearSolver::set_rtol(double rtol) {
   FLEXDEM_PETSC(KSPSetTolerances(impl_->ksp, rtol, a, dt, maxit));
 }
 
-void LinearSolver::factor(const Evaluation& ev, const std::vector<double>& ground) {
+void LinearSolver::factor(const Evaluation& ev, const std::vector<double>& ground,
+                          const std::map<int, std::vector<double>>& kept_rhs) {
   Impl& d = *impl_;
   if (method_ != "cholesky")
     throw std::logic_error("LinearSolver::factor: only the cholesky method keeps a factor");
@@ -476,9 +684,33 @@ void LinearSolver::factor(const Evaluation& ev, const std::vector<double>& groun
     d.col_of[key] = d.cols.size();
     d.cols.push_back(Impl::Column{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, sp.k, {}});
   }
+  // The columns the next iterations need for certain, in one solve: W of every touching contact
+  // (a Hertz contact's stiffness changes with its overlap at every iteration) and the kept
+  // right-hand sides.
+  std::vector<std::vector<double>> units;
+  std::vector<const std::vector<double>*> rhs;
+  std::vector<std::vector<double>*> out;
+  units.reserve(d.cols.size());
+  for (Impl::Column& col : d.cols) {
+    if (col.k_ref == 0.0) continue;
+    std::vector<double>& e = units.emplace_back(6 * d.layout.global.size(), 0.0);
+    for (int k = 0; k < 3; ++k) e[6 * std::size_t{col.i} + k] = col.n[k];
+    rhs.push_back(&e);
+    out.push_back(&col.w);
+  }
+  for (const auto& [key, r] : kept_rhs) {
+    rhs.push_back(&r);
+    out.push_back(&d.kept[key]);
+  }
+  d.substitute_many(rhs, out);
 }
 
 bool LinearSolver::has_factor() const { return impl_->F != nullptr && impl_->factor_valid; }
+
+void LinearSolver::drop_factor() {
+  impl_->factor_valid = false;
+  impl_->rebuild_pc = true;
+}
 
 void LinearSolver::update_supports(const Evaluation& ev) {
   Impl& d = *impl_;
@@ -552,25 +784,58 @@ LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<doub
     PetscScalar* v;
     FLEXDEM_PETSC(VecGetArray(d.b, &v));
     for (std::size_t r = 0; r < l.local.size(); ++r)
-      for (int c = 0; c < 6; ++c) v[6 * r + c] = rhs[6 * std::size_t{l.local[r]} + c];
+      for (int c = 0; c < 6; ++c) v[6 * r + c] = d.scale[c] * rhs[6 * std::size_t{l.local[r]} + c];
     FLEXDEM_PETSC(VecRestoreArray(d.b, &v));
   }
-  auto t0 = std::chrono::steady_clock::now();
-  FLEXDEM_PETSC(KSPSetUp(d.ksp));
-  PC pc;
-  FLEXDEM_PETSC(KSPGetPC(d.ksp, &pc));
-  FLEXDEM_PETSC(PCSetUp(pc));
-  st.refactored = !d.factor_valid;
-  d.factor_valid = true;
-  st.seconds_setup = seconds_since(t0);
-  t0 = std::chrono::steady_clock::now();
-  FLEXDEM_PETSC(KSPSolve(d.ksp, d.b, d.x));
-  st.seconds_solve = seconds_since(t0);
-  KSPConvergedReason reason;
-  FLEXDEM_PETSC(KSPGetConvergedReason(d.ksp, &reason));
+  KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
   PetscInt its = 0;
-  FLEXDEM_PETSC(KSPGetIterationNumber(d.ksp, &its));
-  st.iterations = static_cast<int>(std::max<PetscInt>(its, 1));
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (!d.symmetric) {
+      // A kept preconditioner gets three times the iterations of its first solve (and 20):
+      // past that a fresh one is cheaper.
+      PetscReal rt, at, dt;
+      PetscInt mx;
+      FLEXDEM_PETSC(KSPGetTolerances(d.ksp, &rt, &at, &dt, &mx));
+      FLEXDEM_PETSC(KSPSetTolerances(d.ksp, rt, at, dt,
+                                     d.rebuild_pc ? 1000 : 3 * d.its_fresh + 20));
+    }
+    auto t0 = std::chrono::steady_clock::now();
+    FLEXDEM_PETSC(KSPSetUp(d.ksp));
+    PC pc;
+    FLEXDEM_PETSC(KSPGetPC(d.ksp, &pc));
+    FLEXDEM_PETSC(PCSetUp(pc));
+    const bool fresh = d.symmetric ? !d.factor_valid : d.rebuild_pc;
+    st.refactored = st.refactored || fresh;
+    d.factor_valid = true;
+    st.seconds_setup += seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    FLEXDEM_PETSC(KSPSolve(d.ksp, d.b, d.x));
+    st.seconds_solve += seconds_since(t0);
+    FLEXDEM_PETSC(KSPGetConvergedReason(d.ksp, &reason));
+    FLEXDEM_PETSC(KSPGetIterationNumber(d.ksp, &its));
+    if (reason == KSP_DIVERGED_INDEFINITE_PC && !d.symmetric) {
+      // r^T z no longer positive: rounding, once the natural norm has fallen by 1e6 or more
+      // (the constrained preconditioner subtracts the large responses along the modes only
+      // the ground stiffness holds). The iterate is then as good as converged.
+      PetscReal rn = 0, r0 = 0;
+      FLEXDEM_PETSC(KSPGetResidualNorm(d.ksp, &rn));
+      const PetscReal* hist = nullptr;
+      PetscInt nh = 0;
+      FLEXDEM_PETSC(KSPGetResidualHistory(d.ksp, &hist, &nh));
+      if (nh > 0) r0 = hist[0];
+      if (nh > 0 && rn <= 1e-6 * r0) reason = KSP_CONVERGED_RTOL;
+    }
+    st.iterations += static_cast<int>(std::max<PetscInt>(its, 1));
+    if (d.symmetric) break;
+    if (fresh) d.its_fresh = static_cast<int>(its);
+    d.rebuild_pc = its > 2 * d.its_fresh + 5;
+    if (reason >= 0 || fresh) break;
+    // A kept preconditioner that fails (an earlier tangent whose soft modes the supports
+    // now hold, e.g. the beam before it rests on them): once more with a fresh one.
+    d.rebuild_pc = true;
+    FLEXDEM_PETSC(MatCopy(d.A, d.P, SAME_NONZERO_PATTERN));  // a new state: set up afresh
+    FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
+  }
   if (reason < 0) {
     PetscReal rn = 0;
     KSPGetResidualNorm(d.ksp, &rn);
@@ -587,7 +852,7 @@ LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<doub
   FLEXDEM_PETSC(VecGetArrayRead(d.xall, &all));
   dq.resize(6 * l.global.size());
   for (std::size_t a = 0; a < l.global.size(); ++a)
-    for (int c = 0; c < 6; ++c) dq[6 * a + c] = all[6 * std::size_t{l.global[a]} + c];
+    for (int c = 0; c < 6; ++c) dq[6 * a + c] = d.scale[c] * all[6 * std::size_t{l.global[a]} + c];
   FLEXDEM_PETSC(VecRestoreArrayRead(d.xall, &all));
   return st;
 }

@@ -17,6 +17,7 @@
 //   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (AIJ, block size 6);
 //   "auto"      cholesky up to `direct_max_particles`, cg-gamg above.
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -58,9 +59,16 @@ struct LinearStats {
 class LinearSolver {
  public:
   /// `method` as above (not "auto"); `x, y, z` the particle centres [m] (rigid-body modes);
-  /// `rtol` the relative residual of an iterative solve.
+  /// `rtol` the relative residual of an iterative solve; `length_m` the length that turns the
+  /// rotations into the unknowns PETSc sees (below), for example the mean radius.
+  ///
+  /// Units: a rotation's stiffness (k r^2 for a bond, N m/rad) is some 1e-10 of a translation's
+  /// (N/m) at r ~ 1e-5 m, so the matrix in SI units is scaled as badly as the radius squared.
+  /// PETSc solves for (u, length * theta) instead: the matrix S K S with S = diag(1, 1, 1, 1/l,
+  /// 1/l, 1/l), the right-hand side S f and the solution S x. The callers see SI units only.
   LinearSolver(const Layout& layout, const std::string& method, const std::vector<double>& x,
-               const std::vector<double>& y, const std::vector<double>& z, double rtol);
+               const std::vector<double>& y, const std::vector<double>& z, double rtol,
+               double length_m = 1.0);
   ~LinearSolver();
   LinearSolver(const LinearSolver&) = delete;
   LinearSolver& operator=(const LinearSolver&) = delete;
@@ -68,8 +76,16 @@ class LinearSolver {
   /// K = sum of the evaluation's blocks plus diag(ground) ([6 n], replicated). The sparsity
   /// pattern is built on the first call and whenever the pairs change.
   void assemble(const Evaluation& ev, const std::vector<double>& ground);
-  /// Solves K dq = rhs ([6 n], replicated); dq comes back replicated on every rank.
+  /// Solves K dq = rhs ([6 n], replicated); dq comes back replicated on every rank. With
+  /// constraints (set_constraints), the step of the constrained problem instead.
   LinearStats solve(const std::vector<double>& rhs, std::vector<double>& dq);
+  /// Iterative methods: solve() then returns the step of the constrained problem
+  ///   K dq = rhs - C lambda,  C^T dq = 0
+  /// (the columns of C [6 n] each, replicated, SI), by conjugate gradients on Pi K Pi, with Pi
+  /// the orthogonal projection onto the complement of C (in the unknowns PETSc sees) as the
+  /// operator's null space; the multigrid preconditioner is that of K. This costs no more than
+  /// an unconstrained solve, where the range-space form needs one solve per constraint.
+  void set_constraints(const std::vector<std::vector<double>>& C);
 
   /// Relative residual of the next iterative solves (the Newton solve sets it from how far the
   /// residual is from its tolerance: an inexact Newton method).
@@ -92,9 +108,15 @@ class LinearSolver {
   // rate is poor.
 
   /// Assembles the evaluation's tangent (as assemble) and factors it: K_f. Its support springs
-  /// become the reference of the updates.
-  void factor(const Evaluation& ev, const std::vector<double>& ground);
+  /// become the reference of the updates. The columns of W of the touching contacts and
+  /// K_f^-1 kept_rhs (the right-hand sides of apply_kept, by key) are solved here, in one solve
+  /// with many right-hand sides.
+  void factor(const Evaluation& ev, const std::vector<double>& ground,
+              const std::map<int, std::vector<double>>& kept_rhs = {});
   bool has_factor() const;
+  /// Forgets the factor (the multigrid set-up, for the iterative methods): the next Newton
+  /// iteration makes a new one.
+  void drop_factor();
   /// P for the evaluation's support springs: new contacts get their column of W.
   void update_supports(const Evaluation& ev);
   /// out = P^-1 rhs ([6 n], replicated).
@@ -106,8 +128,10 @@ class LinearSolver {
   /// Substitutions with the factor so far (one per solve with P, one per column of W).
   int substitutions() const;
 
+ public:
+  struct Impl;  // (public for the PETSc shell callback in the .cpp)
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
   std::string method_;
 };

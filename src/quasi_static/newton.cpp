@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <cstdlib>
 #include <limits>
 
@@ -214,6 +215,13 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   std::vector<double> Z[DriftModes::kModes];
   Evaluation trial;
   const bool direct = solver.method() == "cholesky";
+  if (!direct && opt.remove_drift) {
+    // The iterative methods solve the constrained step themselves (LinearSolver::
+    // set_constraints): no solve per constraint.
+    std::vector<std::vector<double>> C(DriftModes::kModes);
+    for (int k = 0; k < DriftModes::kModes; ++k) drift.constraint(k, C[k]);
+    solver.set_constraints(C);
+  }
   bool refactor = false;
   int since_factor = 0;
   const bool debug = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
@@ -239,7 +247,10 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       // was poor.
       if (!solver.has_factor() || refactor) {
         if (ev.pairs.empty()) evaluate(q, ev, true);  // a trial point's evaluation: no blocks
-        solver.factor(ev, ground);
+        std::map<int, std::vector<double>> kept;
+        if (opt.remove_drift)
+          for (int k = 0; k < K; ++k) drift.constraint(k, kept[k]);
+        solver.factor(ev, ground, kept);
         ++res.factorizations;
         if (debug)
           fmt::print(stderr, "newton {}: factor ({} support springs)\n", res.iterations,
@@ -272,20 +283,8 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       LinearStats ls = solver.solve(ev.load, dq);
       res.factorizations += ls.refactored;
       res.linear_iterations += ls.iterations;
-      if (opt.remove_drift) {
-        // Z = K^-1 C, one solve per constraint. Only the Z of this tangent gives the
-        // constrained Newton step: Z is the response to the rigid loads, which the support
-        // contacts dominate, so a Z kept from an earlier tangent slowed Newton to a ratio of
-        // about 0.8 per iteration on the reference specimen (about 0.2 with a fresh one).
-        solver.set_rtol(1e-6);
-        for (int k = 0; k < K; ++k) {
-          drift.constraint(k, ck);
-          ls = solver.solve(ck, Z[k]);
-          res.linear_iterations += ls.iterations;
-        }
-      }
     }
-    if (opt.remove_drift) {
+    if (opt.remove_drift && direct) {
       // The step of the constrained problem (the KKT system [K C; C^T 0]) by its range-space
       // form: with K Z = C and S = C^T Z,
       //   dq <- dq - Z S^-1 C^T dq,
@@ -353,7 +352,15 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       if (lower || h == opt.max_halvings) taken = true;
       if (taken) break;
     }
-    if (!taken) continue;
+    if (!taken) {
+      if (debug) {
+        double dmax = 0;
+        for (double v : dq) dmax = std::max(dmax, std::fabs(v));
+        fmt::print(stderr, "newton {}: no lower point (clipped {}, largest |dq| {:.3g}), refactor\n",
+                   res.iterations, clipped, dmax);
+      }
+      continue;
+    }
     if (debug)
       fmt::print(stderr,
                  "newton {}: alpha {:.3g}{} inf {:.3g} -> {:.3g}, two {:.3g} -> {:.3g}, touching "

@@ -43,7 +43,7 @@ struct NewtonOptions {
   int max_halvings = 12;       // line search
   bool remove_drift = true;
   double ground = 1e-8;        // ground stiffness relative to the mean pair stiffness
-  double linear_rtol = 1e-10;  // the tightest relative residual asked of a linear solve
+  double linear_rtol = 1e-6;   // the tightest relative residual asked of a linear solve
   double max_approach_m = 0;   // a step grows no support overlap by more than this (0: no limit)
 };
 

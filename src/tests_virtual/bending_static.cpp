@@ -53,10 +53,10 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       pz(p.z.begin(), p.z.end());
   const qs::Layout layout = qs::slab_layout(px);
   std::optional<qs::LinearSolver> solver;
-  solver.emplace(layout, st.linear_solver, px, py, pz, ss.linear_rtol);
+  double rmin = 1e300, rmean = 0;
+  for (double r : p.radius) rmin = std::min(rmin, r), rmean += r / static_cast<double>(n);
+  solver.emplace(layout, st.linear_solver, px, py, pz, ss.linear_rtol, rmean);
 
-  double rmin = 1e300;
-  for (double r : p.radius) rmin = std::min(rmin, r);
   qs::SystemOptions so;
   so.contact_margin_m = std::max(10.0 * h, 0.05 * rmin);
   qs::NewtonOptions no;
@@ -127,7 +127,15 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       for (std::size_t c = 0; c < q.size(); ++c) q[c] = ratio * q_prev[c];
     }
     const qs::System sys(m, s, so);
-    if (k == 1) settle(sys, q);
+    if (k == 1) {
+      settle(sys, q);
+      // Increment 0's factor is that of a beam barely touching its supports: only the ground
+      // stiffness (1e-8) holds its rigid z shift and turn about y, so K_f^-1 is some 1e4 times
+      // larger along them than the settled beam's inverse, and the support update of that
+      // factor cancels away the digits that matter. On the reference specimen its first step
+      // was 22 m long and no point along it was lower. A new factor from the start is cheaper.
+      solver->drop_factor();
+    }
     if (k == 0) {
       // Before the supports carry force: the force one bond of mean stiffness carries when an
       // increment stretches it.

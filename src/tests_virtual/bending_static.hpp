@@ -27,7 +27,7 @@ struct StaticSpec {
   double tolerance = 1e-8;          // Newton residual over the support force
   int max_iterations = 60;          // Newton iterations per increment
   std::string linear_solver = "auto";
-  double linear_rtol = 1e-10;       // relative residual of an iterative linear solve
+  double linear_rtol = 1e-6;        // relative residual of an iterative linear solve
   std::size_t direct_max_particles = 200000;  // "auto": direct Cholesky up to this size
   std::string petsc_options;        // extra PETSc options ("-ksp_monitor ...")
 };

@@ -79,15 +79,16 @@ TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current
   updated.update_supports(now);
   std::vector<double> x_updated;
   updated.apply(rhs, x_updated);
-  // One substitution for the right-hand side, one per contact whose stiffness changed.
-  EXPECT_EQ(updated.substitutions(), 1 + 3);
+  // Substitutions (passes over the factor): one at the factor for the columns of every contact
+  // touching then, one for the contact that was not there, one for the right-hand side.
+  EXPECT_EQ(updated.substitutions(), 1 + 1 + 1);
 
   qs::LinearSolver fresh(layout, "cholesky", px, py, pz, 1e-10);
   fresh.factor(now, ground);
   fresh.update_supports(now);  // nothing to update: the factor's contacts are the current ones
   std::vector<double> x_fresh;
   fresh.apply(rhs, x_fresh);
-  EXPECT_EQ(fresh.substitutions(), 1);
+  EXPECT_EQ(fresh.substitutions(), 1 + 1);  // the factor's columns, the right-hand side
 
   double diff = 0, norm = 0;
   for (std::size_t k = 0; k < x_fresh.size(); ++k) {

@@ -26,10 +26,10 @@ struct Beam {
   bending::Spec spec;
 };
 
-void make_beam(Beam& b, double a_over_L) {
+void make_beam(Beam& b, double a_over_L, int nx = kNx, int nw = kNw) {
   b.m = testing::alumina_model(0.0, 0.9, 0.0, 2e-6);
-  testing::bonded_lattice(b.m, b.s, {kNx, kNw, kNw}, kL, kR, kKn, kKn / kRatio, kRb, 3e-6);
-  b.spec.span_m = 112 * kL;
+  testing::bonded_lattice(b.m, b.s, {nx, nw, nw}, kL, kR, kKn, kKn / kRatio, kRb, 3e-6);
+  b.spec.span_m = (nx - 23) * kL;
   b.spec.a_m = a_over_L * b.spec.span_m;
   b.spec.v_load_m_s = 10e-3;
   b.spec.v_approach_m_s = 10e-3;
@@ -57,9 +57,10 @@ struct StaticOutcome {
   std::vector<double> dz, f;
 };
 
-StaticOutcome bend_static(double a_over_L, const std::string& linear = "auto") {
+StaticOutcome bend_static(double a_over_L, const std::string& linear = "auto", int nx = kNx,
+                          int nw = kNw) {
   Beam b;
-  make_beam(b, a_over_L);
+  make_beam(b, a_over_L, nx, nw);
   bending::StaticSpec ss;
   ss.linear_solver = linear;
   bending::Progress pr;
@@ -69,7 +70,7 @@ StaticOutcome bend_static(double a_over_L, const std::string& linear = "auto") {
     o.dz.push_back(r.dz_m), o.f.push_back(r.f_upper_N);
   });
   const bending::Fit fit = bending::fit_line(o.dz, o.f);
-  o.E = bending::modulus_from_slope(b.spec, fit.slope, kNw * kL, kNw * kL);
+  o.E = bending::modulus_from_slope(b.spec, fit.slope, nw * kL, nw * kL);
   o.r2 = fit.r2;
   return o;
 }
@@ -102,6 +103,23 @@ TEST(BendingStaticLattice, four_point_modulus_matches_timoshenko_lattice_theory)
               o.E / E_theory, o.r2, o.stats.newton_iterations, o.stats.solve_wall_time_s);
   EXPECT_GT(o.r2, 0.99999);
   EXPECT_NEAR(o.E / E_theory, 1.0, 0.03);
+}
+
+// The multigrid method (conjugate gradients on the constrained step, LinearSolver::
+// set_constraints) and the direct factor solve the same equilibria: the same modulus to well
+// within the Newton tolerance, on a 61 x 5 x 5 beam.
+TEST(BendingStaticLattice, multigrid_method_gives_the_modulus_of_the_direct_factor) {
+  const StaticOutcome direct = bend_static(0.5, "cholesky", 61, 5);
+  const StaticOutcome mg = bend_static(0.5, "cg-gamg", 61, 5);
+  std::printf("61 x 5 x 5 beam: cholesky E = %.9g Pa (%d Newton iterations), cg-gamg E = %.9g Pa "
+              "(%d Newton iterations, %d CG iterations, %d set-ups)\n",
+              direct.E, direct.stats.newton_iterations, mg.E, mg.stats.newton_iterations,
+              mg.stats.linear_iterations, mg.stats.factorizations);
+  EXPECT_EQ(mg.stats.linear_solver, "cg-gamg");
+  EXPECT_LE(mg.stats.residual_rel, 1e-8);
+  EXPECT_NEAR(mg.E, direct.E, 1e-6 * direct.E);
+  ASSERT_EQ(mg.f.size(), direct.f.size());
+  for (std::size_t k = 0; k < mg.f.size(); ++k) EXPECT_NEAR(mg.f[k], direct.f[k], 1e-6 * direct.f.back());
 }
 
 }  // namespace
