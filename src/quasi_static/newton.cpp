@@ -251,6 +251,8 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
         if (opt.remove_drift)
           for (int k = 0; k < K; ++k) drift.constraint(k, kept[k]);
         solver.factor(ev, ground, kept);
+        std::vector<PairBlock>().swap(ev.pairs);  // in the factor now: not kept
+        std::vector<SelfBlock>().swap(ev.selves);
         ++res.factorizations;
         if (debug)
           fmt::print(stderr, "newton {}: factor ({} support springs)\n", res.iterations,
@@ -273,7 +275,12 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       res.linear_iterations += solver.substitutions() - subs;
       ++since_factor;
     } else {
+      if (ev.pairs.empty()) evaluate(q, ev, true);  // a trial point's evaluation: no blocks
       solver.assemble(ev, ground);
+      // The matrix holds the blocks now: 12 x 12 doubles per pair, about 7.6 KiB per particle,
+      // not kept through the line search.
+      std::vector<PairBlock>().swap(ev.pairs);
+      std::vector<SelfBlock>().swap(ev.selves);
       res.seconds_assembly += seconds_since(t0);
       // Inexact Newton: the linear solve needs to be only as accurate as the remaining distance
       // to the tolerance, with a safety factor of 10 (no looser than 1e-2, no tighter than
@@ -309,13 +316,14 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       const double grow = sys.support_approach(q, dq);
       if (grow > opt.max_approach_m) alpha = opt.max_approach_m / grow, clipped = true;
     }
-    // The cholesky method needs the tangent blocks only where it factors (above).
+    // The tangent blocks are needed only where a matrix is made (above): trial points go
+    // without them.
     auto try_step = [&](double a, std::vector<double>& qa, Evaluation& ea, double& inf_a,
                         double& two_a) {
       qa = q;
       for (std::size_t k = 0; k < qa.size(); ++k) qa[k] += a * dq[k];
       if (opt.remove_drift) drift.project_displacement(qa);
-      evaluate(qa, ea, !direct);
+      evaluate(qa, ea, false);
       norms(ea.load, inf_a, two_a);
       if (!std::isfinite(two_a)) two_a = inf_a = std::numeric_limits<double>::infinity();
     };
