@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
 #include <cstdlib>
 #include <limits>
+#include <map>
 
 #include <fmt/format.h>
 
