@@ -233,12 +233,17 @@ struct LinearSolver::Impl {
 
   explicit Impl(const Layout& l) : layout(l) {}
 
+  /// dst[6 r + c] = scale[c] * src[6 a + c] for this rank's rows r (particles a): a vector in SI
+  /// units and storage order into PETSc's unknowns.
+  void to_local(const std::vector<double>& src, PetscScalar* dst) const {
+    for (std::size_t r = 0; r < layout.local.size(); ++r)
+      for (int c = 0; c < 6; ++c) dst[6 * r + c] = scale[c] * src[6 * std::size_t{layout.local[r]} + c];
+  }
   /// out = K_f^-1 rhs ([6 n], replicated).
   void substitute(const std::vector<double>& rhs, std::vector<double>& out) {
     PetscScalar* v;
     FLEXDEM_PETSC(VecGetArray(b, &v));
-    for (std::size_t r = 0; r < layout.local.size(); ++r)
-      for (int c = 0; c < 6; ++c) v[6 * r + c] = scale[c] * rhs[6 * std::size_t{layout.local[r]} + c];
+    to_local(rhs, v);
     FLEXDEM_PETSC(VecRestoreArray(b, &v));
     FLEXDEM_PETSC(MatSolve(F, b, x));
     ++substitutions;
@@ -262,11 +267,7 @@ struct LinearSolver::Impl {
     PetscInt lda;
     FLEXDEM_PETSC(MatDenseGetLDA(B, &lda));
     FLEXDEM_PETSC(MatDenseGetArray(B, &v));
-    for (PetscInt k = 0; k < nk; ++k)
-      for (std::size_t r = 0; r < layout.local.size(); ++r)
-        for (int c = 0; c < 6; ++c)
-          v[k * lda + 6 * static_cast<PetscInt>(r) + c] =
-              scale[c] * (*rhs[k])[6 * std::size_t{layout.local[r]} + c];
+    for (PetscInt k = 0; k < nk; ++k) to_local(*rhs[k], v + k * lda);
     FLEXDEM_PETSC(MatDenseRestoreArray(B, &v));
     FLEXDEM_PETSC(MatMatSolve(F, B, X));
     ++substitutions;
@@ -485,10 +486,7 @@ void LinearSolver::set_constraints(const std::vector<std::vector<double>>& C) {
     FLEXDEM_PETSC(VecDuplicate(d.b, &v));
     PetscScalar* a;
     FLEXDEM_PETSC(VecGetArray(v, &a));
-    // In the unknowns PETSc sees, C^T S x' = 0: the columns S c.
-    for (std::size_t r = 0; r < d.layout.local.size(); ++r)
-      for (int c = 0; c < 6; ++c)
-        a[6 * r + c] = d.scale[c] * C[k][6 * std::size_t{d.layout.local[r]} + c];
+    d.to_local(C[k], a);  // in the unknowns PETSc sees, C^T S x' = 0: the columns S c
     FLEXDEM_PETSC(VecRestoreArray(v, &a));
     for (std::size_t j = 0; j < k; ++j) {  // modified Gram–Schmidt: the same span, conditioned
       PetscScalar dot;
@@ -571,7 +569,8 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       const std::uint32_t a = side == 0 ? p.i : p.j;
       if (!l.owned[a]) continue;
       for (int r = 0; r < 6; ++r)
-        for (int c = 0; c < 12; ++c) vals[12 * r + c] = d.scale[r] * p.K[6 * side + r][c] * d.scale[c % 6];
+        for (int c = 0; c < 12; ++c)
+          vals[12 * r + c] = d.scale[r] * p.K[6 * side + r][c] * d.scale[c % 6];
       const PetscInt row = g[side];
       if (d.symmetric) {
         // Only blocks on or above the diagonal; the diagonal block is stored whole.
@@ -599,7 +598,8 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   for (std::size_t r = 0; r < nrow; ++r) {
     const std::uint32_t a = l.local[r];
     double* blk = &diag[36 * r];
-    for (int c = 0; c < 6; ++c) blk[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
+    for (int c = 0; c < 6; ++c)
+      blk[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
     const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
     FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, blk, ADD_VALUES));
   }
@@ -778,13 +778,11 @@ int LinearSolver::substitutions() const { return impl_->substitutions; }
 
 LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<double>& dq) {
   Impl& d = *impl_;
-  const Layout& l = d.layout;
   LinearStats st;
   {
     PetscScalar* v;
     FLEXDEM_PETSC(VecGetArray(d.b, &v));
-    for (std::size_t r = 0; r < l.local.size(); ++r)
-      for (int c = 0; c < 6; ++c) v[6 * r + c] = d.scale[c] * rhs[6 * std::size_t{l.local[r]} + c];
+    d.to_local(rhs, v);
     FLEXDEM_PETSC(VecRestoreArray(d.b, &v));
   }
   KSPConvergedReason reason = KSP_CONVERGED_ITERATING;
@@ -846,14 +844,7 @@ LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<doub
                                            "singular tangent, e.g. a particle held by nothing)"
                                          : ""));
   }
-  FLEXDEM_PETSC(VecScatterBegin(d.toall, d.x, d.xall, INSERT_VALUES, SCATTER_FORWARD));
-  FLEXDEM_PETSC(VecScatterEnd(d.toall, d.x, d.xall, INSERT_VALUES, SCATTER_FORWARD));
-  const PetscScalar* all;
-  FLEXDEM_PETSC(VecGetArrayRead(d.xall, &all));
-  dq.resize(6 * l.global.size());
-  for (std::size_t a = 0; a < l.global.size(); ++a)
-    for (int c = 0; c < 6; ++c) dq[6 * a + c] = d.scale[c] * all[6 * std::size_t{l.global[a]} + c];
-  FLEXDEM_PETSC(VecRestoreArrayRead(d.xall, &all));
+  d.gather(dq);
   return st;
 }
 
