@@ -114,9 +114,6 @@ class LinearSolver {
   void factor(const Evaluation& ev, const std::vector<double>& ground,
               const std::map<int, std::vector<double>>& kept_rhs = {});
   bool has_factor() const;
-  /// Forgets the factor (the multigrid set-up, for the iterative methods): the next Newton
-  /// iteration makes a new one.
-  void drop_factor();
   /// P for the evaluation's support springs: new contacts get their column of W.
   void update_supports(const Evaluation& ev);
   /// out = P^-1 rhs ([6 n], replicated).

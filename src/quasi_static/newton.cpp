@@ -150,7 +150,7 @@ void DriftModes::project_load(std::vector<double>& f) const {
 NewtonResult equilibrate(const Model& m, const State& s, const System& sys, const Layout& layout,
                          LinearSolver& solver, const NewtonOptions& opt,
                          const std::function<double(const Evaluation&)>& reference_N,
-                         std::vector<double>& q) {
+                         std::vector<double>& q, SecantMemory* secants) {
   (void)m;
   const Particles& p = s.particles;
   const std::size_t n = p.size();
@@ -224,6 +224,18 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   }
   bool refactor = false;
   int since_factor = 0;
+  if (secants) secants->forget_point();  // a new system: its residuals start afresh
+  // The secants' inner product: that of the line search's 2-norm (forces, and moments over the
+  // mean radius).
+  const SecantMemory::Dot wdot = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    const double w = 1.0 / (r_mean * r_mean);
+    double t = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!own(i)) continue;
+      for (int c = 0; c < 6; ++c) t += a[6 * i + c] * b[6 * i + c] * (c < 3 ? 1.0 : w);
+    }
+    return mpi_sum(t);
+  };
   const bool debug = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
   for (;;) {
     const double ref = std::max(reference_N(ev), 1e-300);
@@ -259,6 +271,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
                      ev.springs.size());
         refactor = false;
         since_factor = 0;
+        if (secants) secants->clear();
       }
       solver.update_supports(ev);
       res.seconds_assembly += seconds_since(t0);
@@ -305,6 +318,14 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       for (std::size_t c = 0; c < dq.size(); ++c)
         for (int k = 0; k < K; ++k) dq[c] -= Z[k][c] * l[k];
     }
+    // The factor's step corrected by the secants of the last iterations (secant_memory.hpp);
+    // the plain step is kept in case the corrected one does worse.
+    std::vector<double> dq_plain;
+    bool corrected = false;
+    if (direct && secants) {
+      dq_plain = dq;
+      corrected = secants->correct(ev.load, dq, wdot);
+    }
     res.seconds_linear += seconds_since(t0);
     ++res.iterations;
     // Line search on the 2-norm of the residual, from a step no longer than lets any support
@@ -345,6 +366,17 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
         taken = true;
       }
     }
+    if (corrected && !clipped) {
+      // A corrected step that raises the residual: the factor's own step, without the pairs.
+      try_step(1.0, qt, trial, inf_t, two_t);
+      if (!(two_t < (1.0 - 1e-4) * two)) {
+        dq.swap(dq_plain);
+        secants->drop_pairs();
+        corrected = false;
+      } else {
+        taken = true;
+      }
+    }
     for (int h = 0; !taken && h <= opt.max_halvings; ++h, alpha *= 0.5) {
       try_step(alpha, qt, trial, inf_t, two_t);
       if (!std::isfinite(two_t)) continue;  // too long a step: halve it
@@ -367,6 +399,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
         fmt::print(stderr, "newton {}: no lower point (clipped {}, largest |dq| {:.3g}), refactor\n",
                    res.iterations, clipped, dmax);
       }
+      if (secants) secants->forget_point();
       continue;
     }
     if (debug)
@@ -379,8 +412,25 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     // full step does worse than kRefactorRatio, the next iteration factors afresh. (A step the
     // line search shortened is held back by a contact, which the support update of the next
     // iteration takes in without a new factor.)
+    if (corrected && alpha == 1.0 && two_t > kRefactorRatio * two) {
+      // A poor corrected step: the plain one may be better (one evaluation more, where a
+      // refactor would cost a factorisation); the better of the two is taken.
+      std::vector<double> qp;
+      Evaluation ep;
+      double inf_p = 0, two_p = 0;
+      dq.swap(dq_plain);
+      try_step(1.0, qp, ep, inf_p, two_p);
+      if (two_p < two_t) {
+        qt.swap(qp), std::swap(trial, ep), inf_t = inf_p, two_t = two_p;
+        secants->drop_pairs();
+      }
+    }
     if (direct && since_factor > 0 && alpha == 1.0 && two_t > kRefactorRatio * two)
       refactor = true;
+    if (secants && direct) {
+      for (std::size_t c = 0; c < q.size(); ++c) dq[c] = qt[c] - q[c];  // the step taken
+      secants->accepted(dq);
+    }
     q.swap(qt);
     std::swap(ev, trial);
     inf = inf_t, two = two_t;

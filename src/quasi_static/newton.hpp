@@ -33,6 +33,7 @@
 #include "core/model.hpp"
 #include "core/state.hpp"
 #include "quasi_static/linear_solver.hpp"
+#include "quasi_static/secant_memory.hpp"
 #include "quasi_static/system.hpp"
 
 namespace flexdem::quasi_static {
@@ -64,7 +65,7 @@ struct NewtonResult {
 NewtonResult equilibrate(const Model& m, const State& s, const System& sys, const Layout& layout,
                          LinearSolver& solver, const NewtonOptions& opt,
                          const std::function<double(const Evaluation&)>& reference_N,
-                         std::vector<double>& q);
+                         std::vector<double>& q, SecantMemory* secants = nullptr);
 
 /// The rigid modes the constraints hold (exposed for tests): translation in x and y, the turn
 /// about z (yaw) and the turn about x (roll), both through the centre of mass, with the particles'

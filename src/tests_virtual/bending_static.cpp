@@ -56,6 +56,8 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
   double rmin = 1e300, rmean = 0;
   for (double r : p.radius) rmin = std::min(rmin, r), rmean += r / static_cast<double>(n);
   solver.emplace(layout, st.linear_solver, px, py, pz, ss.linear_rtol, rmean);
+  // The kept factor's secant corrections, kept across increments (quasi_static/secant_memory.hpp).
+  qs::SecantMemory secants;
 
   qs::SystemOptions so;
   so.contact_margin_m = std::max(10.0 * h, 0.05 * rmin);
@@ -127,15 +129,7 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       for (std::size_t c = 0; c < q.size(); ++c) q[c] = ratio * q_prev[c];
     }
     const qs::System sys(m, s, so);
-    if (k == 1) {
-      settle(sys, q);
-      // Increment 0's factor is that of a beam barely touching its supports: only the ground
-      // stiffness (1e-8) holds its rigid z shift and turn about y, so K_f^-1 is some 1e4 times
-      // larger along them than the settled beam's inverse, and the support update of that
-      // factor cancels away the digits that matter. On the reference specimen its first step
-      // was 22 m long and no point along it was lower. A new factor from the start is cheaper.
-      solver->drop_factor();
-    }
+    if (k == 1) settle(sys, q);
     if (k == 0) {
       // Before the supports carry force: the force one bond of mean stiffness carries when an
       // increment stretches it.
@@ -151,7 +145,15 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
     }
     qs::NewtonResult nr;
     try {
-      nr = qs::equilibrate(m, s, sys, layout, *solver, no, reference, q);
+      // Increment 0 is the specimen as given (dz = 0, the supports touching at zero overlap),
+      // not solved: the small imbalance a generated packing keeps (1.6e-6 N on the reference
+      // specimen, 5e-4 of the first increment's support force) is taken in by increment 1's
+      // Newton solve. Solving it apart needs a factor of its own, of a beam that barely touches
+      // its supports (only the ground stiffness holds its rigid z shift and turn about y), and
+      // that factor is of no use afterwards: its support update to the settled beam cancels away
+      // the digits that matter (its first step was 22 m long on the reference specimen). The
+      // modulus came out the same to the last bit either way (docs/static-solver.md).
+      if (k > 0) nr = qs::equilibrate(m, s, sys, layout, *solver, no, reference, q, &secants);
     } catch (const NumericalError& e) {
       throw NumericalError(fmt::format("increment {} of {} (dz = {:.4g} um): {}", k, total,
                                        dz * 1e6, e.what()));

@@ -6,8 +6,9 @@
 // run at test.v_load would have reached, so the two series line up.
 //
 // Loading: the supports are placed touching the beam (approach gap 0; the approach an explicit
-// run needs is not). Increment 0 is the equilibrium of the specimen itself with the supports
-// touching; increment k moves the upper support(s) down to dz = min(k h, dz_max), with
+// run needs is not). Increment 0 is the specimen as given with the supports touching (not
+// solved: its own small imbalance is taken in by increment 1's solve, bending_static.cpp);
+// increment k moves the upper support(s) down to dz = min(k h, dz_max), with
 // h = (fit end - fit start) dz_max / increments, so `increments` points fall in the fit window.
 // Each Newton solve starts from the previous increment's displacements scaled to the new step
 // (the linear predictor).
@@ -33,7 +34,7 @@ struct StaticSpec {
 };
 
 struct StaticStats {
-  int increments = 0;               // solved, increment 0 included
+  int increments = 0;               // recorded, increment 0 (the state as given) included
   int newton_iterations = 0;        // summed over the increments
   int linear_iterations = 0;        // Krylov iterations summed (1 per direct solve)
   int factorizations = 0;           // cholesky: factors made
