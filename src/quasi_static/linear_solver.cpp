@@ -227,11 +227,21 @@ struct LinearSolver::Impl {
   Vec work = nullptr;        // r - C lambda
   bool rebuild_pc = true;    // the next solve sets the preconditioner up afresh
   std::vector<std::pair<std::uint64_t, double>> pc_touching;  // (particle, support), k at set-up
-  Mat P = nullptr;                         // the matrix of the set-up (a copy of A then)
-  std::vector<std::uint64_t> P_pattern;    // the pairs P was made for
+  Mat P = nullptr;  // the multigrid set-up's matrix (AIJ): the tangent at the last set-up
   int its_fresh = 0;         // Krylov iterations of the first solve after a set-up
 
   explicit Impl(const Layout& l) : layout(l) {}
+
+  /// P <- A (the full AIJ rows of the SBAIJ tangent), for a hierarchy set up afresh inside a
+  /// solve. (PETSc 3.18's MatConvert from SBAIJ into an existing AIJ matrix, MAT_REUSE_MATRIX,
+  /// gave a P with |A x - P x| = 1.1 |A x| on the reference specimen: a new matrix is made and
+  /// its values copied.)
+  void copy_A_into_P() {
+    Mat full;
+    FLEXDEM_PETSC(MatConvert(A, MATAIJ, MAT_INITIAL_MATRIX, &full));
+    FLEXDEM_PETSC(MatCopy(full, P, DIFFERENT_NONZERO_PATTERN));
+    FLEXDEM_PETSC(MatDestroy(&full));
+  }
 
   /// dst[6 r + c] = scale[c] * src[6 a + c] for this rank's rows r (particles a): a vector in SI
   /// units and storage order into PETSc's unknowns.
@@ -328,7 +338,8 @@ PetscErrorCode constrained_setup(PC pc) {
   auto* d = static_cast<LinearSolver::Impl*>(ctx);
   Mat A, P;
   PetscCall(PCGetOperators(pc, &A, &P));
-  PetscCall(PCSetOperators(d->inner, A, P));
+  (void)A;  // CG's operator, the current tangent; the hierarchy works on P alone (assemble())
+  PetscCall(PCSetOperators(d->inner, P, P));
   PetscCall(PCSetUp(d->inner));
   const std::size_t m = d->cvec.size();
   for (Vec& z : d->zvec) PetscCall(VecDestroy(&z));
@@ -519,112 +530,84 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   Impl& d = *impl_;
   const Layout& l = d.layout;
   const std::size_t nrow = l.row_end - l.row_begin;
+  const bool iterative = !d.symmetric;
   // The pattern: every pair's two ends, plus each particle's diagonal block.
   std::vector<std::uint64_t> pattern;
   pattern.reserve(ev.pairs.size());
   for (const PairBlock& p : ev.pairs) pattern.push_back((std::uint64_t{p.i} << 32) | p.j);
-  if (!d.A || pattern != d.pattern) {
+  const bool new_pattern = !d.A || pattern != d.pattern;
+  if (new_pattern) {
     if (d.A) FLEXDEM_PETSC(MatDestroy(&d.A));
-    std::vector<std::vector<std::uint32_t>> cols(nrow);
+    if (d.P) FLEXDEM_PETSC(MatDestroy(&d.P));
+    std::vector<std::vector<std::uint32_t>> cols(nrow);  // full block rows
     auto add = [&](std::uint32_t gr, std::uint32_t gc) {
-      if (gr < l.row_begin || gr >= l.row_end) return;
-      if (d.symmetric && gc < gr) return;
-      cols[gr - l.row_begin].push_back(gc);
+      if (gr >= l.row_begin && gr < l.row_end) cols[gr - l.row_begin].push_back(gc);
     };
     for (std::size_t r = 0; r < nrow; ++r) cols[r].push_back(l.row_begin + static_cast<std::uint32_t>(r));
     for (const PairBlock& p : ev.pairs) {
       const std::uint32_t gi = l.global[p.i], gj = l.global[p.j];
       add(gi, gj), add(gj, gi);
     }
-    std::vector<PetscInt> dnnz(nrow), onnz(nrow);
+    // Block counts per row in the diagonal and off-diagonal parts, of the full rows and of
+    // their upper triangles.
+    std::vector<PetscInt> dnnz(nrow), onnz(nrow), dup(nrow), oup(nrow);
     for (std::size_t r = 0; r < nrow; ++r) {
       auto& c = cols[r];
       std::sort(c.begin(), c.end());
       c.erase(std::unique(c.begin(), c.end()), c.end());
-      PetscInt in = 0;
-      for (std::uint32_t g : c) in += (g >= l.row_begin && g < l.row_end);
-      dnnz[r] = in, onnz[r] = static_cast<PetscInt>(c.size()) - in;
+      const std::uint32_t gr = l.row_begin + static_cast<std::uint32_t>(r);
+      for (std::uint32_t g : c) {
+        const bool in = g >= l.row_begin && g < l.row_end;
+        (in ? dnnz[r] : onnz[r]) += 1;
+        if (g >= gr) (in ? dup[r] : oup[r]) += 1;
+      }
     }
     const PetscInt nloc = 6 * static_cast<PetscInt>(nrow);
-    FLEXDEM_PETSC(MatCreate(PETSC_COMM_WORLD, &d.A));
-    FLEXDEM_PETSC(MatSetSizes(d.A, nloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE));
-    FLEXDEM_PETSC(MatSetBlockSize(d.A, 6));
-    FLEXDEM_PETSC(MatSetType(d.A, d.symmetric ? MATSBAIJ : MATAIJ));
-    // One call fits every type: the full-row counts for AIJ, the upper-triangle ones for SBAIJ.
-    FLEXDEM_PETSC(MatXAIJSetPreallocation(d.A, 6, dnnz.data(), onnz.data(), dnnz.data(),
-                                          onnz.data()));
-    if (d.symmetric) FLEXDEM_PETSC(MatSetOption(d.A, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE));
-    FLEXDEM_PETSC(MatSetOption(d.A, MAT_SYMMETRIC, PETSC_TRUE));
+    // A matrix of this pattern, 6 x 6 blocks (the type's own counts: full rows for AIJ, their
+    // upper triangles for SBAIJ).
+    auto create = [&](Mat& M, MatType type) {
+      FLEXDEM_PETSC(MatCreate(PETSC_COMM_WORLD, &M));
+      FLEXDEM_PETSC(MatSetSizes(M, nloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE));
+      FLEXDEM_PETSC(MatSetBlockSize(M, 6));
+      FLEXDEM_PETSC(MatSetType(M, type));
+      FLEXDEM_PETSC(MatXAIJSetPreallocation(M, 6, dnnz.data(), onnz.data(), dup.data(), oup.data()));
+      FLEXDEM_PETSC(MatSetOption(M, MAT_SYMMETRIC, PETSC_TRUE));
+    };
+    // Every method keeps the tangent as its upper triangle (SBAIJ): a third of the memory of
+    // the full AIJ matrix, and a product that reads each block once.
+    create(d.A, MATSBAIJ);
+    FLEXDEM_PETSC(MatSetOption(d.A, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE));
     // The tangent is definite (the laws' material tangents are semi-definite, the ground
     // stiffness makes the sum definite): MUMPS then factors without pivoting (its SYM = 1),
     // 10 % faster on the reference specimen than as a general symmetric matrix.
-    if (d.symmetric) FLEXDEM_PETSC(MatSetOption(d.A, MAT_SPD, PETSC_TRUE));
-    if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.A, d.near_null));
+    FLEXDEM_PETSC(MatSetOption(d.A, MAT_SPD, PETSC_TRUE));
+    if (iterative) {
+      // The multigrid set-up's own matrix P, full AIJ rows with block size 6 (what GAMG and
+      // BoomerAMG set up from): filled when the hierarchy is set up afresh, and kept with it.
+      // Every level, the finest one's smoother included, works on P: a kept hierarchy whose
+      // finest level saw the next tangent's values while its coarse levels held the old ones
+      // stalled CG for thousands of iterations, and one whose finest smoother follows the
+      // current tangent took 870 CG iterations on the reference specimen where a frozen one
+      // took 544 (docs/static-solver.md).
+      create(d.P, MATAIJ);
+      if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.P, d.near_null));
+    }
     d.pattern = std::move(pattern);
     d.factor_valid = false;
   } else {
     FLEXDEM_PETSC(MatZeroEntries(d.A));
   }
-  // Values: each rank adds the block rows of the particles it owns.
-  PetscScalar vals[6 * 12];
-  for (const PairBlock& p : ev.pairs) {
-    const PetscInt g[2] = {static_cast<PetscInt>(l.global[p.i]), static_cast<PetscInt>(l.global[p.j])};
-    for (int side = 0; side < 2; ++side) {
-      const std::uint32_t a = side == 0 ? p.i : p.j;
-      if (!l.owned[a]) continue;
-      for (int r = 0; r < 6; ++r)
-        for (int c = 0; c < 12; ++c)
-          vals[12 * r + c] = d.scale[r] * p.K[6 * side + r][c] * d.scale[c % 6];
-      const PetscInt row = g[side];
-      if (d.symmetric) {
-        // Only blocks on or above the diagonal; the diagonal block is stored whole.
-        for (int other = 0; other < 2; ++other) {
-          if (g[other] < row) continue;
-          PetscScalar blk[36];
-          for (int r = 0; r < 6; ++r)
-            for (int c = 0; c < 6; ++c)
-              blk[6 * r + c] = d.scale[r] * p.K[6 * side + r][6 * other + c] * d.scale[c];
-          FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &g[other], blk, ADD_VALUES));
-        }
-      } else {
-        FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 2, g, vals, ADD_VALUES));
-      }
-    }
-  }
-  // Diagonal blocks: the supports' contacts and the ground stiffness.
-  std::vector<double> diag(36 * nrow, 0.0);
-  for (const SelfBlock& sb : ev.selves) {
-    if (!l.owned[sb.i]) continue;
-    double* blk = &diag[36 * (l.global[sb.i] - l.row_begin)];
-    for (int r = 0; r < 6; ++r)
-      for (int c = 0; c < 6; ++c) blk[6 * r + c] += d.scale[r] * sb.K[r][c] * d.scale[c];
-  }
-  for (std::size_t r = 0; r < nrow; ++r) {
-    const std::uint32_t a = l.local[r];
-    double* blk = &diag[36 * r];
-    for (int c = 0; c < 6; ++c)
-      blk[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
-    const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
-    FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, blk, ADD_VALUES));
-  }
-  FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
-  FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
-  if (d.symmetric) {
-    // The factor of the next solve is made for this matrix.
-    FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
-    FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.A));
-    d.factor_valid = false;
-  } else {
-    // The multigrid hierarchy of an earlier tangent preconditions this one as well: it only
-    // sets how many Krylov iterations a solve takes, never its answer. It is set up afresh on
-    // a new pattern, and when a solve takes more than twice the iterations of the first solve
-    // after the last set-up.
-    if (d.factor_valid == false) d.rebuild_pc = true;
-    // ... and when the support contacts that touch are not those of the set-up: a contact the
-    // preconditioner lacks leaves it far too soft along the mode that contact holds, and CG
-    // with it stalled for thousands of iterations.
-    // (A Hertz contact that has just touched is as bad: its stiffness grows as the square root
-    // of its overlap, so the set-up is redone once any contact is twice as stiff as it was.)
+  // Iterative methods: is the kept hierarchy still good for this tangent? It only sets how many
+  // Krylov iterations a solve takes, never its answer. It is set up afresh on a new pattern,
+  // when a solve takes more than twice the iterations of the first solve after the last set-up
+  // (solve()), and when the support contacts that touch are not those of the set-up: a contact
+  // the preconditioner lacks leaves it far too soft along the mode that contact holds, and CG
+  // with it stalled for thousands of iterations. (A Hertz contact that has just touched is as
+  // bad: its stiffness grows as the square root of its overlap, so the set-up is redone once
+  // any contact is twice as stiff as it was.)
+  bool fill_P = false;
+  if (iterative) {
+    if (!d.factor_valid) d.rebuild_pc = true;
     std::vector<std::pair<std::uint64_t, double>> touching;
     for (const SupportSpring& sp : all_springs(ev.springs))
       if (sp.k > 0) touching.emplace_back((std::uint64_t{sp.i} << 32) | sp.body, sp.k);
@@ -635,18 +618,59 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
     if (!same) d.rebuild_pc = true;
     if (d.rebuild_pc) {
       d.pc_touching = std::move(touching);
-      // The preconditioner's own copy of the matrix: the multigrid levels keep a reference to
-      // it, and a kept hierarchy whose finest level saw the next tangent's values while its
-      // coarse levels held the old ones stalled CG for thousands of iterations.
-      if (d.P && d.P_pattern != d.pattern) FLEXDEM_PETSC(MatDestroy(&d.P));
-      if (!d.P) {
-        FLEXDEM_PETSC(MatDuplicate(d.A, MAT_COPY_VALUES, &d.P));
-        if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.P, d.near_null));
-        d.P_pattern = d.pattern;
-      } else {
-        FLEXDEM_PETSC(MatCopy(d.A, d.P, SAME_NONZERO_PATTERN));
+      fill_P = true;
+      if (!new_pattern) FLEXDEM_PETSC(MatZeroEntries(d.P));
+    }
+  }
+  // Values: each rank adds the block rows of the particles it owns; A takes the blocks on or
+  // above the diagonal (the diagonal block whole), P the full rows.
+  PetscScalar blk[2][36];
+  for (const PairBlock& p : ev.pairs) {
+    const PetscInt g[2] = {static_cast<PetscInt>(l.global[p.i]), static_cast<PetscInt>(l.global[p.j])};
+    for (int side = 0; side < 2; ++side) {
+      const std::uint32_t a = side == 0 ? p.i : p.j;
+      if (!l.owned[a]) continue;
+      const PetscInt row = g[side];
+      for (int other = 0; other < 2; ++other) {
+        for (int r = 0; r < 6; ++r)
+          for (int c = 0; c < 6; ++c)
+            blk[other][6 * r + c] = d.scale[r] * p.K[6 * side + r][6 * other + c] * d.scale[c];
+        if (g[other] >= row)
+          FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &g[other], blk[other], ADD_VALUES));
+        if (fill_P)
+          FLEXDEM_PETSC(MatSetValuesBlocked(d.P, 1, &row, 1, &g[other], blk[other], ADD_VALUES));
       }
     }
+  }
+  // Diagonal blocks: the supports' contacts and the ground stiffness.
+  std::vector<double> diag(36 * nrow, 0.0);
+  for (const SelfBlock& sb : ev.selves) {
+    if (!l.owned[sb.i]) continue;
+    double* b = &diag[36 * (l.global[sb.i] - l.row_begin)];
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) b[6 * r + c] += d.scale[r] * sb.K[r][c] * d.scale[c];
+  }
+  for (std::size_t r = 0; r < nrow; ++r) {
+    const std::uint32_t a = l.local[r];
+    double* b = &diag[36 * r];
+    for (int c = 0; c < 6; ++c)
+      b[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
+    const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
+    FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, b, ADD_VALUES));
+    if (fill_P) FLEXDEM_PETSC(MatSetValuesBlocked(d.P, 1, &row, 1, &row, b, ADD_VALUES));
+  }
+  FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
+  FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
+  if (fill_P) {
+    FLEXDEM_PETSC(MatAssemblyBegin(d.P, MAT_FINAL_ASSEMBLY));
+    FLEXDEM_PETSC(MatAssemblyEnd(d.P, MAT_FINAL_ASSEMBLY));
+  }
+  if (!iterative) {
+    // The factor of the next solve is made for this matrix.
+    FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
+    FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.A));
+    d.factor_valid = false;
+  } else {
     FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, d.rebuild_pc ? PETSC_FALSE : PETSC_TRUE));
     FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.P));
   }
@@ -830,7 +854,8 @@ LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<doub
     // A kept preconditioner that fails (an earlier tangent whose soft modes the supports
     // now hold, e.g. the beam before it rests on them): once more with a fresh one.
     d.rebuild_pc = true;
-    FLEXDEM_PETSC(MatCopy(d.A, d.P, SAME_NONZERO_PATTERN));  // a new state: set up afresh
+    d.copy_A_into_P();  // a new state: set up afresh
+    FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.P));
     FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
   }
   if (reason < 0) {

@@ -9,12 +9,14 @@
 // arrays in storage order.
 //
 // Methods (test.linear_solver; docs/static-solver.md has the measurements behind the default):
+// The tangent is kept as its upper triangle (SBAIJ) by every method.
 //   "cholesky"  sparse Cholesky of the symmetric (SBAIJ) matrix by MUMPS, on one or many ranks;
 //               newton.cpp keeps the factor across iterations and increments and updates it for
 //               the supports' contacts (factor, update_supports, apply below);
 //   "cg-gamg"   conjugate gradients with PETSc's smoothed-aggregation multigrid (GAMG), given the
-//               six rigid-body modes of every particle as near-null space (AIJ, block size 6);
-//   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (AIJ, block size 6);
+//               six rigid-body modes of every particle as near-null space, set up from an AIJ
+//               copy (block size 6) of the tangent of the set-up;
+//   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (the same AIJ copy);
 //   "auto"      cholesky up to `direct_max_particles`, cg-gamg above.
 #include <cstdint>
 #include <map>
