@@ -232,6 +232,91 @@ struct LinearSolver::Impl {
 
   explicit Impl(const Layout& l) : layout(l) {}
 
+  // P's block rows, grouped for one insertion per row (AIJ inserts a block at a time about
+  // four times slower than a whole sorted row: 0.15 s against 0.04 s per fill on the reference
+  // specimen). For this rank's row r: its block columns prow_cols[prow[r] .. prow[r + 1]),
+  // sorted, the diagonal included; for the k-th of them, the pair blocks that add into it,
+  // pref[pref_start[k] .. pref_start[k + 1]).
+  struct BlockRef {
+    std::uint32_t pair;
+    std::uint8_t side, other;  // the block K[6 side.., 6 other..] of the pair
+  };
+  std::vector<std::size_t> prow, pref_start;
+  std::vector<PetscInt> prow_cols;
+  std::vector<BlockRef> pref;
+
+  void index_P_rows(const std::vector<PairBlock>& pairs) {
+    const std::size_t nrow = layout.row_end - layout.row_begin;
+    struct Entry {
+      PetscInt row, col;
+      BlockRef ref;
+    };
+    std::vector<Entry> e;
+    e.reserve(4 * pairs.size());
+    for (std::uint32_t k = 0; k < pairs.size(); ++k) {
+      const PairBlock& p = pairs[k];
+      const PetscInt g[2] = {static_cast<PetscInt>(layout.global[p.i]),
+                             static_cast<PetscInt>(layout.global[p.j])};
+      for (std::uint8_t side = 0; side < 2; ++side) {
+        if (!layout.owned[side == 0 ? p.i : p.j]) continue;
+        for (std::uint8_t other = 0; other < 2; ++other)
+          e.push_back(Entry{g[side], g[other], BlockRef{k, side, other}});
+      }
+    }
+    std::sort(e.begin(), e.end(), [](const Entry& u, const Entry& w) {
+      return u.row != w.row ? u.row < w.row : u.col < w.col;
+    });
+    prow.assign(nrow + 1, 0);
+    prow_cols.clear(), pref_start.clear(), pref.clear();
+    std::size_t next = 0;
+    for (std::size_t r = 0; r < nrow; ++r) {
+      const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
+      prow[r] = prow_cols.size();
+      bool diag_seen = false;
+      auto open_col = [&](PetscInt col) {
+        prow_cols.push_back(col);
+        pref_start.push_back(pref.size());
+      };
+      for (; next < e.size() && e[next].row == row; ++next) {
+        if (!diag_seen && e[next].col > row) open_col(row), diag_seen = true;
+        if (prow_cols.size() == prow[r] || prow_cols.back() != e[next].col) open_col(e[next].col);
+        if (e[next].col == row) diag_seen = true;
+        pref.push_back(e[next].ref);
+      }
+      if (!diag_seen) open_col(row);  // a particle without pairs: its ground stiffness only
+    }
+    prow[nrow] = prow_cols.size();
+    pref_start.push_back(pref.size());
+  }
+
+  /// P's values from the pairs (in the order index_P_rows saw them) and this rank's diagonal
+  /// blocks `diag` [36 rows], in PETSc's units.
+  void fill_P_rows(const std::vector<PairBlock>& pairs, const std::vector<double>& diag) {
+    std::vector<PetscScalar> vals;
+    for (std::size_t r = 0; r + 1 < prow.size(); ++r) {
+      const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
+      const std::size_t nc = prow[r + 1] - prow[r];
+      const std::size_t ld = 6 * nc;  // row-major: 6 rows of 6 nc values
+      vals.assign(36 * nc, 0.0);
+      for (std::size_t c = 0; c < nc; ++c) {
+        const std::size_t k = prow[r] + c;
+        PetscScalar* v = vals.data() + 6 * c;
+        for (std::size_t q = pref_start[k]; q < pref_start[k + 1]; ++q) {
+          const BlockRef& ref = pref[q];
+          const PairBlock& p = pairs[ref.pair];
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j)
+              v[ld * i + j] += scale[i] * p.K[6 * ref.side + i][6 * ref.other + j] * scale[j];
+        }
+        if (prow_cols[k] == row)
+          for (int i = 0; i < 6; ++i)
+            for (int j = 0; j < 6; ++j) v[ld * i + j] += diag[36 * r + 6 * i + j];
+      }
+      FLEXDEM_PETSC(MatSetValuesBlocked(P, 1, &row, static_cast<PetscInt>(nc), &prow_cols[prow[r]],
+                                        vals.data(), INSERT_VALUES));
+    }
+  }
+
   /// P <- A (the full AIJ rows of the SBAIJ tangent), for a hierarchy set up afresh inside a
   /// solve. (PETSc 3.18's MatConvert from SBAIJ into an existing AIJ matrix, MAT_REUSE_MATRIX,
   /// gave a P with |A x - P x| = 1.1 |A x| on the reference specimen: a new matrix is made and
@@ -239,7 +324,9 @@ struct LinearSolver::Impl {
   void copy_A_into_P() {
     Mat full;
     FLEXDEM_PETSC(MatConvert(A, MATAIJ, MAT_INITIAL_MATRIX, &full));
-    FLEXDEM_PETSC(MatCopy(full, P, DIFFERENT_NONZERO_PATTERN));
+    // P's pattern holds every block of A's (both come from the same pairs).
+    FLEXDEM_PETSC(MatZeroEntries(P));
+    FLEXDEM_PETSC(MatAXPY(P, 1.0, full, SUBSET_NONZERO_PATTERN));
     FLEXDEM_PETSC(MatDestroy(&full));
   }
 
@@ -590,6 +677,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       // current tangent took 870 CG iterations on the reference specimen where a frozen one
       // took 544 (docs/static-solver.md).
       create(d.P, MATAIJ);
+      d.index_P_rows(ev.pairs);
       if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.P, d.near_null));
     }
     d.pattern = std::move(pattern);
@@ -619,7 +707,6 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
     if (d.rebuild_pc) {
       d.pc_touching = std::move(touching);
       fill_P = true;
-      if (!new_pattern) FLEXDEM_PETSC(MatZeroEntries(d.P));
     }
   }
   // Values: each rank adds the block rows of the particles it owns; A takes the blocks on or
@@ -637,8 +724,6 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
             blk[other][6 * r + c] = d.scale[r] * p.K[6 * side + r][6 * other + c] * d.scale[c];
         if (g[other] >= row)
           FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &g[other], blk[other], ADD_VALUES));
-        if (fill_P)
-          FLEXDEM_PETSC(MatSetValuesBlocked(d.P, 1, &row, 1, &g[other], blk[other], ADD_VALUES));
       }
     }
   }
@@ -657,11 +742,11 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       b[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
     const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
     FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, b, ADD_VALUES));
-    if (fill_P) FLEXDEM_PETSC(MatSetValuesBlocked(d.P, 1, &row, 1, &row, b, ADD_VALUES));
   }
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
   FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
   if (fill_P) {
+    d.fill_P_rows(ev.pairs, diag);
     FLEXDEM_PETSC(MatAssemblyBegin(d.P, MAT_FINAL_ASSEMBLY));
     FLEXDEM_PETSC(MatAssemblyEnd(d.P, MAT_FINAL_ASSEMBLY));
   }
