@@ -226,11 +226,133 @@ struct LinearSolver::Impl {
   DenseLU gram;              // C^T M^-1 C
   Vec work = nullptr;        // r - C lambda
   bool rebuild_pc = true;    // the next solve sets the preconditioner up afresh
-  std::vector<std::pair<std::uint64_t, double>> pc_touching;  // (particle, support), k at set-up
+  std::vector<Vec> zbase;    // M^-1 cvec of the set-up (zvec is that of the support update)
+  // The support update of a kept hierarchy, as that of the factor (LinearSolver::factor): the
+  // preconditioner is that of M + sum_c u_c d_c u_c^T, with M the set-up's multigrid operator,
+  // u_c a touching support contact's normal on its particle's translations and d_c its
+  // stiffness now less at the set-up, by the Woodbury identity with W = M^-1 U.
+  struct MgSpring {
+    std::uint32_t i;    // particle
+    double n[3];        // the contact's normal when first seen
+    double k_ref;       // its stiffness in P (0: not touching at the set-up)
+    Vec w = nullptr;    // M^-1 u_c, made when first needed
+  };
+  std::vector<MgSpring> mg;
+  std::unordered_map<std::uint64_t, std::size_t> mg_of;  // (particle, body) -> column
+  std::vector<std::size_t> mg_active;                    // columns with d_c != 0
+  std::vector<double> mg_d;                              // [active] d_c [N/m]
+  DenseLU mg_cap;                                        // I + D U^T W
+  std::vector<SupportSpring> springs_now;                // every rank's, at the last assemble
   Mat P = nullptr;  // the multigrid set-up's matrix (AIJ): the tangent at the last set-up
   int its_fresh = 0;         // Krylov iterations of the first solve after a set-up
 
   explicit Impl(const Layout& l) : layout(l) {}
+
+  /// u_c^T v for a vector in PETSc's unknowns (the translations are not scaled), over the ranks.
+  void mg_dots(const std::vector<std::size_t>& which, Vec v, std::vector<double>& out) const {
+    const PetscScalar* a;
+    FLEXDEM_PETSC(VecGetArrayRead(v, &a));
+    out.assign(which.size(), 0.0);
+    for (std::size_t r = 0; r < which.size(); ++r) {
+      const MgSpring& c = mg[which[r]];
+      if (!layout.owned[c.i]) continue;
+      const PetscScalar* t = a + 6 * (layout.global[c.i] - layout.row_begin);
+      out[r] = c.n[0] * t[0] + c.n[1] * t[1] + c.n[2] * t[2];
+    }
+    FLEXDEM_PETSC(VecRestoreArrayRead(v, &a));
+    if (!out.empty())
+      MPI_Allreduce(MPI_IN_PLACE, out.data(), static_cast<int>(out.size()), MPI_DOUBLE, MPI_SUM,
+                    PETSC_COMM_WORLD);
+  }
+  /// y <- y - W (I + D U^T W)^-1 D U^T y: from M^-1 v to the updated preconditioner's.
+  void mg_correct(Vec y) const {
+    const std::size_t m = mg_active.size();
+    if (m == 0) return;
+    std::vector<double> g;
+    mg_dots(mg_active, y, g);
+    for (std::size_t r = 0; r < m; ++r) g[r] *= -mg_d[r];
+    mg_cap.solve(g);
+    std::vector<Vec> w(m);
+    for (std::size_t r = 0; r < m; ++r) w[r] = mg[mg_active[r]].w;
+    FLEXDEM_PETSC(VecMAXPY(y, static_cast<PetscInt>(m), g.data(), w.data()));
+  }
+  void mg_clear() {
+    for (MgSpring& c : mg) FLEXDEM_PETSC(VecDestroy(&c.w));
+    mg.clear(), mg_of.clear(), mg_active.clear(), mg_d.clear();
+  }
+  /// At a set-up: the touching contacts' stiffness is in P.
+  void mg_reset() {
+    mg_clear();
+    for (const SupportSpring& sp : springs_now) {
+      if (sp.k <= 0) continue;
+      mg_of[(std::uint64_t{sp.i} << 32) | sp.body] = mg.size();
+      mg.push_back(MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, sp.k, nullptr});
+    }
+  }
+  /// Before a solve with a kept hierarchy: d_c from the last assemble's contacts, their columns
+  /// of W, the capacitance matrix, and Z and C^T Z of the updated preconditioner.
+  void mg_update() {
+    std::vector<double> dc(mg.size());
+    for (std::size_t c = 0; c < mg.size(); ++c) dc[c] = -mg[c].k_ref;
+    for (const SupportSpring& sp : springs_now) {
+      if (sp.k <= 0) continue;
+      const std::uint64_t key = (std::uint64_t{sp.i} << 32) | sp.body;
+      auto it = mg_of.find(key);
+      if (it == mg_of.end()) {
+        it = mg_of.emplace(key, mg.size()).first;
+        mg.push_back(MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, nullptr});
+        dc.push_back(0.0);
+      }
+      const MgSpring& c = mg[it->second];
+      const double cs = c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
+      dc[it->second] += sp.k * cs * cs;
+    }
+    mg_active.clear(), mg_d.clear();
+    for (std::size_t c = 0; c < mg.size(); ++c) {
+      if (dc[c] == 0.0) continue;
+      MgSpring& col = mg[c];
+      if (!col.w) {
+        Vec u;
+        FLEXDEM_PETSC(VecDuplicate(b, &u));
+        FLEXDEM_PETSC(VecSet(u, 0.0));
+        if (layout.owned[col.i]) {
+          PetscScalar* a;
+          FLEXDEM_PETSC(VecGetArray(u, &a));
+          for (int k = 0; k < 3; ++k) a[6 * (layout.global[col.i] - layout.row_begin) + k] = col.n[k];
+          FLEXDEM_PETSC(VecRestoreArray(u, &a));
+        }
+        FLEXDEM_PETSC(VecDuplicate(b, &col.w));
+        FLEXDEM_PETSC(PCApply(inner, u, col.w));
+        FLEXDEM_PETSC(VecDestroy(&u));
+      }
+      mg_active.push_back(c);
+      mg_d.push_back(dc[c]);
+    }
+    const std::size_t m = mg_active.size();
+    if (m > 0) {
+      std::vector<double> C(m * m, 0.0), col;
+      for (std::size_t c = 0; c < m; ++c) {
+        mg_dots(mg_active, mg[mg_active[c]].w, col);
+        for (std::size_t r = 0; r < m; ++r) C[r * m + c] = (r == c ? 1.0 : 0.0) + mg_d[r] * col[r];
+      }
+      mg_cap.factor(std::move(C), m);
+    }
+    // Z = (updated M)^-1 C and its Gram matrix C^T Z.
+    const std::size_t k = cvec.size();
+    if (k == 0) return;
+    std::vector<double> G(k * k);
+    for (std::size_t j = 0; j < k; ++j) {
+      FLEXDEM_PETSC(VecCopy(zbase[j], zvec[j]));
+      mg_correct(zvec[j]);
+    }
+    for (std::size_t r = 0; r < k; ++r)
+      for (std::size_t c = 0; c < k; ++c) {
+        PetscScalar v;
+        FLEXDEM_PETSC(VecDot(cvec[r], zvec[c], &v));
+        G[r * k + c] = v;
+      }
+    gram.factor(std::move(G), k);
+  }
 
   // P's block rows, grouped for one insertion per row (AIJ inserts a block at a time about
   // four times slower than a whole sorted row: 0.15 s against 0.04 s per fill on the reference
@@ -428,13 +550,18 @@ PetscErrorCode constrained_setup(PC pc) {
   (void)A;  // CG's operator, the current tangent; the hierarchy works on P alone (assemble())
   PetscCall(PCSetOperators(d->inner, P, P));
   PetscCall(PCSetUp(d->inner));
+  d->mg_reset();  // the touching contacts are in P now
   const std::size_t m = d->cvec.size();
   for (Vec& z : d->zvec) PetscCall(VecDestroy(&z));
+  for (Vec& z : d->zbase) PetscCall(VecDestroy(&z));
   d->zvec.assign(m, nullptr);
+  d->zbase.assign(m, nullptr);
   std::vector<double> G(m * m);
   for (std::size_t k = 0; k < m; ++k) {
     PetscCall(VecDuplicate(d->cvec[k], &d->zvec[k]));
     PetscCall(PCApply(d->inner, d->cvec[k], d->zvec[k]));
+    PetscCall(VecDuplicate(d->zvec[k], &d->zbase[k]));
+    PetscCall(VecCopy(d->zvec[k], d->zbase[k]));
   }
   for (std::size_t r = 0; r < m; ++r)
     for (std::size_t c = 0; c < m; ++c) {
@@ -451,7 +578,11 @@ PetscErrorCode constrained_apply(PC pc, Vec r, Vec z) {
   PetscCall(PCShellGetContext(pc, &ctx));
   auto* d = static_cast<LinearSolver::Impl*>(ctx);
   const std::size_t m = d->cvec.size();
-  if (m == 0) return PCApply(d->inner, r, z);
+  if (m == 0) {
+    PetscCall(PCApply(d->inner, r, z));
+    d->mg_correct(z);
+    return 0;
+  }
   // As z = M^-1 (r - C lambda), lambda = (C^T Z)^-1 Z^T r: the same operator, but M^-1 meets a
   // vector that no longer excites the modes only the ground stiffness holds (C^T M^-1 w = 0).
   // Written as M^-1 r - Z lambda it subtracts two vectors some 1e8 times larger than their
@@ -463,7 +594,9 @@ PetscErrorCode constrained_apply(PC pc, Vec r, Vec z) {
   for (double& v : y) v = -v;
   PetscCall(VecCopy(r, d->work));
   PetscCall(VecMAXPY(d->work, static_cast<PetscInt>(m), y.data(), d->cvec.data()));
-  return PCApply(d->inner, d->work, z);
+  PetscCall(PCApply(d->inner, d->work, z));
+  d->mg_correct(z);  // the support contacts since the set-up
+  return 0;
 }
 }  // namespace
 
@@ -594,13 +727,29 @@ void LinearSolver::set_constraints(const std::vector<std::vector<double>>& C) {
     FLEXDEM_PETSC(VecNormalize(v, nullptr));
   }
   if (!d.work) FLEXDEM_PETSC(VecDuplicate(d.b, &d.work));
-  d.rebuild_pc = true;  // Z = M^-1 C belongs to the set-up
+  if (!d.factor_valid || d.rebuild_pc || !d.inner) {
+    d.rebuild_pc = true;  // Z = M^-1 C is made with the set-up
+    return;
+  }
+  // A kept hierarchy (a new increment, whose constraint vectors moved with the particles): its
+  // M^-1 C afresh, four V-cycles; the support update corrects it before the next solve.
+  for (Vec& z : d.zvec) FLEXDEM_PETSC(VecDestroy(&z));
+  for (Vec& z : d.zbase) FLEXDEM_PETSC(VecDestroy(&z));
+  d.zvec.assign(C.size(), nullptr);
+  d.zbase.assign(C.size(), nullptr);
+  for (std::size_t k = 0; k < C.size(); ++k) {
+    FLEXDEM_PETSC(VecDuplicate(d.b, &d.zbase[k]));
+    FLEXDEM_PETSC(VecDuplicate(d.b, &d.zvec[k]));
+    FLEXDEM_PETSC(PCApply(d.inner, d.cvec[k], d.zbase[k]));
+  }
 }
 
 LinearSolver::~LinearSolver() {
   Impl& d = *impl_;
   for (Vec& v : d.cvec) VecDestroy(&v);
   for (Vec& v : d.zvec) VecDestroy(&v);
+  for (Vec& v : d.zbase) VecDestroy(&v);
+  for (auto& c : d.mg) VecDestroy(&c.w);
   if (d.inner) PCDestroy(&d.inner);
   if (d.work) VecDestroy(&d.work);
   if (d.P) MatDestroy(&d.P);
@@ -623,6 +772,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   pattern.reserve(ev.pairs.size());
   for (const PairBlock& p : ev.pairs) pattern.push_back((std::uint64_t{p.i} << 32) | p.j);
   const bool new_pattern = !d.A || pattern != d.pattern;
+  if (std::getenv("FLEXDEM_NEWTON_DEBUG") && new_pattern) fmt::print(stderr, "linear solver: new pattern ({} pairs)\n", ev.pairs.size());
   if (new_pattern) {
     if (d.A) FLEXDEM_PETSC(MatDestroy(&d.A));
     if (d.P) FLEXDEM_PETSC(MatDestroy(&d.P));
@@ -686,28 +836,18 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
     FLEXDEM_PETSC(MatZeroEntries(d.A));
   }
   // Iterative methods: is the kept hierarchy still good for this tangent? It only sets how many
-  // Krylov iterations a solve takes, never its answer. It is set up afresh on a new pattern,
+  // Krylov iterations a solve takes, never its answer. It is set up afresh on a new pattern and
   // when a solve takes more than twice the iterations of the first solve after the last set-up
-  // (solve()), and when the support contacts that touch are not those of the set-up: a contact
-  // the preconditioner lacks leaves it far too soft along the mode that contact holds, and CG
-  // with it stalled for thousands of iterations. (A Hertz contact that has just touched is as
-  // bad: its stiffness grows as the square root of its overlap, so the set-up is redone once
-  // any contact is twice as stiff as it was.)
+  // (solve()). The support contacts that touched, opened or stiffened since are taken in by a
+  // low-rank update of it (Impl::mg_update): without one, a contact the preconditioner lacked
+  // left it far too soft along the mode that contact holds and CG stalled for thousands of
+  // iterations, and every change of the touching set, or a contact twice as stiff, meant a
+  // new set-up (18 of 37 Newton iterations on the reference specimen).
   bool fill_P = false;
   if (iterative) {
     if (!d.factor_valid) d.rebuild_pc = true;
-    std::vector<std::pair<std::uint64_t, double>> touching;
-    for (const SupportSpring& sp : all_springs(ev.springs))
-      if (sp.k > 0) touching.emplace_back((std::uint64_t{sp.i} << 32) | sp.body, sp.k);
-    bool same = touching.size() == d.pc_touching.size();
-    for (std::size_t c = 0; same && c < touching.size(); ++c)
-      same = touching[c].first == d.pc_touching[c].first &&
-             touching[c].second <= 2.0 * d.pc_touching[c].second;
-    if (!same) d.rebuild_pc = true;
-    if (d.rebuild_pc) {
-      d.pc_touching = std::move(touching);
-      fill_P = true;
-    }
+    d.springs_now = all_springs(ev.springs);
+    fill_P = d.rebuild_pc;
   }
   // Values: each rank adds the block rows of the particles it owns; A takes the blocks on or
   // above the diagonal (the diagonal block whole), P the full rows.
@@ -911,6 +1051,7 @@ LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<doub
     FLEXDEM_PETSC(KSPGetPC(d.ksp, &pc));
     FLEXDEM_PETSC(PCSetUp(pc));
     const bool fresh = d.symmetric ? !d.factor_valid : d.rebuild_pc;
+    if (!d.symmetric) d.mg_update();
     st.refactored = st.refactored || fresh;
     d.factor_valid = true;
     st.seconds_setup += seconds_since(t0);

@@ -1,7 +1,8 @@
 // The factored tangent with low-rank support updates (quasi_static/linear_solver.hpp): a factor
 // made with other support contacts, updated by the Woodbury identity to the current ones (a
 // stiffer contact, a contact that was not there, one that is gone), solves the current tangent
-// as a factor made from it does.
+// as a factor made from it does; and a kept multigrid hierarchy, updated the same way,
+// preconditions the current tangent as well as a fresh set-up.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -33,10 +34,19 @@ void add_spring(qs::Evaluation& ev, std::uint32_t i, double k, const double (&n)
     for (int c = 0; c < 3; ++c) b->K[r][c] += k * n[r] * n[c];
 }
 
-TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current_tangent) {
-  // A bonded 21 x 3 x 3 lattice beam with its three supports pressed 40 nm into it.
+// A bonded 21 x 3 x 3 lattice beam with its three supports pressed 40 nm into it: the tangent
+// now, and that of an earlier state whose support contacts differ (the first softer, the second
+// not yet touching, and one more that has since opened).
+struct SupportScene {
   Model m = testing::alumina_model(0.0);
   State s;
+  qs::Evaluation now, then;
+  std::vector<double> ground, px, py, pz, rhs;
+  qs::Layout layout;
+  SupportScene();
+};
+
+SupportScene::SupportScene() {
   testing::bonded_lattice(m, s, {21, 3, 3}, 32e-6, 15e-6, 1e15, 1e15 / 1.16, 11e-6, 3e-6);
   bending::Spec spec;
   spec.span_m = 18 * 32e-6;
@@ -47,13 +57,8 @@ TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current
     s.bodies[k].position.z += (k < 2 ? 1.0 : -1.0) * (spec.approach_gap_m + 40e-9);
   const qs::System sys(m, s, qs::SystemOptions{});
   const std::size_t n = s.particles.size();
-  qs::Evaluation now;
   sys.evaluate(std::vector<double>(6 * n, 0.0), true, now);
-  ASSERT_GE(now.springs.size(), 6u);  // three particles across the width at each support
-
-  // The factor's contacts: the first softer, the second not yet touching, and one more that
-  // has since opened.
-  qs::Evaluation then = now;
+  then = now;
   const qs::SupportSpring a = now.springs[0], b = now.springs[1];
   add_spring(then, a.i, -0.7 * a.k, a.n);
   then.springs[0].k = 0.3 * a.k;
@@ -63,54 +68,82 @@ TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current
   const std::uint32_t gone = static_cast<std::uint32_t>(n / 2);
   add_spring(then, gone, a.k, up);
   then.springs.push_back(qs::SupportSpring{gone, 0, a.k, {0.0, 0.0, 1.0}});
-
-  std::vector<double> ground(6 * n);
+  ground.resize(6 * n);
   for (std::size_t k = 0; k < ground.size(); ++k) ground[k] = (k % 6) < 3 ? 10.0 : 1e-9;
-  std::vector<double> px(s.particles.x.begin(), s.particles.x.end()),
-      py(s.particles.y.begin(), s.particles.y.end()), pz(s.particles.z.begin(), s.particles.z.end());
-  const qs::Layout layout = qs::slab_layout(px);
+  px.assign(s.particles.x.begin(), s.particles.x.end());
+  py.assign(s.particles.y.begin(), s.particles.y.end());
+  pz.assign(s.particles.z.begin(), s.particles.z.end());
+  layout = qs::slab_layout(px);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
-  std::vector<double> rhs(6 * n);
+  rhs.resize(6 * n);
   for (std::size_t k = 0; k < rhs.size(); ++k) rhs[k] = (k % 6) < 3 ? 1e-3 * u(rng) : 1e-8 * u(rng);
+}
 
-  qs::LinearSolver updated(layout, "cholesky", px, py, pz, 1e-10);
-  updated.factor(then, ground);
-  updated.update_supports(now);
+/// The relative distance of two solutions, rotations weighed as displacements at the surface.
+double relative_distance(const std::vector<double>& x, const std::vector<double>& ref) {
+  double diff = 0, norm = 0;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    const double w = (k % 6) < 3 ? 1.0 : 15e-6;
+    diff += (x[k] - ref[k]) * (x[k] - ref[k]) * w * w;
+    norm += ref[k] * ref[k] * w * w;
+  }
+  return std::sqrt(diff / norm);
+}
+
+TEST(QuasiStaticLinearSolver, support_update_of_a_kept_multigrid_hierarchy_preconditions_like_a_fresh_one) {
+  const SupportScene sc;
+  ASSERT_GE(sc.now.springs.size(), 6u);
+  // The hierarchy set up on the earlier tangent, then kept for the current one: the supports'
+  // contacts since are taken in by the Woodbury update of the preconditioner.
+  qs::LinearSolver kept(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  kept.assemble(sc.then, sc.ground);
+  std::vector<double> x;
+  const qs::LinearStats first = kept.solve(sc.rhs, x);
+  EXPECT_TRUE(first.refactored);
+  kept.assemble(sc.now, sc.ground);
+  std::vector<double> x_kept;
+  const qs::LinearStats st = kept.solve(sc.rhs, x_kept);
+  EXPECT_FALSE(st.refactored) << "the kept hierarchy was set up afresh";
+
+  qs::LinearSolver fresh(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  fresh.assemble(sc.now, sc.ground);
+  std::vector<double> x_fresh;
+  const qs::LinearStats fs = fresh.solve(sc.rhs, x_fresh);
+  EXPECT_LT(relative_distance(x_kept, x_fresh), 1e-6);
+  // As many iterations as the fresh set-up, within one (the bonds did not change, only the
+  // supports): 27 and 27 here, where the kept hierarchy without the update took 31.
+  EXPECT_LE(st.iterations, fs.iterations + 1) << "fresh " << fs.iterations;
+}
+
+TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current_tangent) {
+  const SupportScene sc;
+  ASSERT_GE(sc.now.springs.size(), 6u);  // three particles across the width at each support
+
+  qs::LinearSolver updated(sc.layout, "cholesky", sc.px, sc.py, sc.pz, 1e-10);
+  updated.factor(sc.then, sc.ground);
+  updated.update_supports(sc.now);
   std::vector<double> x_updated;
-  updated.apply(rhs, x_updated);
+  updated.apply(sc.rhs, x_updated);
   // Substitutions (passes over the factor): one at the factor for the columns of every contact
   // touching then, one for the contact that was not there, one for the right-hand side.
   EXPECT_EQ(updated.substitutions(), 1 + 1 + 1);
 
-  qs::LinearSolver fresh(layout, "cholesky", px, py, pz, 1e-10);
-  fresh.factor(now, ground);
-  fresh.update_supports(now);  // nothing to update: the factor's contacts are the current ones
+  qs::LinearSolver fresh(sc.layout, "cholesky", sc.px, sc.py, sc.pz, 1e-10);
+  fresh.factor(sc.now, sc.ground);
+  fresh.update_supports(sc.now);  // nothing to update: the factor's contacts are the current ones
   std::vector<double> x_fresh;
-  fresh.apply(rhs, x_fresh);
+  fresh.apply(sc.rhs, x_fresh);
   EXPECT_EQ(fresh.substitutions(), 1 + 1);  // the factor's columns, the right-hand side
-
-  double diff = 0, norm = 0;
-  for (std::size_t k = 0; k < x_fresh.size(); ++k) {
-    const double w = (k % 6) < 3 ? 1.0 : 15e-6;  // rotations as displacements at the surface
-    diff += (x_updated[k] - x_fresh[k]) * (x_updated[k] - x_fresh[k]) * w * w;
-    norm += x_fresh[k] * x_fresh[k] * w * w;
-  }
-  ASSERT_GT(norm, 0.0);
-  EXPECT_LT(std::sqrt(diff / norm), 1e-9);
+  EXPECT_LT(relative_distance(x_updated, x_fresh), 1e-9);
   // And the old factor alone, without the update, is 10^4 times further off than that: the
   // update is what does it. (The random load is mostly taken up by the rigid modes the ground
   // stiffness holds, which the supports do not change.)
   std::vector<double> x_old;
-  qs::LinearSolver stale(layout, "cholesky", px, py, pz, 1e-10);
-  stale.factor(then, ground);
-  stale.apply(rhs, x_old);
-  double off = 0;
-  for (std::size_t k = 0; k < x_fresh.size(); ++k) {
-    const double w = (k % 6) < 3 ? 1.0 : 15e-6;
-    off += (x_old[k] - x_fresh[k]) * (x_old[k] - x_fresh[k]) * w * w;
-  }
-  EXPECT_GT(std::sqrt(off / norm), 1e-5);
+  qs::LinearSolver stale(sc.layout, "cholesky", sc.px, sc.py, sc.pz, 1e-10);
+  stale.factor(sc.then, sc.ground);
+  stale.apply(sc.rhs, x_old);
+  EXPECT_GT(relative_distance(x_old, x_fresh), 1e-5);
 }
 
 }  // namespace
