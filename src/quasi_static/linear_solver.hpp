@@ -17,7 +17,7 @@
 //               six rigid-body modes of every particle as near-null space, set up from an AIJ
 //               copy (block size 6) of the tangent of the set-up;
 //   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (the same AIJ copy);
-//   "auto"      cholesky up to `direct_max_particles`, cg-gamg above.
+//   "auto"      cholesky up to `direct_max_particles` (60,000 particles), cg-gamg above.
 #include <cstdint>
 #include <map>
 #include <memory>
