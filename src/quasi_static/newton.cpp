@@ -408,10 +408,6 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
                  "contacts {} support {}\n",
                  res.iterations, alpha, clipped ? " (clipped)" : "", inf, inf_t, two, two_t,
                  trial.active_contacts, trial.support_contacts);
-    // A stale factor: modified Newton contracts by what P leaves out of the tangent; when a
-    // full step does worse than kRefactorRatio, the next iteration factors afresh. (A step the
-    // line search shortened is held back by a contact, which the support update of the next
-    // iteration takes in without a new factor.)
     if (corrected && alpha == 1.0 && two_t > kRefactorRatio * two) {
       // A poor corrected step: the plain one may be better (one evaluation more, where a
       // refactor would cost a factorisation); the better of the two is taken.
@@ -425,6 +421,10 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
         secants->drop_pairs();
       }
     }
+    // A stale factor: modified Newton contracts by what P leaves out of the tangent; when a
+    // full step does worse than kRefactorRatio, the next iteration factors afresh. (A step the
+    // line search shortened is held back by a contact, which the support update of the next
+    // iteration takes in without a new factor.)
     if (direct && since_factor > 0 && alpha == 1.0 && two_t > kRefactorRatio * two)
       refactor = true;
     if (secants && direct) {

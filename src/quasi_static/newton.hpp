@@ -7,8 +7,9 @@
 // lowers the residual norm, from a step no longer than lets a support overlap grow by
 // max_approach (a Hertz contact at first touch has no stiffness to stop it). With the cholesky
 // method K is a kept factor with the current supports' contacts (LinearSolver::factor): modified
-// Newton, refactored when a full step lowers the residual by less than a factor of 4 or no step
-// along its direction lowers it.
+// Newton, its step corrected by the secants of the last iterations (secant_memory.hpp, when the
+// caller passes a SecantMemory), refactored when a full step lowers the residual by less than a
+// factor of 4 or no step along its direction lowers it.
 //
 // Rigid-body modes (remove_drift): frictionless cylinders hold the beam neither in x and y nor
 // against a turn about z. As the explicit run removes the mass-weighted mean x and y velocity and
