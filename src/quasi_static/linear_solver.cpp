@@ -117,6 +117,32 @@ std::vector<SupportSpring> all_springs(const std::vector<SupportSpring>& mine) {
   return all;
 }
 
+
+/// The support update's d_c for every column (the factor's or a kept multigrid hierarchy's):
+/// the stiffness of the springs seen along the column's normal u_c now, less the column's
+/// stiffness in the matrix it updates (k_ref). A spring without a column gets one (k_ref 0,
+/// made by `make`). The spring and u_c differ by the particle's turn round the support since
+/// the contact was first seen: about 1e-4 rad.
+template <class Column, class Make>
+std::vector<double> support_changes(std::vector<Column>& cols,
+                                    std::unordered_map<std::uint64_t, std::size_t>& col_of,
+                                    const std::vector<SupportSpring>& springs, Make make) {
+  std::vector<double> dc(cols.size());
+  for (std::size_t c = 0; c < cols.size(); ++c) dc[c] = -cols[c].k_ref;
+  for (const SupportSpring& sp : springs) {
+    const std::uint64_t key = (std::uint64_t{sp.i} << 32) | sp.body;
+    auto it = col_of.find(key);
+    if (it == col_of.end()) {
+      it = col_of.emplace(key, cols.size()).first;
+      cols.push_back(make(sp));
+      dc.push_back(0.0);
+    }
+    const Column& c = cols[it->second];
+    const double cs = c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
+    dc[it->second] += sp.k * cs * cs;
+  }
+  return dc;
+}
 }  // namespace
 
 void petsc_init(const std::string& options) {
@@ -292,21 +318,9 @@ struct LinearSolver::Impl {
   /// Before a solve with a kept hierarchy: d_c from the last assemble's contacts, their columns
   /// of W, the capacitance matrix, and Z and C^T Z of the updated preconditioner.
   void mg_update() {
-    std::vector<double> dc(mg.size());
-    for (std::size_t c = 0; c < mg.size(); ++c) dc[c] = -mg[c].k_ref;
-    for (const SupportSpring& sp : springs_now) {
-      if (sp.k <= 0) continue;
-      const std::uint64_t key = (std::uint64_t{sp.i} << 32) | sp.body;
-      auto it = mg_of.find(key);
-      if (it == mg_of.end()) {
-        it = mg_of.emplace(key, mg.size()).first;
-        mg.push_back(MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, nullptr});
-        dc.push_back(0.0);
-      }
-      const MgSpring& c = mg[it->second];
-      const double cs = c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
-      dc[it->second] += sp.k * cs * cs;
-    }
+    const std::vector<double> dc = support_changes(mg, mg_of, springs_now, [](const SupportSpring& sp) {
+      return MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, nullptr};
+    });
     mg_active.clear(), mg_d.clear();
     for (std::size_t c = 0; c < mg.size(); ++c) {
       if (dc[c] == 0.0) continue;
@@ -962,22 +976,10 @@ bool LinearSolver::has_factor() const { return impl_->F != nullptr && impl_->fac
 
 void LinearSolver::update_supports(const Evaluation& ev) {
   Impl& d = *impl_;
-  std::vector<double> dc(d.cols.size());
-  for (std::size_t c = 0; c < d.cols.size(); ++c) dc[c] = -d.cols[c].k_ref;
-  for (const SupportSpring& sp : all_springs(ev.springs)) {
-    const std::uint64_t key = (std::uint64_t{sp.i} << 32) | sp.body;
-    auto it = d.col_of.find(key);
-    if (it == d.col_of.end()) {
-      it = d.col_of.emplace(key, d.cols.size()).first;
-      d.cols.push_back(Impl::Column{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, {}});
-      dc.push_back(0.0);
-    }
-    // The spring k n n^T seen along the column's normal u_c (they differ by the particle's turn
-    // round the support since the contact was first seen: about 1e-4 rad).
-    const Impl::Column& c = d.cols[it->second];
-    const double cs = c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
-    dc[it->second] += sp.k * cs * cs;
-  }
+  const std::vector<double> dc =
+      support_changes(d.cols, d.col_of, all_springs(ev.springs), [](const SupportSpring& sp) {
+        return Impl::Column{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, {}};
+      });
   d.active.clear();
   d.d.clear();
   std::vector<double> e;
