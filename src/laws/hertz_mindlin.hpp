@@ -140,15 +140,20 @@ struct HertzMindlin {
   static inline double elastic_normal_force(double E_star, double R_star, double dn) {
     return 4.0 / 3.0 * E_star * std::sqrt(R_star) * dn * std::sqrt(dn);
   }
-  /// Tangent stiffness [12][12] of a contact with unit normal n, radii ri, rj and overlap dn > 0:
-  /// S_n along n, S_t across it when there is friction (no slip), no rolling or twisting springs;
-  /// the contact point is the middle of the overlap (laws/pair_stiffness.hpp).
-  static inline void tangent_stiffness(const double (&n)[3], double ri, double rj, double dn,
-                                       const Params& p, double (&K)[12][12]) {
+  /// Tangent stiffness of a contact with unit normal n, radii ri, rj and overlap dn > 0: S_n
+  /// along n, S_t across it when there is friction (no slip), no rolling or twisting springs;
+  /// the contact point is the middle of the overlap. As a pair point (laws/pair_stiffness.hpp),
+  /// and expanded to its 12 x 12 block.
+  static inline PairPoint tangent_point(const double (&n)[3], double ri, double rj, double dn,
+                                        const Params& p) {
     const double Rs = ri * rj / (ri + rj);
     const PairSprings k{normal_stiffness(p.E_star, Rs, dn),
                         p.mu > 0 ? tangential_stiffness(p.G_star, Rs, dn) : 0.0, 0.0, 0.0};
-    pair_tangent(n, ri - 0.5 * dn, rj - 0.5 * dn, k, K);
+    return PairPoint{{n[0], n[1], n[2]}, ri - 0.5 * dn, rj - 0.5 * dn, k};
+  }
+  static inline void tangent_stiffness(const double (&n)[3], double ri, double rj, double dn,
+                                       const Params& p, double (&K)[12][12]) {
+    pair_tangent(tangent_point(n, ri, rj, dn, p), K);
   }
 
   /// Elastic energy of a contact [J]: 8/15 E* sqrt(R*) d^(5/2) normal, 1/2 S_t |d_t|^2 tangential.

@@ -25,34 +25,63 @@ struct PairSprings {
   double normal, shear, twist, bend;
 };
 
+/// One pair point in the form the tangent is made from: unit normal n (i -> j), arms li, lj [m]
+/// and the springs. 80 bytes where the expanded 12 x 12 block takes 1152: the quasi-static
+/// solver keeps its pairs in this form and expands a block only where it adds it into a matrix.
+struct PairPoint {
+  double n[3];
+  double li, lj;
+  PairSprings k;
+};
+
+namespace detail {
+// B (3 x 12), C (3 x 12) and K_u B, K_θ C of the formula above, shared by the whole block and
+// its 6 x 6 parts, so that both give the same bits.
+struct PairTangentParts {
+  double B[3][12] = {}, C[3][12] = {}, KB[3][12], KC[3][12];
+  PairTangentParts(const double (&n)[3], double li, double lj, const PairSprings& k) {
+    double Ku[3][3], Kt[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) {
+        const double nn = n[a] * n[b], d = a == b ? 1.0 : 0.0;
+        Ku[a][b] = k.normal * nn + k.shear * (d - nn);
+        Kt[a][b] = k.twist * nn + k.bend * (d - nn);
+      }
+    const double X[3][3] = {{0, -n[2], n[1]}, {n[2], 0, -n[0]}, {-n[1], n[0], 0}};  // [n]x
+    for (int a = 0; a < 3; ++a) {
+      B[a][a] = -1.0, B[a][6 + a] = 1.0;
+      for (int b = 0; b < 3; ++b) B[a][3 + b] = li * X[a][b], B[a][9 + b] = lj * X[a][b];
+      C[a][3 + a] = -1.0, C[a][9 + a] = 1.0;
+    }
+    for (int a = 0; a < 3; ++a)
+      for (int q = 0; q < 12; ++q) {
+        KB[a][q] = Ku[a][0] * B[0][q] + Ku[a][1] * B[1][q] + Ku[a][2] * B[2][q];
+        KC[a][q] = Kt[a][0] * C[0][q] + Kt[a][1] * C[1][q] + Kt[a][2] * C[2][q];
+      }
+  }
+  double at(int p, int q) const {
+    return B[0][p] * KB[0][q] + B[1][p] * KB[1][q] + B[2][p] * KB[2][q] + C[0][p] * KC[0][q] +
+           C[1][p] * KC[1][q] + C[2][p] * KC[2][q];
+  }
+};
+}  // namespace detail
+
 /// K [12][12] for unit normal n, arms li, lj [m] and springs k (see above).
 inline void pair_tangent(const double (&n)[3], double li, double lj, const PairSprings& k,
                          double (&K)[12][12]) {
-  double Ku[3][3], Kt[3][3];
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b) {
-      const double nn = n[a] * n[b], d = a == b ? 1.0 : 0.0;
-      Ku[a][b] = k.normal * nn + k.shear * (d - nn);
-      Kt[a][b] = k.twist * nn + k.bend * (d - nn);
-    }
-  // B (3 x 12) and C (3 x 12).
-  double B[3][12] = {}, C[3][12] = {};
-  const double X[3][3] = {{0, -n[2], n[1]}, {n[2], 0, -n[0]}, {-n[1], n[0], 0}};  // [n]x
-  for (int a = 0; a < 3; ++a) {
-    B[a][a] = -1.0, B[a][6 + a] = 1.0;
-    for (int b = 0; b < 3; ++b) B[a][3 + b] = li * X[a][b], B[a][9 + b] = lj * X[a][b];
-    C[a][3 + a] = -1.0, C[a][9 + a] = 1.0;
-  }
-  double KB[3][12], KC[3][12];
-  for (int a = 0; a < 3; ++a)
-    for (int q = 0; q < 12; ++q) {
-      KB[a][q] = Ku[a][0] * B[0][q] + Ku[a][1] * B[1][q] + Ku[a][2] * B[2][q];
-      KC[a][q] = Kt[a][0] * C[0][q] + Kt[a][1] * C[1][q] + Kt[a][2] * C[2][q];
-    }
+  const detail::PairTangentParts t(n, li, lj, k);
   for (int p = 0; p < 12; ++p)
-    for (int q = 0; q < 12; ++q)
-      K[p][q] = B[0][p] * KB[0][q] + B[1][p] * KB[1][q] + B[2][p] * KB[2][q] +
-                C[0][p] * KC[0][q] + C[1][p] * KC[1][q] + C[2][p] * KC[2][q];
+    for (int q = 0; q < 12; ++q) K[p][q] = t.at(p, q);
+}
+inline void pair_tangent(const PairPoint& pt, double (&K)[12][12]) {
+  pair_tangent(pt.n, pt.li, pt.lj, pt.k, K);
+}
+/// The 6 x 6 part K[6 side .., 6 other ..] of the block (side, other: 0 for i, 1 for j), the same
+/// bits as in the whole block.
+inline void pair_tangent_part(const PairPoint& pt, int side, int other, double (&K)[6][6]) {
+  const detail::PairTangentParts t(pt.n, pt.li, pt.lj, pt.k);
+  for (int p = 0; p < 6; ++p)
+    for (int q = 0; q < 6; ++q) K[p][q] = t.at(6 * side + p, 6 * other + q);
 }
 
 }  // namespace flexdem::laws

@@ -381,7 +381,7 @@ struct LinearSolver::Impl {
   std::vector<PetscInt> prow_cols;
   std::vector<BlockRef> pref;
 
-  void index_P_rows(const std::vector<PairBlock>& pairs) {
+  void index_P_rows(const std::vector<PairTangent>& pairs) {
     const std::size_t nrow = layout.row_end - layout.row_begin;
     struct Entry {
       PetscInt row, col;
@@ -390,7 +390,7 @@ struct LinearSolver::Impl {
     std::vector<Entry> e;
     e.reserve(4 * pairs.size());
     for (std::uint32_t k = 0; k < pairs.size(); ++k) {
-      const PairBlock& p = pairs[k];
+      const PairTangent& p = pairs[k];
       const PetscInt g[2] = {static_cast<PetscInt>(layout.global[p.i]),
                              static_cast<PetscInt>(layout.global[p.j])};
       for (std::uint8_t side = 0; side < 2; ++side) {
@@ -427,7 +427,7 @@ struct LinearSolver::Impl {
 
   /// P's values from the pairs (in the order index_P_rows saw them) and this rank's diagonal
   /// blocks `diag` [36 rows], in PETSc's units.
-  void fill_P_rows(const std::vector<PairBlock>& pairs, const std::vector<double>& diag) {
+  void fill_P_rows(const std::vector<PairTangent>& pairs, const std::vector<double>& diag) {
     std::vector<PetscScalar> vals;
     for (std::size_t r = 0; r + 1 < prow.size(); ++r) {
       const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
@@ -439,10 +439,10 @@ struct LinearSolver::Impl {
         PetscScalar* v = vals.data() + 6 * c;
         for (std::size_t q = pref_start[k]; q < pref_start[k + 1]; ++q) {
           const BlockRef& ref = pref[q];
-          const PairBlock& p = pairs[ref.pair];
+          double K[6][6];
+          pairs[ref.pair].part(ref.side, ref.other, K);
           for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j)
-              v[ld * i + j] += scale[i] * p.K[6 * ref.side + i][6 * ref.other + j] * scale[j];
+            for (int j = 0; j < 6; ++j) v[ld * i + j] += scale[i] * K[i][j] * scale[j];
         }
         if (prow_cols[k] == row)
           for (int i = 0; i < 6; ++i)
@@ -453,17 +453,18 @@ struct LinearSolver::Impl {
     }
   }
 
-  /// P <- A (the full AIJ rows of the SBAIJ tangent), for a hierarchy set up afresh inside a
-  /// solve. (PETSc 3.18's MatConvert from SBAIJ into an existing AIJ matrix, MAT_REUSE_MATRIX,
-  /// gave a P with |A x - P x| = 1.1 |A x| on the reference specimen: a new matrix is made and
-  /// its values copied.)
-  void copy_A_into_P() {
-    Mat full;
-    FLEXDEM_PETSC(MatConvert(A, MATAIJ, MAT_INITIAL_MATRIX, &full));
-    // P's pattern holds every block of A's (both come from the same pairs).
+  /// The last assemble's pair tangents and diagonal blocks (iterative methods): a hierarchy set
+  /// up afresh inside a solve (its retry) fills P from them. They take about 0.8 KiB per
+  /// particle; converting A (SBAIJ) into a new AIJ matrix took its own 5.4 KiB per particle at
+  /// that moment, and PETSc 3.18's conversion into the existing P (MAT_REUSE_MATRIX) gave a
+  /// wrong matrix (|A x - P x| = 1.1 |A x| on the reference specimen).
+  std::vector<PairTangent> pairs_now;
+  std::vector<double> diag_now;
+  void refill_P() {
     FLEXDEM_PETSC(MatZeroEntries(P));
-    FLEXDEM_PETSC(MatAXPY(P, 1.0, full, SUBSET_NONZERO_PATTERN));
-    FLEXDEM_PETSC(MatDestroy(&full));
+    fill_P_rows(pairs_now, diag_now);
+    FLEXDEM_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+    FLEXDEM_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
   }
 
   /// dst[6 r + c] = scale[c] * src[6 a + c] for this rank's rows r (particles a): a vector in SI
@@ -784,7 +785,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   // The pattern: every pair's two ends, plus each particle's diagonal block.
   std::vector<std::uint64_t> pattern;
   pattern.reserve(ev.pairs.size());
-  for (const PairBlock& p : ev.pairs) pattern.push_back((std::uint64_t{p.i} << 32) | p.j);
+  for (const PairTangent& p : ev.pairs) pattern.push_back((std::uint64_t{p.i} << 32) | p.j);
   const bool new_pattern = !d.A || pattern != d.pattern;
   if (std::getenv("FLEXDEM_NEWTON_DEBUG") && new_pattern) fmt::print(stderr, "linear solver: new pattern ({} pairs)\n", ev.pairs.size());
   if (new_pattern) {
@@ -795,7 +796,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       if (gr >= l.row_begin && gr < l.row_end) cols[gr - l.row_begin].push_back(gc);
     };
     for (std::size_t r = 0; r < nrow; ++r) cols[r].push_back(l.row_begin + static_cast<std::uint32_t>(r));
-    for (const PairBlock& p : ev.pairs) {
+    for (const PairTangent& p : ev.pairs) {
       const std::uint32_t gi = l.global[p.i], gj = l.global[p.j];
       add(gi, gj), add(gj, gi);
     }
@@ -866,8 +867,10 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   // Values: each rank adds the block rows of the particles it owns; A takes the blocks on or
   // above the diagonal (the diagonal block whole), P the full rows.
   PetscScalar blk[2][36];
-  for (const PairBlock& p : ev.pairs) {
+  double K[12][12];
+  for (const PairTangent& p : ev.pairs) {
     const PetscInt g[2] = {static_cast<PetscInt>(l.global[p.i]), static_cast<PetscInt>(l.global[p.j])};
+    p.block(K);
     for (int side = 0; side < 2; ++side) {
       const std::uint32_t a = side == 0 ? p.i : p.j;
       if (!l.owned[a]) continue;
@@ -875,7 +878,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       for (int other = 0; other < 2; ++other) {
         for (int r = 0; r < 6; ++r)
           for (int c = 0; c < 6; ++c)
-            blk[other][6 * r + c] = d.scale[r] * p.K[6 * side + r][6 * other + c] * d.scale[c];
+            blk[other][6 * r + c] = d.scale[r] * K[6 * side + r][6 * other + c] * d.scale[c];
         if (g[other] >= row)
           FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &g[other], blk[other], ADD_VALUES));
       }
@@ -899,10 +902,10 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   }
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
   FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
-  if (fill_P) {
-    d.fill_P_rows(ev.pairs, diag);
-    FLEXDEM_PETSC(MatAssemblyBegin(d.P, MAT_FINAL_ASSEMBLY));
-    FLEXDEM_PETSC(MatAssemblyEnd(d.P, MAT_FINAL_ASSEMBLY));
+  if (iterative) {
+    d.pairs_now = ev.pairs;
+    d.diag_now = std::move(diag);
+    if (fill_P) d.refill_P();
   }
   if (!iterative) {
     // The factor of the next solve is made for this matrix.
@@ -1082,7 +1085,7 @@ LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<doub
     // A kept preconditioner that fails (an earlier tangent whose soft modes the supports
     // now hold, e.g. the beam before it rests on them): once more with a fresh one.
     d.rebuild_pc = true;
-    d.copy_A_into_P();  // a new state: set up afresh
+    d.refill_P();  // a new state: set up afresh
     FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.P));
     FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, PETSC_FALSE));
   }

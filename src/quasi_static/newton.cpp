@@ -195,10 +195,12 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   // Ground stiffness: a fraction of the mean translational and rotational pair stiffness per unit
   // mass and inertia (the pair blocks' diagonals).
   double kt = 0, kr = 0, npair = 0;
-  for (const PairBlock& b : ev.pairs) {
-    const double t = b.K[0][0] + b.K[1][1] + b.K[2][2];
+  for (const PairTangent& b : ev.pairs) {
+    double K[6][6];
+    b.part(0, 0, K);
+    const double t = K[0][0] + K[1][1] + K[2][2];
     if (t <= 0) continue;
-    kt += t / 3, kr += (b.K[3][3] + b.K[4][4] + b.K[5][5]) / 3, npair += 1;
+    kt += t / 3, kr += (K[3][3] + K[4][4] + K[5][5]) / 3, npair += 1;
   }
   kt = mpi_sum(kt), kr = mpi_sum(kr), npair = mpi_sum(npair);
   double mmean = 0, imean = 0;
@@ -263,7 +265,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
         if (opt.remove_drift)
           for (int k = 0; k < K; ++k) drift.constraint(k, kept[k]);
         solver.factor(ev, ground, kept);
-        std::vector<PairBlock>().swap(ev.pairs);  // in the factor now: not kept
+        std::vector<PairTangent>().swap(ev.pairs);  // in the factor now: not kept
         std::vector<SelfBlock>().swap(ev.selves);
         ++res.factorizations;
         if (debug)
@@ -290,9 +292,8 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     } else {
       if (ev.pairs.empty()) evaluate(q, ev, true);  // a trial point's evaluation: no blocks
       solver.assemble(ev, ground);
-      // The matrix holds the blocks now: 12 x 12 doubles per pair, about 7.6 KiB per particle,
-      // not kept through the line search.
-      std::vector<PairBlock>().swap(ev.pairs);
+      // The matrix holds the blocks now: the pair tangents are not kept through the line search.
+      std::vector<PairTangent>().swap(ev.pairs);
       std::vector<SelfBlock>().swap(ev.selves);
       res.seconds_assembly += seconds_since(t0);
       // Inexact Newton: the linear solve needs to be only as accurate as the remaining distance

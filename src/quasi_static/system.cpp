@@ -100,6 +100,16 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
   auto own = [&](std::uint32_t a) { return owned.empty() || owned[a] != 0; };
   out.load.assign(6 * n, 0.0);
   out.pairs.clear();
+  if (tangent) {  // the exact count: no reallocation of a vector of 10^5..10^6 entries
+    std::size_t np = 0;
+    s0_.bonds.for_each([&](const auto& b) {
+      for (std::size_t k = 0; k < b.size(); ++k)
+        if (b.intact[k] && (own(b.i[k]) || own(b.j[k]))) ++np;
+    });
+    for (std::size_t k = 0; k < contacts_.size(); ++k)
+      if (own(contacts_.i[k]) || own(contacts_.j[k])) ++np;
+    out.pairs.reserve(np);
+  }
   out.selves.clear();
   out.springs.clear();
   out.body_force.assign(m_.bodies.size(), Vec3{});
@@ -145,11 +155,8 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
           // trial overlap only). A contact part (the parallel bond's Hertz force where the
           // physical radii overlap) resists only while it touches, like any contact.
           const double ov = g.ri + g.rj - dist;
-          const laws::PairSprings sp = L::tangent_springs_at(
-              b.col, k, ov, x);
-          PairBlock& blk = out.pairs.emplace_back();
-          blk.i = i, blk.j = j;
-          laws::pair_tangent(nv, li, lj, sp, blk.K);
+          out.pairs.push_back(PairTangent{
+              i, j, laws::PairPoint{{nv[0], nv[1], nv[2]}, li, lj, L::tangent_springs_at(b.col, k, ov, x)}});
         }
       }
     });
@@ -176,17 +183,15 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
                    ld.mjz, own(i), own(j));
     if (contacts_out) laws::HertzMindlin::store_history(*contacts_out, k, h);
     if (tangent) {
-      PairBlock& blk = out.pairs.emplace_back();
-      blk.i = i, blk.j = j;
+      // Every candidate has its entry (a fixed pattern over the Newton iterations); an open one
+      // has zero springs, hence a zero block.
+      PairTangent& t = out.pairs.emplace_back(PairTangent{i, j, laws::PairPoint{}});
       const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
       const double dn = g.ri + g.rj - dist;
       if (dn > 0) {
         ++out.active_contacts;
         const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
-        laws::HertzMindlin::tangent_stiffness(nv, g.ri, g.rj, dn,
-                                              prm, blk.K);
-      } else {
-        std::fill(&blk.K[0][0], &blk.K[0][0] + 144, 0.0);
+        t.point = laws::HertzMindlin::tangent_point(nv, g.ri, g.rj, dn, prm);
       }
     }
   }

@@ -36,13 +36,21 @@
 
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "laws/pair_stiffness.hpp"
 
 namespace flexdem::quasi_static {
 
-/// 12 x 12 block of a pair, rows and columns (u_i, θ_i, u_j, θ_j); df = -K dq.
-struct PairBlock {
-  std::uint32_t i, j;  // storage indices
-  double K[12][12];
+/// The tangent of a pair in compact form (88 bytes): its 12 x 12 block, rows and columns
+/// (u_i, θ_i, u_j, θ_j) with df = -K dq, is laws::pair_tangent(point), expanded only where it
+/// is added into a matrix (the expanded blocks took 7.6 KiB per particle an evaluation).
+struct PairTangent {
+  std::uint32_t i, j;      // storage indices
+  laws::PairPoint point;   // normal, arms and springs; zero springs: an open contact
+  void block(double (&K)[12][12]) const { laws::pair_tangent(point, K); }
+  /// The 6 x 6 part K[6 side .., 6 other ..] (0: i, 1: j).
+  void part(int side, int other, double (&K)[6][6]) const {
+    laws::pair_tangent_part(point, side, other, K);
+  }
 };
 /// 6 x 6 block of one particle (its contacts with the supports).
 struct SelfBlock {
@@ -66,7 +74,7 @@ struct SystemOptions {
 /// What one evaluation at a trial increment gives.
 struct Evaluation {
   std::vector<double> load;          // [6 n] net force [N] and moment [N m] on each particle
-  std::vector<PairBlock> pairs;      // bonds, then candidate contacts (fixed order and count)
+  std::vector<PairTangent> pairs;    // bonds, then candidate contacts (fixed order and count)
   std::vector<SelfBlock> selves;     // particles touching a support, in storage order
   std::vector<SupportSpring> springs;  // every support contact (also without the tangent)
   std::vector<Vec3> body_force;      // [n_bodies] force of the particles on each body [N]

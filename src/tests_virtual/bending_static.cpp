@@ -136,8 +136,10 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       qs::Evaluation ev;
       sys.evaluate(q, true, ev, layout.owned);
       double kn = 0, np = 0;
-      for (const qs::PairBlock& b : ev.pairs) {
-        const double t = b.K[0][0] + b.K[1][1] + b.K[2][2];
+      for (const qs::PairTangent& b : ev.pairs) {
+        double K[6][6];
+        b.part(0, 0, K);
+        const double t = K[0][0] + K[1][1] + K[2][2];
         if (t > 0) kn += t / 3, np += 1;
       }
       kn = qs::mpi_sum(kn), np = qs::mpi_sum(np);

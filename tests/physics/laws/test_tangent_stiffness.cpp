@@ -167,5 +167,28 @@ TEST(TangentStiffness, hertz_mindlin_block_matches_the_contact_force_increments)
   EXPECT_LT((M * t).norm(), 1e-12 * M.cwiseAbs().maxCoeff());
 }
 
+// The quasi-static solver keeps each pair as a PairPoint and expands a 6 x 6 part of its block
+// where it fills a matrix row (quasi_static/linear_solver.cpp): every part must be the block's
+// own entries, bit for bit, so that the matrix does not depend on which way it was filled.
+TEST(TangentStiffness, every_6x6_part_of_a_pair_point_has_the_bits_of_its_whole_block) {
+  const Pair P;
+  const laws::PairPoint pt{{P.n[0], P.n[1], P.n[2]}, P.li, P.lj,
+                           laws::PairSprings{3.1e4, 1.7e4, 2.3e-7, 4.9e-7}};
+  double K[12][12];
+  laws::pair_tangent(pt, K);
+  double nonzero = 0;
+  for (int side = 0; side < 2; ++side)
+    for (int other = 0; other < 2; ++other) {
+      double part[6][6];
+      laws::pair_tangent_part(pt, side, other, part);
+      for (int p = 0; p < 6; ++p)
+        for (int q = 0; q < 6; ++q) {
+          EXPECT_EQ(part[p][q], K[6 * side + p][6 * other + q]) << side << other << p << q;
+          nonzero += part[p][q] != 0.0;
+        }
+    }
+  EXPECT_GT(nonzero, 100);  // the comparison is not one of zeros
+}
+
 }  // namespace
 }  // namespace flexdem

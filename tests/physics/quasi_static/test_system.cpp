@@ -38,7 +38,8 @@ TEST(QuasiStaticSystem, bond_block_is_the_derivative_of_the_loads_for_every_entr
   Evaluation ev;
   sys.evaluate(q, true, ev);
   ASSERT_EQ(ev.pairs.size(), 1u);
-  const auto& K = ev.pairs[0].K;
+  double K[12][12];
+  ev.pairs[0].block(K);
   // Entries mix N/m, N/rad and N m/rad: each is compared with the largest entry of its own kind
   // (force or moment row, displacement or rotation column).
   double kmax[2][2] = {};
