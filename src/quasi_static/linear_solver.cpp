@@ -460,6 +460,84 @@ struct LinearSolver::Impl {
   /// wrong matrix (|A x - P x| = 1.1 |A x| on the reference specimen).
   std::vector<PairTangent> pairs_now;
   std::vector<double> diag_now;
+  /// y = S K S x from the pair points and diagonal blocks of the last assemble (in PETSc's
+  /// unknowns: u and theta / scale[3]): for each pair the springs' response to the relative
+  /// motion of its point (laws/pair_stiffness.hpp), K q = B^T K_u B q + C^T K_theta C q, added
+  /// into the rows this rank owns. Each row's sum runs over its pairs in their fixed order, so
+  /// it has the same bits on any number of ranks.
+  void tangent_product(Vec xv, Vec yv) {
+    const bool many = mpi_size() > 1;
+    const PetscScalar* full;  // 6 per global row
+    if (many) {
+      FLEXDEM_PETSC(VecScatterBegin(toall, xv, xall, INSERT_VALUES, SCATTER_FORWARD));
+      FLEXDEM_PETSC(VecScatterEnd(toall, xv, xall, INSERT_VALUES, SCATTER_FORWARD));
+      FLEXDEM_PETSC(VecGetArrayRead(xall, &full));
+    } else {
+      FLEXDEM_PETSC(VecGetArrayRead(xv, &full));
+    }
+    PetscScalar* y;
+    FLEXDEM_PETSC(VecGetArray(yv, &y));
+    const std::uint32_t rb = layout.row_begin, re = layout.row_end;
+    const std::size_t nrow = re - rb;
+    for (std::size_t r = 0; r < nrow; ++r) {
+      const double* D = &diag_now[36 * r];
+      const PetscScalar* xr = full + 6 * (rb + r);
+      for (int a = 0; a < 6; ++a) {
+        double v = 0;
+        for (int e = 0; e < 6; ++e) v += D[6 * a + e] * xr[e];
+        y[6 * r + a] = v;
+      }
+    }
+    const double sr = scale[3];  // theta = sr * (the unknown), moment rows times sr
+    for (const PairTangent& p : pairs_now) {
+      const std::uint32_t gi = layout.global[p.i], gj = layout.global[p.j];
+      const bool own_i = gi >= rb && gi < re, own_j = gj >= rb && gj < re;
+      if (!own_i && !own_j) continue;
+      const PetscScalar* qi = full + 6 * std::size_t{gi};
+      const PetscScalar* qj = full + 6 * std::size_t{gj};
+      const laws::PairPoint& t = p.point;
+      const double* n = t.n;
+      const double ti[3] = {sr * qi[3], sr * qi[4], sr * qi[5]};
+      const double tj[3] = {sr * qj[3], sr * qj[4], sr * qj[5]};
+      // du = u_j - u_i + l_i n x theta_i + l_j n x theta_j; dtheta = theta_j - theta_i.
+      double du[3], dt[3];
+      for (int a = 0; a < 3; ++a) {
+        const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
+        du[a] = qj[a] - qi[a] + t.li * (n[a1] * ti[a2] - n[a2] * ti[a1]) +
+                t.lj * (n[a1] * tj[a2] - n[a2] * tj[a1]);
+        dt[a] = tj[a] - ti[a];
+      }
+      const double un = n[0] * du[0] + n[1] * du[1] + n[2] * du[2];
+      const double tn = n[0] * dt[0] + n[1] * dt[1] + n[2] * dt[2];
+      double Fu[3], M[3], Fxn[3];  // K_u du, K_theta dtheta, Fu x n
+      for (int a = 0; a < 3; ++a) {
+        Fu[a] = t.k.normal * un * n[a] + t.k.shear * (du[a] - un * n[a]);
+        M[a] = t.k.twist * tn * n[a] + t.k.bend * (dt[a] - tn * n[a]);
+      }
+      for (int a = 0; a < 3; ++a) {
+        const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
+        Fxn[a] = Fu[a1] * n[a2] - Fu[a2] * n[a1];
+      }
+      // K q = B^T F + C^T M: (-F, l_i F x n - M) on i, (F, l_j F x n + M) on j.
+      if (own_i) {
+        PetscScalar* yi = y + 6 * std::size_t{gi - rb};
+        for (int a = 0; a < 3; ++a) {
+          yi[a] -= Fu[a];
+          yi[3 + a] += sr * (t.li * Fxn[a] - M[a]);
+        }
+      }
+      if (own_j) {
+        PetscScalar* yj = y + 6 * std::size_t{gj - rb};
+        for (int a = 0; a < 3; ++a) {
+          yj[a] += Fu[a];
+          yj[3 + a] += sr * (t.lj * Fxn[a] + M[a]);
+        }
+      }
+    }
+    FLEXDEM_PETSC(VecRestoreArray(yv, &y));
+    FLEXDEM_PETSC(VecRestoreArrayRead(many ? xall : xv, &full));
+  }
+
   void refill_P() {
     FLEXDEM_PETSC(MatZeroEntries(P));
     fill_P_rows(pairs_now, diag_now);
@@ -547,6 +625,13 @@ struct LinearSolver::Impl {
 };
 
 namespace {
+PetscErrorCode tangent_mult(Mat M, Vec x, Vec y) {
+  void* ctx = nullptr;
+  PetscCall(MatShellGetContext(M, &ctx));
+  static_cast<LinearSolver::Impl*>(ctx)->tangent_product(x, y);
+  return 0;
+}
+
 // The constrained preconditioner (projected conjugate gradients; Gould, Hribar & Nocedal,
 // SIAM J. Sci. Comput. 23 (2001) 1376): with M the multigrid preconditioner of K and C the
 // constraints' columns,
@@ -825,14 +910,26 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       FLEXDEM_PETSC(MatXAIJSetPreallocation(M, 6, dnnz.data(), onnz.data(), dup.data(), oup.data()));
       FLEXDEM_PETSC(MatSetOption(M, MAT_SYMMETRIC, PETSC_TRUE));
     };
-    // Every method keeps the tangent as its upper triangle (SBAIJ): a third of the memory of
-    // the full AIJ matrix, and a product that reads each block once.
-    create(d.A, MATSBAIJ);
-    FLEXDEM_PETSC(MatSetOption(d.A, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE));
-    // The tangent is definite (the laws' material tangents are semi-definite, the ground
-    // stiffness makes the sum definite): MUMPS then factors without pivoting (its SYM = 1),
-    // 10 % faster on the reference specimen than as a general symmetric matrix.
-    FLEXDEM_PETSC(MatSetOption(d.A, MAT_SPD, PETSC_TRUE));
+    if (!iterative) {
+      // The factor's matrix is the tangent's upper triangle (SBAIJ): a third of the memory of
+      // the full AIJ matrix.
+      create(d.A, MATSBAIJ);
+      FLEXDEM_PETSC(MatSetOption(d.A, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE));
+      // The tangent is definite (the laws' material tangents are semi-definite, the ground
+      // stiffness makes the sum definite): MUMPS then factors without pivoting (its SYM = 1),
+      // 10 % faster on the reference specimen than as a general symmetric matrix.
+      FLEXDEM_PETSC(MatSetOption(d.A, MAT_SPD, PETSC_TRUE));
+    } else {
+      // CG's operator is the current tangent without a matrix: its product is made from the
+      // pair points and the diagonal blocks (Impl::tangent_product), 0.8 KiB per particle
+      // where the SBAIJ matrix took 2.2 KiB, and nothing to assemble at each iteration.
+      FLEXDEM_PETSC(MatCreateShell(PETSC_COMM_WORLD, nloc, nloc, PETSC_DETERMINE,
+                                   PETSC_DETERMINE, &d, &d.A));
+      FLEXDEM_PETSC(MatShellSetOperation(d.A, MATOP_MULT,
+                                         reinterpret_cast<void (*)(void)>(tangent_mult)));
+      FLEXDEM_PETSC(MatSetBlockSize(d.A, 6));
+      FLEXDEM_PETSC(MatSetOption(d.A, MAT_SYMMETRIC, PETSC_TRUE));
+    }
     if (iterative) {
       // The multigrid set-up's own matrix P, full AIJ rows with block size 6 (what GAMG and
       // BoomerAMG set up from): filled when the hierarchy is set up afresh, and kept with it.
@@ -847,7 +944,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
     }
     d.pattern = std::move(pattern);
     d.factor_valid = false;
-  } else {
+  } else if (!iterative) {
     FLEXDEM_PETSC(MatZeroEntries(d.A));
   }
   // Iterative methods: is the kept hierarchy still good for this tangent? It only sets how many
@@ -869,6 +966,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   PetscScalar blk[2][36];
   double K[12][12];
   for (const PairTangent& p : ev.pairs) {
+    if (iterative) break;  // the operator is the pair points themselves
     const PetscInt g[2] = {static_cast<PetscInt>(l.global[p.i]), static_cast<PetscInt>(l.global[p.j])};
     p.block(K);
     for (int side = 0; side < 2; ++side) {
@@ -898,8 +996,9 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
     for (int c = 0; c < 6; ++c)
       b[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
     const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
-    FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, b, ADD_VALUES));
+    if (!iterative) FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, b, ADD_VALUES));
   }
+  // (For the shell: a new state, so that the Krylov method sees a new operator.)
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
   FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
   if (iterative) {
@@ -915,6 +1014,23 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   } else {
     FLEXDEM_PETSC(KSPSetReusePreconditioner(d.ksp, d.rebuild_pc ? PETSC_FALSE : PETSC_TRUE));
     FLEXDEM_PETSC(KSPSetOperators(d.ksp, d.A, d.P));
+  }
+}
+
+void LinearSolver::multiply(const std::vector<double>& x, std::vector<double>& y) {
+  Impl& d = *impl_;
+  if (!d.A) throw std::logic_error("LinearSolver::multiply: nothing assembled");
+  PetscScalar* v;
+  FLEXDEM_PETSC(VecGetArray(d.b, &v));
+  const Layout& l = d.layout;
+  for (std::size_t r = 0; r < l.local.size(); ++r)  // x' = S^-1 x
+    for (int c = 0; c < 6; ++c) v[6 * r + c] = x[6 * std::size_t{l.local[r]} + c] / d.scale[c];
+  FLEXDEM_PETSC(VecRestoreArray(d.b, &v));
+  FLEXDEM_PETSC(MatMult(d.A, d.b, d.x));
+  d.gather(y);  // S y'
+  for (std::size_t k = 0; k < y.size(); ++k) {  // y = S^-1 y' = K x
+    const double sc = d.scale[k % 6];
+    y[k] /= sc * sc;
   }
 }
 

@@ -9,14 +9,15 @@
 // arrays in storage order.
 //
 // Methods (test.linear_solver; docs/static-solver.md has the measurements behind the default):
-// The tangent is kept as its upper triangle (SBAIJ) by every method.
-//   "cholesky"  sparse Cholesky of the symmetric (SBAIJ) matrix by MUMPS, on one or many ranks;
+//   "cholesky"  sparse Cholesky of the symmetric matrix, kept as its upper triangle (SBAIJ), by
+//               MUMPS, on one or many ranks;
 //               newton.cpp keeps the factor across iterations and increments and updates it for
 //               the supports' contacts (factor, update_supports, apply below);
 //   "cg-gamg"   conjugate gradients with PETSc's smoothed-aggregation multigrid (GAMG), given the
 //               six rigid-body modes of every particle as near-null space, set up from an AIJ
-//               copy (block size 6) of the tangent of the set-up;
-//   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (the same AIJ copy);
+//               matrix (block size 6) of the tangent of the set-up; CG's operator, the current
+//               tangent, is a matrix-free product over the pair points (no matrix);
+//   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (the same AIJ matrix and operator);
 //   "auto"      cholesky up to `direct_max_particles` (60,000 particles), cg-gamg above.
 #include <cstdint>
 #include <map>
@@ -78,6 +79,9 @@ class LinearSolver {
   /// K = sum of the evaluation's blocks plus diag(ground) ([6 n], replicated). The sparsity
   /// pattern is built on the first call and whenever the pairs change.
   void assemble(const Evaluation& ev, const std::vector<double>& ground);
+  /// y = K x ([6 n] each, replicated, SI) with the last assembled tangent: the SBAIJ matrix of
+  /// the factor's method, the matrix-free product of the iterative ones.
+  void multiply(const std::vector<double>& x, std::vector<double>& y);
   /// Solves K dq = rhs ([6 n], replicated); dq comes back replicated on every rank. With
   /// constraints (set_constraints), the step of the constrained problem instead.
   LinearStats solve(const std::vector<double>& rhs, std::vector<double>& dq);

@@ -116,6 +116,45 @@ TEST(QuasiStaticLinearSolver, support_update_of_a_kept_multigrid_hierarchy_preco
   EXPECT_LE(st.iterations, fs.iterations + 1) << "fresh " << fs.iterations;
 }
 
+// CG's operator is a product over the pair points, without a matrix (Impl::tangent_product);
+// the factor's is the assembled SBAIJ matrix. Both must be the sum of the laws' blocks, the
+// support blocks and the ground stiffness, applied to x.
+TEST(QuasiStaticLinearSolver, matrix_free_product_and_assembled_matrix_are_the_sum_of_the_blocks) {
+  const SupportScene sc;
+  const std::size_t n = sc.s.particles.size();
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> x(6 * n);
+  for (std::size_t k = 0; k < x.size(); ++k) x[k] = (k % 6) < 3 ? 1e-9 * u(rng) : 1e-4 * u(rng);
+  std::vector<double> ref(6 * n, 0.0);
+  for (const qs::PairTangent& p : sc.now.pairs) {
+    double K[12][12];
+    p.block(K);
+    const std::size_t at[2] = {6 * std::size_t{p.i}, 6 * std::size_t{p.j}};
+    for (int r = 0; r < 12; ++r)
+      for (int c = 0; c < 12; ++c) ref[at[r / 6] + r % 6] += K[r][c] * x[at[c / 6] + c % 6];
+  }
+  for (const qs::SelfBlock& b : sc.now.selves)
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) ref[6 * b.i + r] += b.K[r][c] * x[6 * b.i + c];
+  for (std::size_t k = 0; k < ref.size(); ++k) ref[k] += sc.ground[k] * x[k];
+  // Forces and moments each against the largest of their kind.
+  double fmax = 0, mmax = 0;
+  for (std::size_t k = 0; k < ref.size(); ++k)
+    ((k % 6) < 3 ? fmax : mmax) = std::max((k % 6) < 3 ? fmax : mmax, std::fabs(ref[k]));
+  ASSERT_GT(fmax, 0.0);
+  ASSERT_GT(mmax, 0.0);
+  for (const char* method : {"cg-gamg", "cholesky"}) {
+    qs::LinearSolver ls(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    ls.assemble(sc.now, sc.ground);
+    std::vector<double> y;
+    ls.multiply(x, y);
+    ASSERT_EQ(y.size(), ref.size());
+    for (std::size_t k = 0; k < ref.size(); ++k)
+      ASSERT_NEAR(y[k], ref[k], 1e-12 * ((k % 6) < 3 ? fmax : mmax)) << method << " entry " << k;
+  }
+}
+
 TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current_tangent) {
   const SupportScene sc;
   ASSERT_GE(sc.now.springs.size(), 6u);  // three particles across the width at each support
