@@ -465,7 +465,11 @@ struct LinearSolver::Impl {
   /// motion of its point (laws/pair_stiffness.hpp), K q = B^T K_u B q + C^T K_theta C q, added
   /// into the rows this rank owns. Each row's sum runs over its pairs in their fixed order, so
   /// it has the same bits on any number of ranks.
-  void tangent_product(Vec xv, Vec yv) {
+  void tangent_product(Vec xv, Vec yv) { pair_product(pairs_now, diag_now, xv, yv); }
+  /// The same product with the tangent of the last set-up of the hierarchy (its finest level).
+  void setup_product(Vec xv, Vec yv) { pair_product(pairs_setup, diag_setup, xv, yv); }
+  void pair_product(const std::vector<PairTangent>& pairs, const std::vector<double>& diag,
+                    Vec xv, Vec yv) {
     const bool many = mpi_size() > 1;
     const PetscScalar* full;  // 6 per global row
     if (many) {
@@ -480,7 +484,7 @@ struct LinearSolver::Impl {
     const std::uint32_t rb = layout.row_begin, re = layout.row_end;
     const std::size_t nrow = re - rb;
     for (std::size_t r = 0; r < nrow; ++r) {
-      const double* D = &diag_now[36 * r];
+      const double* D = &diag[36 * r];
       const PetscScalar* xr = full + 6 * (rb + r);
       for (int a = 0; a < 6; ++a) {
         double v = 0;
@@ -489,7 +493,7 @@ struct LinearSolver::Impl {
       }
     }
     const double sr = scale[3];  // theta = sr * (the unknown), moment rows times sr
-    for (const PairTangent& p : pairs_now) {
+    for (const PairTangent& p : pairs) {
       const std::uint32_t gi = layout.global[p.i], gj = layout.global[p.j];
       const bool own_i = gi >= rb && gi < re, own_j = gj >= rb && gj < re;
       if (!own_i && !own_j) continue;
@@ -538,11 +542,24 @@ struct LinearSolver::Impl {
     FLEXDEM_PETSC(VecRestoreArrayRead(many ? xall : xv, &full));
   }
 
+  // The finest level's operator of the hierarchy (smoother and residual): the tangent of the
+  // set-up as a matrix-free product over its pair points (S0), P's own values. The product reads
+  // 88 bytes a pair where P's AIJ rows read 12 bytes a value, 430 values a pair: on the 3·10^4
+  // bench beam 4.9 ms against 14.7 ms per product. P stays for the set-up and for the Jacobi
+  // smoother's diagonal.
+  std::vector<PairTangent> pairs_setup;
+  std::vector<double> diag_setup;
+  Mat S0 = nullptr;
+
   void refill_P() {
     FLEXDEM_PETSC(MatZeroEntries(P));
     fill_P_rows(pairs_now, diag_now);
     FLEXDEM_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
     FLEXDEM_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+    pairs_setup = pairs_now;
+    diag_setup = diag_now;
+    FLEXDEM_PETSC(MatAssemblyBegin(S0, MAT_FINAL_ASSEMBLY));  // a new state for its users
+    FLEXDEM_PETSC(MatAssemblyEnd(S0, MAT_FINAL_ASSEMBLY));
   }
 
   /// dst[6 r + c] = scale[c] * src[6 a + c] for this rank's rows r (particles a): a vector in SI
@@ -631,6 +648,12 @@ PetscErrorCode tangent_mult(Mat M, Vec x, Vec y) {
   static_cast<LinearSolver::Impl*>(ctx)->tangent_product(x, y);
   return 0;
 }
+PetscErrorCode setup_mult(Mat M, Vec x, Vec y) {
+  void* ctx = nullptr;
+  PetscCall(MatShellGetContext(M, &ctx));
+  static_cast<LinearSolver::Impl*>(ctx)->setup_product(x, y);
+  return 0;
+}
 
 // The constrained preconditioner (projected conjugate gradients; Gould, Hribar & Nocedal,
 // SIAM J. Sci. Comput. 23 (2001) 1376): with M the multigrid preconditioner of K and C the
@@ -647,8 +670,10 @@ PetscErrorCode constrained_setup(PC pc) {
   auto* d = static_cast<LinearSolver::Impl*>(ctx);
   Mat A, P;
   PetscCall(PCGetOperators(pc, &A, &P));
-  (void)A;  // CG's operator, the current tangent; the hierarchy works on P alone (assemble())
-  PetscCall(PCSetOperators(d->inner, P, P));
+  (void)A;  // CG's operator, the current tangent; the hierarchy works on the set-up's (assemble())
+  // Set up from P; its finest smoother and residual use S0, the same tangent without a matrix
+  // (PCSetUseAmat in the constructor).
+  PetscCall(PCSetOperators(d->inner, d->S0, P));
   PetscCall(PCSetUp(d->inner));
   d->mg_reset();  // the touching contacts are in P now
   const std::size_t m = d->cvec.size();
@@ -797,6 +822,14 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
   FLEXDEM_PETSC(KSPSetFromOptions(d.ksp));
   if (d.inner) {
     FLEXDEM_PETSC(PCSetFromOptions(d.inner));
+    FLEXDEM_PETSC(MatCreateShell(PETSC_COMM_WORLD, nloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE,
+                                 &d, &d.S0));
+    FLEXDEM_PETSC(MatShellSetOperation(d.S0, MATOP_MULT,
+                                       reinterpret_cast<void (*)(void)>(setup_mult)));
+    FLEXDEM_PETSC(MatSetBlockSize(d.S0, 6));
+    FLEXDEM_PETSC(MatSetOption(d.S0, MAT_SYMMETRIC, PETSC_TRUE));
+    // GAMG's finest smoother and residual on the operator (S0), its set-up on P.
+    if (method == "cg-gamg") FLEXDEM_PETSC(PCSetUseAmat(d.inner, PETSC_TRUE));
     FLEXDEM_PETSC(PCSetType(pc, PCSHELL));
     FLEXDEM_PETSC(PCShellSetContext(pc, &d));
     FLEXDEM_PETSC(PCShellSetSetUp(pc, constrained_setup));
@@ -853,6 +886,7 @@ LinearSolver::~LinearSolver() {
   if (d.inner) PCDestroy(&d.inner);
   if (d.work) VecDestroy(&d.work);
   if (d.P) MatDestroy(&d.P);
+  if (d.S0) MatDestroy(&d.S0);
   if (d.near_null) MatNullSpaceDestroy(&d.near_null);
   if (d.ksp) KSPDestroy(&d.ksp);
   if (d.A) MatDestroy(&d.A);
