@@ -372,57 +372,62 @@ struct LinearSolver::Impl {
   // four times slower than a whole sorted row: 0.15 s against 0.04 s per fill on the reference
   // specimen). For this rank's row r: its block columns prow_cols[prow[r] .. prow[r + 1]),
   // sorted, the diagonal included; for the k-th of them, the pair blocks that add into it,
-  // pref[pref_start[k] .. pref_start[k + 1]).
-  struct BlockRef {
-    std::uint32_t pair;
-    std::uint8_t side, other;  // the block K[6 side.., 6 other..] of the pair
-  };
-  std::vector<std::size_t> prow, pref_start;
+  // pref[pref_start[k] .. pref_start[k + 1]), in pair order, each as pair << 2 | side << 1 |
+  // other (the block K[6 side.., 6 other..] of the pair). Made for each fill and freed after
+  // it, so that it is not held while the hierarchy is set up (0.5 KiB per particle).
+  std::vector<std::uint32_t> prow, pref_start, pref;
   std::vector<PetscInt> prow_cols;
-  std::vector<BlockRef> pref;
 
   void index_P_rows(const std::vector<PairTangent>& pairs) {
     const std::size_t nrow = layout.row_end - layout.row_begin;
+    if (4 * pairs.size() >= (std::size_t{1} << 32))
+      throw std::length_error("LinearSolver: more than 2^30 pairs on one rank");
     struct Entry {
-      PetscInt row, col;
-      BlockRef ref;
+      std::uint32_t row, col, ref;  // this rank's row, global column, packed block
     };
     std::vector<Entry> e;
     e.reserve(4 * pairs.size());
     for (std::uint32_t k = 0; k < pairs.size(); ++k) {
       const PairTangent& p = pairs[k];
-      const PetscInt g[2] = {static_cast<PetscInt>(layout.global[p.i]),
-                             static_cast<PetscInt>(layout.global[p.j])};
-      for (std::uint8_t side = 0; side < 2; ++side) {
+      const std::uint32_t g[2] = {layout.global[p.i], layout.global[p.j]};
+      for (std::uint32_t side = 0; side < 2; ++side) {
         if (!layout.owned[side == 0 ? p.i : p.j]) continue;
-        for (std::uint8_t other = 0; other < 2; ++other)
-          e.push_back(Entry{g[side], g[other], BlockRef{k, side, other}});
+        for (std::uint32_t other = 0; other < 2; ++other)
+          e.push_back(Entry{g[side] - layout.row_begin, g[other], k << 2 | side << 1 | other});
       }
     }
     std::sort(e.begin(), e.end(), [](const Entry& u, const Entry& w) {
-      return u.row != w.row ? u.row < w.row : u.col < w.col;
+      return u.row != w.row ? u.row < w.row : u.col != w.col ? u.col < w.col : u.ref < w.ref;
     });
     prow.assign(nrow + 1, 0);
     prow_cols.clear(), pref_start.clear(), pref.clear();
     std::size_t next = 0;
-    for (std::size_t r = 0; r < nrow; ++r) {
-      const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
-      prow[r] = prow_cols.size();
+    for (std::uint32_t r = 0; r < nrow; ++r) {
+      const std::uint32_t row = layout.row_begin + r;
+      prow[r] = static_cast<std::uint32_t>(prow_cols.size());
       bool diag_seen = false;
-      auto open_col = [&](PetscInt col) {
-        prow_cols.push_back(col);
-        pref_start.push_back(pref.size());
+      auto open_col = [&](std::uint32_t col) {
+        prow_cols.push_back(static_cast<PetscInt>(col));
+        pref_start.push_back(static_cast<std::uint32_t>(pref.size()));
       };
-      for (; next < e.size() && e[next].row == row; ++next) {
-        if (!diag_seen && e[next].col > row) open_col(row), diag_seen = true;
-        if (prow_cols.size() == prow[r] || prow_cols.back() != e[next].col) open_col(e[next].col);
-        if (e[next].col == row) diag_seen = true;
+      for (; next < e.size() && e[next].row == r; ++next) {
+        const std::uint32_t col = e[next].col;
+        if (!diag_seen && col > row) open_col(row), diag_seen = true;
+        if (prow_cols.size() == prow[r] || prow_cols.back() != static_cast<PetscInt>(col))
+          open_col(col);
+        if (col == row) diag_seen = true;
         pref.push_back(e[next].ref);
       }
       if (!diag_seen) open_col(row);  // a particle without pairs: its ground stiffness only
     }
-    prow[nrow] = prow_cols.size();
-    pref_start.push_back(pref.size());
+    prow[nrow] = static_cast<std::uint32_t>(prow_cols.size());
+    pref_start.push_back(static_cast<std::uint32_t>(pref.size()));
+  }
+  void free_P_index() {
+    std::vector<std::uint32_t>().swap(prow);
+    std::vector<std::uint32_t>().swap(pref_start);
+    std::vector<std::uint32_t>().swap(pref);
+    std::vector<PetscInt>().swap(prow_cols);
   }
 
   /// P's values from the pairs (in the order index_P_rows saw them) and this rank's diagonal
@@ -438,9 +443,9 @@ struct LinearSolver::Impl {
         const std::size_t k = prow[r] + c;
         PetscScalar* v = vals.data() + 6 * c;
         for (std::size_t q = pref_start[k]; q < pref_start[k + 1]; ++q) {
-          const BlockRef& ref = pref[q];
+          const std::uint32_t ref = pref[q];
           double K[6][6];
-          pairs[ref.pair].part(ref.side, ref.other, K);
+          pairs[ref >> 2].part((ref >> 1) & 1, ref & 1, K);
           for (int i = 0; i < 6; ++i)
             for (int j = 0; j < 6; ++j) v[ld * i + j] += scale[i] * K[i][j] * scale[j];
         }
@@ -553,7 +558,9 @@ struct LinearSolver::Impl {
 
   void refill_P() {
     FLEXDEM_PETSC(MatZeroEntries(P));
+    index_P_rows(pairs_now);
     fill_P_rows(pairs_now, diag_now);
+    free_P_index();
     FLEXDEM_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
     FLEXDEM_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
     pairs_setup = pairs_now;
@@ -973,7 +980,6 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       // current tangent took 870 CG iterations on the reference specimen where a frozen one
       // took 544 (docs/static-solver.md).
       create(d.P, MATAIJ);
-      d.index_P_rows(ev.pairs);
       if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.P, d.near_null));
     }
     d.pattern = std::move(pattern);

@@ -243,10 +243,11 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
 void System::commit(const std::vector<double>& q, State& s) const {
   if (&s != &s0_) throw std::logic_error("quasi_static::System::commit: not its committed state");
   Evaluation ev;
-  BondSet bonds = s.bonds;
+  // The bonds' histories advance in place: run() reads each bond's committed row into a copy
+  // before it writes that row back, and no other bond reads it (a copy of the whole table took
+  // about 1 KiB per particle at every increment).
   Contacts contacts = contacts_;
-  run(q, false, ev, {}, &bonds, &contacts);
-  s.bonds = std::move(bonds);
+  run(q, false, ev, {}, &s.bonds, &contacts);
   s.contacts = std::move(contacts);
   Particles& p = s.particles;
   for (std::size_t a = 0; a < n_; ++a) {
