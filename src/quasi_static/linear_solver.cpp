@@ -773,12 +773,16 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
       FLEXDEM_PETSC(PCSetType(d.inner, PCGAMG));
       // Measured on the reference specimen (docs/static-solver.md): dropping the weak graph
       // edges below 0.02 and one smoothing step per level took the solve from 35 s to 24 s.
-      // The user's own -pc_gamg_threshold / -mg_levels_ksp_max_it override these.
+      // With the finest level matrix-free (S0), a second step costs less than the iterations
+      // it saves: 384 CG iterations and 1 set-up instead of 553 and 2 on the reference
+      // specimen, the 10^4 bench beam 4.7-5.0 s instead of 6.7-7.1 s (three steps 5.3-8.2 s),
+      // 3·10^4 27-30 s instead of 36-40 s (docs/static-solver.md). The user's own
+      // -pc_gamg_threshold / -mg_levels_ksp_max_it override these.
       PetscReal threshold = 0.02;
       FLEXDEM_PETSC(PCGAMGSetThreshold(d.inner, &threshold, 1));
       PetscBool has = PETSC_FALSE;
       FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_levels_ksp_max_it", &has));
-      if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_ksp_max_it", "1"));
+      if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_ksp_max_it", "2"));
     } else {
       FLEXDEM_PETSC(PCSetType(d.inner, PCHYPRE));
       FLEXDEM_PETSC(PCHYPRESetType(d.inner, "boomeramg"));
