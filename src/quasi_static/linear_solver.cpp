@@ -473,24 +473,63 @@ struct LinearSolver::Impl {
   void tangent_product(Vec xv, Vec yv) { pair_product(pairs_now, diag_now, xv, yv); }
   /// The same product with the tangent of the last set-up of the hierarchy (its finest level).
   void setup_product(Vec xv, Vec yv) { pair_product(pairs_setup, diag_setup, xv, yv); }
+  // Where the product reads each pair's two ends (make_slots, per pattern): slot s of the local
+  // array x_l = [this rank's rows | its ghost rows], 6 unknowns each; s < rows: an owned row.
+  // With several ranks x_l is gathered from x by one scatter of the owned and ghost rows.
+  std::vector<std::uint32_t> pair_slots;  // [2 pairs]
+  Vec xg = nullptr;
+  VecScatter toghost = nullptr;
+
+  void make_slots(const std::vector<PairTangent>& pairs) {
+    const std::uint32_t rb = layout.row_begin, re = layout.row_end;
+    constexpr std::uint32_t none = ~std::uint32_t{0};
+    std::vector<std::uint32_t> ghost_of(layout.global.size(), none);
+    std::vector<PetscInt> rows;  // owned block rows, then the ghosts in order of first use
+    for (std::uint32_t r = rb; r < re; ++r) rows.push_back(static_cast<PetscInt>(r));
+    pair_slots.resize(2 * pairs.size());
+    for (std::size_t k = 0; k < pairs.size(); ++k)
+      for (int end = 0; end < 2; ++end) {
+        const std::uint32_t g = layout.global[end == 0 ? pairs[k].i : pairs[k].j];
+        std::uint32_t slot = g - rb;
+        if (g < rb || g >= re) {
+          if (ghost_of[g] == none) {
+            ghost_of[g] = static_cast<std::uint32_t>(rows.size());
+            rows.push_back(static_cast<PetscInt>(g));
+          }
+          slot = ghost_of[g];
+        }
+        pair_slots[2 * k + end] = slot;
+      }
+    if (mpi_size() == 1) return;
+    if (toghost) FLEXDEM_PETSC(VecScatterDestroy(&toghost));
+    if (xg) FLEXDEM_PETSC(VecDestroy(&xg));
+    IS is;
+    FLEXDEM_PETSC(VecCreateSeq(PETSC_COMM_SELF, 6 * static_cast<PetscInt>(rows.size()), &xg));
+    FLEXDEM_PETSC(ISCreateBlock(PETSC_COMM_SELF, 6, static_cast<PetscInt>(rows.size()),
+                                rows.data(), PETSC_COPY_VALUES, &is));
+    FLEXDEM_PETSC(VecScatterCreate(x, is, xg, nullptr, &toghost));
+    FLEXDEM_PETSC(ISDestroy(&is));
+  }
+
   void pair_product(const std::vector<PairTangent>& pairs, const std::vector<double>& diag,
                     Vec xv, Vec yv) {
+    if (2 * pairs.size() != pair_slots.size())
+      throw std::logic_error("LinearSolver: the pair points are not of the matrix's pattern");
     const bool many = mpi_size() > 1;
-    const PetscScalar* full;  // 6 per global row
+    const PetscScalar* xl;  // x_l: the owned rows, then the ghosts
     if (many) {
-      FLEXDEM_PETSC(VecScatterBegin(toall, xv, xall, INSERT_VALUES, SCATTER_FORWARD));
-      FLEXDEM_PETSC(VecScatterEnd(toall, xv, xall, INSERT_VALUES, SCATTER_FORWARD));
-      FLEXDEM_PETSC(VecGetArrayRead(xall, &full));
+      FLEXDEM_PETSC(VecScatterBegin(toghost, xv, xg, INSERT_VALUES, SCATTER_FORWARD));
+      FLEXDEM_PETSC(VecScatterEnd(toghost, xv, xg, INSERT_VALUES, SCATTER_FORWARD));
+      FLEXDEM_PETSC(VecGetArrayRead(xg, &xl));
     } else {
-      FLEXDEM_PETSC(VecGetArrayRead(xv, &full));
+      FLEXDEM_PETSC(VecGetArrayRead(xv, &xl));
     }
     PetscScalar* y;
     FLEXDEM_PETSC(VecGetArray(yv, &y));
-    const std::uint32_t rb = layout.row_begin, re = layout.row_end;
-    const std::size_t nrow = re - rb;
+    const std::size_t nrow = layout.row_end - layout.row_begin;
     for (std::size_t r = 0; r < nrow; ++r) {
       const double* D = &diag[36 * r];
-      const PetscScalar* xr = full + 6 * (rb + r);
+      const PetscScalar* xr = xl + 6 * r;
       for (int a = 0; a < 6; ++a) {
         double v = 0;
         for (int e = 0; e < 6; ++e) v += D[6 * a + e] * xr[e];
@@ -498,13 +537,12 @@ struct LinearSolver::Impl {
       }
     }
     const double sr = scale[3];  // theta = sr * (the unknown), moment rows times sr
-    for (const PairTangent& p : pairs) {
-      const std::uint32_t gi = layout.global[p.i], gj = layout.global[p.j];
-      const bool own_i = gi >= rb && gi < re, own_j = gj >= rb && gj < re;
-      if (!own_i && !own_j) continue;
-      const PetscScalar* qi = full + 6 * std::size_t{gi};
-      const PetscScalar* qj = full + 6 * std::size_t{gj};
-      const laws::PairPoint& t = p.point;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const std::uint32_t si = pair_slots[2 * k], sj = pair_slots[2 * k + 1];
+      const bool own_i = si < nrow, own_j = sj < nrow;
+      const PetscScalar* qi = xl + 6 * std::size_t{si};
+      const PetscScalar* qj = xl + 6 * std::size_t{sj};
+      const laws::PairPoint& t = pairs[k].point;
       const double* n = t.n;
       const double ti[3] = {sr * qi[3], sr * qi[4], sr * qi[5]};
       const double tj[3] = {sr * qj[3], sr * qj[4], sr * qj[5]};
@@ -529,14 +567,14 @@ struct LinearSolver::Impl {
       }
       // K q = B^T F + C^T M: (-F, l_i F x n - M) on i, (F, l_j F x n + M) on j.
       if (own_i) {
-        PetscScalar* yi = y + 6 * std::size_t{gi - rb};
+        PetscScalar* yi = y + 6 * std::size_t{si};
         for (int a = 0; a < 3; ++a) {
           yi[a] -= Fu[a];
           yi[3 + a] += sr * (t.li * Fxn[a] - M[a]);
         }
       }
       if (own_j) {
-        PetscScalar* yj = y + 6 * std::size_t{gj - rb};
+        PetscScalar* yj = y + 6 * std::size_t{sj};
         for (int a = 0; a < 3; ++a) {
           yj[a] += Fu[a];
           yj[3 + a] += sr * (t.lj * Fxn[a] + M[a]);
@@ -544,7 +582,7 @@ struct LinearSolver::Impl {
       }
     }
     FLEXDEM_PETSC(VecRestoreArray(yv, &y));
-    FLEXDEM_PETSC(VecRestoreArrayRead(many ? xall : xv, &full));
+    FLEXDEM_PETSC(VecRestoreArrayRead(many ? xg : xv, &xl));
   }
 
   // The finest level's operator of the hierarchy (smoother and residual): the tangent of the
@@ -902,6 +940,8 @@ LinearSolver::~LinearSolver() {
   if (d.ksp) KSPDestroy(&d.ksp);
   if (d.A) MatDestroy(&d.A);
   if (d.toall) VecScatterDestroy(&d.toall);
+  if (d.toghost) VecScatterDestroy(&d.toghost);
+  if (d.xg) VecDestroy(&d.xg);
   if (d.xall) VecDestroy(&d.xall);
   if (d.x) VecDestroy(&d.x);
   if (d.b) VecDestroy(&d.b);
@@ -984,6 +1024,7 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       // current tangent took 870 CG iterations on the reference specimen where a frozen one
       // took 544 (docs/static-solver.md).
       create(d.P, MATAIJ);
+      d.make_slots(ev.pairs);
       if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.P, d.near_null));
     }
     d.pattern = std::move(pattern);
