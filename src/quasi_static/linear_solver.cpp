@@ -959,6 +959,15 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   const bool new_pattern = !d.A || pattern != d.pattern;
   if (std::getenv("FLEXDEM_NEWTON_DEBUG") && new_pattern) fmt::print(stderr, "linear solver: new pattern ({} pairs)\n", ev.pairs.size());
   if (new_pattern) {
+    if (iterative && d.P) {
+      // Let go of the old matrix and hierarchy before the new ones are made: the Krylov method
+      // and the multigrid hold references to P, and without this the old P (6 KiB per
+      // particle) and its hierarchy lived on beside the new ones until the next set-up (a
+      // 10^6-sphere run went from 16 to over 21 GiB when one new contact candidate appeared).
+      FLEXDEM_PETSC(KSPReset(d.ksp));
+      FLEXDEM_PETSC(KSPSetResidualHistory(d.ksp, nullptr, PETSC_DECIDE, PETSC_TRUE));
+      FLEXDEM_PETSC(PCReset(d.inner));
+    }
     if (d.A) FLEXDEM_PETSC(MatDestroy(&d.A));
     if (d.P) FLEXDEM_PETSC(MatDestroy(&d.P));
     std::vector<std::vector<std::uint32_t>> cols(nrow);  // full block rows

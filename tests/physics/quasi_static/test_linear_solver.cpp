@@ -155,6 +155,32 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_and_assembled_matrix_are_the_s
   }
 }
 
+// A new pattern (a contact candidate appears between increments) after a set-up: the solver
+// lets go of its old matrix and hierarchy (KSPReset, PCReset) and builds new ones; the step must
+// be that of a solver that never saw the old pattern.
+TEST(QuasiStaticLinearSolver, a_new_pattern_after_a_set_up_gives_the_step_of_a_fresh_solver) {
+  const SupportScene sc;
+  qs::Evaluation wider = sc.now;
+  // An open candidate contact between the first and the last particle: a new block in the
+  // pattern whose springs are zero, so the tangent itself is unchanged.
+  wider.pairs.push_back(qs::PairTangent{0, static_cast<std::uint32_t>(sc.s.particles.size() - 1),
+                                        laws::PairPoint{}});
+  for (const char* method : {"cg-gamg", "cholesky"}) {
+    qs::LinearSolver ls(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    std::vector<double> x0, x1, x_fresh;
+    ls.assemble(sc.then, sc.ground);
+    ls.solve(sc.rhs, x0);
+    ls.assemble(wider, sc.ground);
+    const qs::LinearStats st = ls.solve(sc.rhs, x1);
+    EXPECT_TRUE(st.refactored) << method;
+    qs::LinearSolver fresh(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    fresh.assemble(sc.now, sc.ground);
+    fresh.solve(sc.rhs, x_fresh);
+    EXPECT_LT(relative_distance(x1, x_fresh), 1e-6) << method;
+    EXPECT_GT(relative_distance(x0, x_fresh), 1e-4) << method << ": the two tangents differ";
+  }
+}
+
 TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current_tangent) {
   const SupportScene sc;
   ASSERT_GE(sc.now.springs.size(), 6u);  // three particles across the width at each support
