@@ -3,6 +3,7 @@
 #include <petscksp.h>
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -770,6 +771,37 @@ PetscErrorCode constrained_apply(PC pc, Vec r, Vec z) {
 }
 }  // namespace
 
+namespace {
+/// The multigrid preconditioner inside the constrained one (made anew when the pattern changes,
+/// so that nothing of the old matrix and hierarchy is held).
+void make_inner(LinearSolver::Impl& d, const std::string& method) {
+  FLEXDEM_PETSC(PCCreate(PETSC_COMM_WORLD, &d.inner));
+  if (method == "cg-gamg") {
+    FLEXDEM_PETSC(PCSetType(d.inner, PCGAMG));
+    // Measured on the reference specimen (docs/static-solver.md): dropping the weak graph
+    // edges below 0.02 and one smoothing step per level took the solve from 35 s to 24 s.
+    // With the finest level matrix-free (S0), a second step costs less than the iterations
+    // it saves: 384 CG iterations and 1 set-up instead of 553 and 2 on the reference
+    // specimen, the 10^4 bench beam 4.7-5.0 s instead of 6.7-7.1 s (three steps 5.3-8.2 s),
+    // 3·10^4 27-30 s instead of 36-40 s (docs/static-solver.md). The user's own
+    // -pc_gamg_threshold / -mg_levels_ksp_max_it override these.
+    PetscReal threshold = 0.02;
+    FLEXDEM_PETSC(PCGAMGSetThreshold(d.inner, &threshold, 1));
+    PetscBool has = PETSC_FALSE;
+    FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_levels_ksp_max_it", &has));
+    if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_ksp_max_it", "2"));
+  } else {
+    FLEXDEM_PETSC(PCSetType(d.inner, PCHYPRE));
+    FLEXDEM_PETSC(PCHYPRESetType(d.inner, "boomeramg"));
+  }
+  // The user's PETSc options (-pc_*) override the choices here.
+  FLEXDEM_PETSC(PCSetFromOptions(d.inner));
+  // GAMG's finest smoother and residual on the operator (S0), its set-up on P.
+  if (method == "cg-gamg") FLEXDEM_PETSC(PCSetUseAmat(d.inner, PETSC_TRUE));
+}
+
+}  // namespace
+
 LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
                            const std::vector<double>& px, const std::vector<double>& py,
                            const std::vector<double>& pz, double rtol, double length_m)
@@ -806,25 +838,7 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
     // with a fresh one (solve()).
     FLEXDEM_PETSC(KSPSetTolerances(d.ksp, rtol, 0.0, PETSC_DEFAULT, 1000));
     FLEXDEM_PETSC(KSPSetResidualHistory(d.ksp, nullptr, PETSC_DECIDE, PETSC_TRUE));
-    FLEXDEM_PETSC(PCCreate(PETSC_COMM_WORLD, &d.inner));
-    if (method == "cg-gamg") {
-      FLEXDEM_PETSC(PCSetType(d.inner, PCGAMG));
-      // Measured on the reference specimen (docs/static-solver.md): dropping the weak graph
-      // edges below 0.02 and one smoothing step per level took the solve from 35 s to 24 s.
-      // With the finest level matrix-free (S0), a second step costs less than the iterations
-      // it saves: 384 CG iterations and 1 set-up instead of 553 and 2 on the reference
-      // specimen, the 10^4 bench beam 4.7-5.0 s instead of 6.7-7.1 s (three steps 5.3-8.2 s),
-      // 3·10^4 27-30 s instead of 36-40 s (docs/static-solver.md). The user's own
-      // -pc_gamg_threshold / -mg_levels_ksp_max_it override these.
-      PetscReal threshold = 0.02;
-      FLEXDEM_PETSC(PCGAMGSetThreshold(d.inner, &threshold, 1));
-      PetscBool has = PETSC_FALSE;
-      FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_levels_ksp_max_it", &has));
-      if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_ksp_max_it", "2"));
-    } else {
-      FLEXDEM_PETSC(PCSetType(d.inner, PCHYPRE));
-      FLEXDEM_PETSC(PCHYPRESetType(d.inner, "boomeramg"));
-    }
+    make_inner(d, method);
     // Near-null space: the six rigid-body modes, three translations and three rotations about
     // the centroid (u = e x (x - c), theta = e), orthonormalised.
     double c[3] = {0, 0, 0};
@@ -870,15 +884,12 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
   // inside the constrained one (iterative methods).
   FLEXDEM_PETSC(KSPSetFromOptions(d.ksp));
   if (d.inner) {
-    FLEXDEM_PETSC(PCSetFromOptions(d.inner));
     FLEXDEM_PETSC(MatCreateShell(PETSC_COMM_WORLD, nloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE,
                                  &d, &d.S0));
     FLEXDEM_PETSC(MatShellSetOperation(d.S0, MATOP_MULT,
                                        reinterpret_cast<void (*)(void)>(setup_mult)));
     FLEXDEM_PETSC(MatSetBlockSize(d.S0, 6));
     FLEXDEM_PETSC(MatSetOption(d.S0, MAT_SYMMETRIC, PETSC_TRUE));
-    // GAMG's finest smoother and residual on the operator (S0), its set-up on P.
-    if (method == "cg-gamg") FLEXDEM_PETSC(PCSetUseAmat(d.inner, PETSC_TRUE));
     FLEXDEM_PETSC(PCSetType(pc, PCSHELL));
     FLEXDEM_PETSC(PCShellSetContext(pc, &d));
     FLEXDEM_PETSC(PCShellSetSetUp(pc, constrained_setup));
@@ -966,7 +977,13 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
       // 10^6-sphere run went from 16 to over 21 GiB when one new contact candidate appeared).
       FLEXDEM_PETSC(KSPReset(d.ksp));
       FLEXDEM_PETSC(KSPSetResidualHistory(d.ksp, nullptr, PETSC_DECIDE, PETSC_TRUE));
-      FLEXDEM_PETSC(PCReset(d.inner));
+      // (PCReset of GAMG left two references to P: its smoothers' Krylov methods keep theirs.)
+      FLEXDEM_PETSC(PCDestroy(&d.inner));
+      make_inner(d, method_);
+      // Only d.P itself still refers to the old P, so that MatDestroy below frees it.
+      [[maybe_unused]] PetscInt refs = 0;
+      FLEXDEM_PETSC(PetscObjectGetReference(reinterpret_cast<PetscObject>(d.P), &refs));
+      assert(refs == 1);
     }
     if (d.A) FLEXDEM_PETSC(MatDestroy(&d.A));
     if (d.P) FLEXDEM_PETSC(MatDestroy(&d.P));
