@@ -459,11 +459,11 @@ struct LinearSolver::Impl {
     }
   }
 
-  /// The last assemble's pair tangents and diagonal blocks (iterative methods): a hierarchy set
-  /// up afresh inside a solve (its retry) fills P from them. They take about 0.8 KiB per
-  /// particle; converting A (SBAIJ) into a new AIJ matrix took its own 5.4 KiB per particle at
-  /// that moment, and PETSc 3.18's conversion into the existing P (MAT_REUSE_MATRIX) gave a
-  /// wrong matrix (|A x - P x| = 1.1 |A x| on the reference specimen).
+  /// The last assemble's pair tangents and diagonal blocks (iterative methods), about 0.8 KiB
+  /// per particle: CG's operator (tangent_product), and what P is filled from at a set-up, the
+  /// retry's inside a solve included (converting an SBAIJ matrix into a new AIJ one took its own
+  /// 5.4 KiB per particle at that moment, and PETSc 3.18's conversion into the existing P,
+  /// MAT_REUSE_MATRIX, gave a wrong matrix: |A x - P x| = 1.1 |A x| on the reference specimen).
   std::vector<PairTangent> pairs_now;
   std::vector<double> diag_now;
   /// y = S K S x from the pair points and diagonal blocks of the last assemble (in PETSc's
