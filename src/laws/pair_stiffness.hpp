@@ -26,7 +26,7 @@ struct PairSprings {
 };
 
 /// One pair point in the form the tangent is made from: unit normal n (i -> j), arms li, lj [m]
-/// and the springs. 80 bytes where the expanded 12 x 12 block takes 1152: the quasi-static
+/// and the springs. 72 bytes where the expanded 12 x 12 block takes 1152: the quasi-static
 /// solver keeps its pairs in this form and expands a block only where it adds it into a matrix.
 struct PairPoint {
   double n[3];

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
+#include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <unordered_map>
@@ -464,16 +465,18 @@ struct LinearSolver::Impl {
   /// retry's inside a solve included (converting an SBAIJ matrix into a new AIJ one took its own
   /// 5.4 KiB per particle at that moment, and PETSc 3.18's conversion into the existing P,
   /// MAT_REUSE_MATRIX, gave a wrong matrix: |A x - P x| = 1.1 |A x| on the reference specimen).
-  std::vector<PairTangent> pairs_now;
-  std::vector<double> diag_now;
+  // Shared with pairs_setup / diag_setup: at a set-up both name the same arrays, and the set-up's
+  // stay alive on their own only once the next assemble replaces these.
+  std::shared_ptr<const std::vector<PairTangent>> pairs_now;
+  std::shared_ptr<const std::vector<double>> diag_now;
   /// y = S K S x from the pair points and diagonal blocks of the last assemble (in PETSc's
   /// unknowns: u and theta / scale[3]): for each pair the springs' response to the relative
   /// motion of its point (laws/pair_stiffness.hpp), K q = B^T K_u B q + C^T K_theta C q, added
   /// into the rows this rank owns. Each row's sum runs over its pairs in their fixed order, so
   /// it has the same bits on any number of ranks.
-  void tangent_product(Vec xv, Vec yv) { pair_product(pairs_now, diag_now, xv, yv); }
+  void tangent_product(Vec xv, Vec yv) { pair_product(*pairs_now, *diag_now, xv, yv); }
   /// The same product with the tangent of the last set-up of the hierarchy (its finest level).
-  void setup_product(Vec xv, Vec yv) { pair_product(pairs_setup, diag_setup, xv, yv); }
+  void setup_product(Vec xv, Vec yv) { pair_product(*pairs_setup, *diag_setup, xv, yv); }
   // Where the product reads each pair's two ends (make_slots, per pattern): slot s of the local
   // array x_l = [this rank's rows | its ghost rows], 6 unknowns each; s < rows: an owned row.
   // With several ranks x_l is gathered from x by one scatter of the owned and ghost rows.
@@ -588,21 +591,21 @@ struct LinearSolver::Impl {
 
   // The finest level's operator of the hierarchy (smoother and residual): the tangent of the
   // set-up as a matrix-free product over its pair points (S0), P's own values. The product reads
-  // 88 bytes a pair where P's AIJ rows read 12 bytes a value, 430 values a pair: on the 3·10^4
-  // bench beam 4.9 ms against 14.7 ms per product. P stays for the set-up and for the Jacobi
-  // smoother's diagonal.
-  std::vector<PairTangent> pairs_setup;
-  std::vector<double> diag_setup;
+  // 88 bytes a pair (its PairTangent and two slots) where P's AIJ rows read 12 bytes a value,
+  // 144 values a pair: on the 3·10^4 bench beam 4.9 ms against 14.7 ms per product. P stays
+  // for the set-up and for the Jacobi smoother's diagonal.
+  std::shared_ptr<const std::vector<PairTangent>> pairs_setup;
+  std::shared_ptr<const std::vector<double>> diag_setup;
   Mat S0 = nullptr;
 
   void refill_P() {
     FLEXDEM_PETSC(MatZeroEntries(P));
-    index_P_rows(pairs_now);
-    fill_P_rows(pairs_now, diag_now);
+    index_P_rows(*pairs_now);
+    fill_P_rows(*pairs_now, *diag_now);
     free_P_index();
     FLEXDEM_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
     FLEXDEM_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
-    pairs_setup = pairs_now;
+    pairs_setup = pairs_now;  // shared, not copied
     diag_setup = diag_now;
     FLEXDEM_PETSC(MatAssemblyBegin(S0, MAT_FINAL_ASSEMBLY));  // a new state for its users
     FLEXDEM_PETSC(MatAssemblyEnd(S0, MAT_FINAL_ASSEMBLY));
@@ -1072,24 +1075,26 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
     d.springs_now = all_springs(ev.springs);
     fill_P = d.rebuild_pc;
   }
-  // Values: each rank adds the block rows of the particles it owns; A takes the blocks on or
-  // above the diagonal (the diagonal block whole), P the full rows.
+  // The factor's matrix A: each rank adds the block rows of the particles it owns, the blocks on
+  // or above the diagonal (the diagonal block whole). (The iterative methods' operator is the
+  // pair points themselves; P is filled from them in refill_P.)
   PetscScalar blk[2][36];
   double K[12][12];
-  for (const PairTangent& p : ev.pairs) {
-    if (iterative) break;  // the operator is the pair points themselves
-    const PetscInt g[2] = {static_cast<PetscInt>(l.global[p.i]), static_cast<PetscInt>(l.global[p.j])};
-    p.block(K);
-    for (int side = 0; side < 2; ++side) {
-      const std::uint32_t a = side == 0 ? p.i : p.j;
-      if (!l.owned[a]) continue;
-      const PetscInt row = g[side];
-      for (int other = 0; other < 2; ++other) {
-        for (int r = 0; r < 6; ++r)
-          for (int c = 0; c < 6; ++c)
-            blk[other][6 * r + c] = d.scale[r] * K[6 * side + r][6 * other + c] * d.scale[c];
-        if (g[other] >= row)
-          FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &g[other], blk[other], ADD_VALUES));
+  if (!iterative) {
+    for (const PairTangent& p : ev.pairs) {
+      const PetscInt g[2] = {static_cast<PetscInt>(l.global[p.i]), static_cast<PetscInt>(l.global[p.j])};
+      p.block(K);
+      for (int side = 0; side < 2; ++side) {
+        const std::uint32_t a = side == 0 ? p.i : p.j;
+        if (!l.owned[a]) continue;
+        const PetscInt row = g[side];
+        for (int other = 0; other < 2; ++other) {
+          for (int r = 0; r < 6; ++r)
+            for (int c = 0; c < 6; ++c)
+              blk[other][6 * r + c] = d.scale[r] * K[6 * side + r][6 * other + c] * d.scale[c];
+          if (g[other] >= row)
+            FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &g[other], blk[other], ADD_VALUES));
+        }
       }
     }
   }
@@ -1113,8 +1118,8 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
   FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
   if (iterative) {
-    d.pairs_now = ev.pairs;
-    d.diag_now = std::move(diag);
+    d.pairs_now = std::make_shared<const std::vector<PairTangent>>(ev.pairs);
+    d.diag_now = std::make_shared<const std::vector<double>>(std::move(diag));
     if (fill_P) d.refill_P();
   }
   if (!iterative) {

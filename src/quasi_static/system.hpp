@@ -40,7 +40,7 @@
 
 namespace flexdem::quasi_static {
 
-/// The tangent of a pair in compact form (88 bytes): its 12 x 12 block, rows and columns
+/// The tangent of a pair in compact form (80 bytes): its 12 x 12 block, rows and columns
 /// (u_i, θ_i, u_j, θ_j) with df = -K dq, is laws::pair_tangent(point), expanded only where it
 /// is added into a matrix (the expanded blocks took 7.6 KiB per particle an evaluation).
 struct PairTangent {
