@@ -111,11 +111,11 @@ int run_static_bench(const StaticBenchOptions& opt) {
     say(fmt::format(
         "{:>8} particles, {:>8} bonds (beam {:.3g} x {:.3g} x {:.3g} mm, built in {:.1f} s): "
         "solve {:.2f} s (evaluation {:.2f}, assembly and factors {:.2f}, substitutions {:.2f}), "
-        "{} Newton iterations, {} factorisation(s), peak memory {:.0f} MiB per process; "
+        "{} Newton iterations ({} linear), {} factorisation(s), peak memory {:.0f} MiB per process; "
         "E = {:.4g} GPa, r2 = {:.6f}\n",
         run.n, run.bonds, (x1 - x0) * 1e3, (y1 - y0) * 1e3, (z1 - z0) * 1e3, run.build_s,
         run.seconds, st.evaluation_s, st.assembly_s, st.linear_s, st.newton_iterations,
-        st.factorizations, run.peak_mib, run.E_Pa * 1e-9, run.r2));
+        st.linear_iterations, st.factorizations, run.peak_mib, run.E_Pa * 1e-9, run.r2));
     runs.push_back(std::move(run));
   }
   std::ostringstream js;
@@ -125,11 +125,12 @@ int run_static_bench(const StaticBenchOptions& opt) {
     const Run& r = runs[k];
     js << (k ? ", " : "")
        << fmt::format("{{\"n_particles\": {}, \"n_bonds\": {}, \"seconds\": {:.3f}, "
-                      "\"peak_rss_mib\": {:.1f}, \"E_Pa\": {:.6g}, \"fit_r2\": {:.6f}, "
-                      "\"newton_iterations\": {}, \"factorizations\": {}, \"linear_solver\": "
-                      "\"{}\"}}",
+                      "\"peak_rss_mib\": {:.1f}, \"E_Pa\": {:.11g}, \"fit_r2\": {:.6f}, "
+                      "\"newton_iterations\": {}, \"linear_iterations\": {}, \"factorizations\": {}, "
+                      "\"linear_solver\": \"{}\"}}",
                       r.n, r.bonds, r.seconds, r.peak_mib, r.E_Pa, r.r2,
-                      r.stats.newton_iterations, r.stats.factorizations, r.stats.linear_solver);
+                      r.stats.newton_iterations, r.stats.linear_iterations, r.stats.factorizations,
+                      r.stats.linear_solver);
   }
   js << "]";
   if (runs.size() >= 2)

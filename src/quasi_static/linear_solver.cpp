@@ -20,6 +20,7 @@
 #endif
 
 #include "core/errors.hpp"
+#include "core/parallel.hpp"
 
 namespace flexdem::quasi_static {
 
@@ -504,6 +505,7 @@ struct LinearSolver::Impl {
         }
         pair_slots[2 * k + end] = slot;
       }
+    make_row_blocks(re - rb);
     if (mpi_size() == 1) return;
     if (toghost) FLEXDEM_PETSC(VecScatterDestroy(&toghost));
     if (xg) FLEXDEM_PETSC(VecDestroy(&xg));
@@ -513,6 +515,45 @@ struct LinearSolver::Impl {
                                 rows.data(), PETSC_COPY_VALUES, &is));
     FLEXDEM_PETSC(VecScatterCreate(x, is, xg, nullptr, &toghost));
     FLEXDEM_PETSC(ISDestroy(&is));
+  }
+
+  // The product over the thread team (core/parallel.hpp): the owned rows are cut into blocks of
+  // kRowsPerBlock consecutive rows, and a block adds into its own rows the responses of every
+  // pair with an end in them, in the pairs' order. A row then gets the same terms in the same
+  // order as in one pass over all pairs, so y has the same bits for any number of threads. A
+  // pair with its two ends in two blocks is evaluated in both (rows are ordered along x, so
+  // these are the pairs across a block's two faces: a few per cent).
+  static constexpr std::uint32_t kRowsPerBlock = 2048;
+  std::vector<std::uint32_t> block_start;  // [blocks + 1] into block_pairs
+  std::vector<std::uint32_t> block_pairs;  // the pairs of each block, in the pairs' order
+
+  void make_row_blocks(std::size_t nrow) {
+    const std::size_t nb = (nrow + kRowsPerBlock - 1) / kRowsPerBlock;
+    const std::size_t np = pair_slots.size() / 2;
+    block_start.assign(nb + 1, 0);
+    auto blocks_of = [&](std::size_t k, std::uint32_t (&blks)[2]) {
+      int m = 0;
+      for (int end = 0; end < 2; ++end) {
+        const std::uint32_t s = pair_slots[2 * k + end];
+        if (s >= nrow) continue;  // a ghost row: another rank's
+        const std::uint32_t blk = s / kRowsPerBlock;
+        if (m == 0 || blks[0] != blk) blks[m++] = blk;
+      }
+      return m;
+    };
+    for (std::size_t k = 0; k < np; ++k) {
+      std::uint32_t bk[2];
+      const int m = blocks_of(k, bk);
+      for (int e = 0; e < m; ++e) ++block_start[bk[e] + 1];
+    }
+    for (std::size_t q = 0; q < nb; ++q) block_start[q + 1] += block_start[q];
+    block_pairs.assign(block_start[nb], 0);
+    std::vector<std::uint32_t> fill(block_start.begin(), block_start.end() - 1);
+    for (std::size_t k = 0; k < np; ++k) {
+      std::uint32_t bk[2];
+      const int m = blocks_of(k, bk);
+      for (int e = 0; e < m; ++e) block_pairs[fill[bk[e]]++] = static_cast<std::uint32_t>(k);
+    }
   }
 
   void pair_product(const std::vector<PairTangent>& pairs, const std::vector<double>& diag,
@@ -531,60 +572,65 @@ struct LinearSolver::Impl {
     PetscScalar* y;
     FLEXDEM_PETSC(VecGetArray(yv, &y));
     const std::size_t nrow = layout.row_end - layout.row_begin;
-    for (std::size_t r = 0; r < nrow; ++r) {
-      const double* D = &diag[36 * r];
-      const PetscScalar* xr = xl + 6 * r;
-      for (int a = 0; a < 6; ++a) {
-        double v = 0;
-        for (int e = 0; e < 6; ++e) v += D[6 * a + e] * xr[e];
-        y[6 * r + a] = v;
-      }
-    }
     const double sr = scale[3];  // theta = sr * (the unknown), moment rows times sr
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      const std::uint32_t si = pair_slots[2 * k], sj = pair_slots[2 * k + 1];
-      const bool own_i = si < nrow, own_j = sj < nrow;
-      const PetscScalar* qi = xl + 6 * std::size_t{si};
-      const PetscScalar* qj = xl + 6 * std::size_t{sj};
-      const laws::PairPoint& t = pairs[k].point;
-      const double* n = t.n;
-      const double ti[3] = {sr * qi[3], sr * qi[4], sr * qi[5]};
-      const double tj[3] = {sr * qj[3], sr * qj[4], sr * qj[5]};
-      // du = u_j - u_i + l_i n x theta_i + l_j n x theta_j; dtheta = theta_j - theta_i.
-      double du[3], dt[3];
-      for (int a = 0; a < 3; ++a) {
-        const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
-        du[a] = qj[a] - qi[a] + t.li * (n[a1] * ti[a2] - n[a2] * ti[a1]) +
-                t.lj * (n[a1] * tj[a2] - n[a2] * tj[a1]);
-        dt[a] = tj[a] - ti[a];
-      }
-      const double un = n[0] * du[0] + n[1] * du[1] + n[2] * du[2];
-      const double tn = n[0] * dt[0] + n[1] * dt[1] + n[2] * dt[2];
-      double Fu[3], M[3], Fxn[3];  // K_u du, K_theta dtheta, Fu x n
-      for (int a = 0; a < 3; ++a) {
-        Fu[a] = t.k.normal * un * n[a] + t.k.shear * (du[a] - un * n[a]);
-        M[a] = t.k.twist * tn * n[a] + t.k.bend * (dt[a] - tn * n[a]);
-      }
-      for (int a = 0; a < 3; ++a) {
-        const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
-        Fxn[a] = Fu[a1] * n[a2] - Fu[a2] * n[a1];
-      }
-      // K q = B^T F + C^T M: (-F, l_i F x n - M) on i, (F, l_j F x n + M) on j.
-      if (own_i) {
-        PetscScalar* yi = y + 6 * std::size_t{si};
-        for (int a = 0; a < 3; ++a) {
-          yi[a] -= Fu[a];
-          yi[3 + a] += sr * (t.li * Fxn[a] - M[a]);
+    const std::size_t nb = block_start.size() - 1;
+    parallel::for_each_block(nb, [&](std::size_t blk) {
+      const std::size_t r0 = blk * kRowsPerBlock, r1 = std::min(nrow, r0 + kRowsPerBlock);
+      for (std::size_t r = r0; r < r1; ++r) {
+        const double* D = &diag[36 * r];
+        const PetscScalar* xr = xl + 6 * r;
+        for (int a = 0; a < 6; ++a) {
+          double v = 0;
+          for (int e = 0; e < 6; ++e) v += D[6 * a + e] * xr[e];
+          y[6 * r + a] = v;
         }
       }
-      if (own_j) {
-        PetscScalar* yj = y + 6 * std::size_t{sj};
+      for (std::size_t q = block_start[blk]; q < block_start[blk + 1]; ++q) {
+        const std::size_t k = block_pairs[q];
+        const std::uint32_t si = pair_slots[2 * k], sj = pair_slots[2 * k + 1];
+        const bool own_i = si >= r0 && si < r1, own_j = sj >= r0 && sj < r1;
+        const PetscScalar* qi = xl + 6 * std::size_t{si};
+        const PetscScalar* qj = xl + 6 * std::size_t{sj};
+        const laws::PairPoint& t = pairs[k].point;
+        const double* n = t.n;
+        const double ti[3] = {sr * qi[3], sr * qi[4], sr * qi[5]};
+        const double tj[3] = {sr * qj[3], sr * qj[4], sr * qj[5]};
+        // du = u_j - u_i + l_i n x theta_i + l_j n x theta_j; dtheta = theta_j - theta_i.
+        double du[3], dt[3];
         for (int a = 0; a < 3; ++a) {
-          yj[a] += Fu[a];
-          yj[3 + a] += sr * (t.lj * Fxn[a] + M[a]);
+          const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
+          du[a] = qj[a] - qi[a] + t.li * (n[a1] * ti[a2] - n[a2] * ti[a1]) +
+                  t.lj * (n[a1] * tj[a2] - n[a2] * tj[a1]);
+          dt[a] = tj[a] - ti[a];
+        }
+        const double un = n[0] * du[0] + n[1] * du[1] + n[2] * du[2];
+        const double tn = n[0] * dt[0] + n[1] * dt[1] + n[2] * dt[2];
+        double Fu[3], M[3], Fxn[3];  // K_u du, K_theta dtheta, Fu x n
+        for (int a = 0; a < 3; ++a) {
+          Fu[a] = t.k.normal * un * n[a] + t.k.shear * (du[a] - un * n[a]);
+          M[a] = t.k.twist * tn * n[a] + t.k.bend * (dt[a] - tn * n[a]);
+        }
+        for (int a = 0; a < 3; ++a) {
+          const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
+          Fxn[a] = Fu[a1] * n[a2] - Fu[a2] * n[a1];
+        }
+        // K q = B^T F + C^T M: (-F, l_i F x n - M) on i, (F, l_j F x n + M) on j.
+        if (own_i) {
+          PetscScalar* yi = y + 6 * std::size_t{si};
+          for (int a = 0; a < 3; ++a) {
+            yi[a] -= Fu[a];
+            yi[3 + a] += sr * (t.li * Fxn[a] - M[a]);
+          }
+        }
+        if (own_j) {
+          PetscScalar* yj = y + 6 * std::size_t{sj};
+          for (int a = 0; a < 3; ++a) {
+            yj[a] += Fu[a];
+            yj[3 + a] += sr * (t.lj * Fxn[a] + M[a]);
+          }
         }
       }
-    }
+    });
     FLEXDEM_PETSC(VecRestoreArray(yv, &y));
     FLEXDEM_PETSC(VecRestoreArrayRead(many ? xg : xv, &xl));
   }
@@ -793,6 +839,13 @@ void make_inner(LinearSolver::Impl& d, const std::string& method) {
     PetscBool has = PETSC_FALSE;
     FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_levels_ksp_max_it", &has));
     if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_ksp_max_it", "2"));
+    // The Galerkin products' intermediate data (on several ranks: the transposed prolongator
+    // and the gathered rows of the other ranks) freed once the coarse matrix is made, instead
+    // of kept for a numeric-only redo that this solver never asks for (a set-up is always a
+    // full one): on two processes the 3·10^4 bench beam peaked at 355 MiB per process instead
+    // of 410, in the same time.
+    FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mat_product_clear", &has));
+    if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mat_product_clear", "true"));
   } else {
     FLEXDEM_PETSC(PCSetType(d.inner, PCHYPRE));
     FLEXDEM_PETSC(PCHYPRESetType(d.inner, "boomeramg"));
@@ -962,6 +1015,16 @@ LinearSolver::~LinearSolver() {
 }
 
 void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& ground) {
+  assemble_impl(ev, ground, nullptr);
+}
+
+void LinearSolver::assemble_taking_pairs(Evaluation& ev, const std::vector<double>& ground) {
+  assemble_impl(ev, ground, &ev.pairs);
+  std::vector<PairTangent>().swap(ev.pairs);  // empty whether or not the method kept them
+}
+
+void LinearSolver::assemble_impl(const Evaluation& ev, const std::vector<double>& ground,
+                                 std::vector<PairTangent>* take) {
   Impl& d = *impl_;
   const Layout& l = d.layout;
   const std::size_t nrow = l.row_end - l.row_begin;
@@ -1118,7 +1181,10 @@ void LinearSolver::assemble(const Evaluation& ev, const std::vector<double>& gro
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
   FLEXDEM_PETSC(MatAssemblyEnd(d.A, MAT_FINAL_ASSEMBLY));
   if (iterative) {
-    d.pairs_now = std::make_shared<const std::vector<PairTangent>>(ev.pairs);
+    // Taken over from the evaluation (assemble_taking_pairs, newton.cpp), else copied: a copy beside
+    // the set-up's pairs and the evaluation's own was a third 80 bytes a pair at the peak.
+    d.pairs_now = take ? std::make_shared<const std::vector<PairTangent>>(std::move(*take))
+                       : std::make_shared<const std::vector<PairTangent>>(ev.pairs);
     d.diag_now = std::make_shared<const std::vector<double>>(std::move(diag));
     if (fill_P) d.refill_P();
   }

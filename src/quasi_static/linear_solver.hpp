@@ -79,6 +79,9 @@ class LinearSolver {
   /// K = sum of the evaluation's blocks plus diag(ground) ([6 n], replicated). The sparsity
   /// pattern is built on the first call and whenever the pairs change.
   void assemble(const Evaluation& ev, const std::vector<double>& ground);
+  /// The same, taking over the evaluation's pair tangents instead of copying them (the iterative
+  /// methods keep them as their operator); ev.pairs is left empty, the rest of ev as it was.
+  void assemble_taking_pairs(Evaluation& ev, const std::vector<double>& ground);
   /// y = K x ([6 n] each, replicated, SI) with the last assembled tangent: the SBAIJ matrix of
   /// the factor's method, the matrix-free product of the iterative ones.
   void multiply(const std::vector<double>& x, std::vector<double>& y);
@@ -135,6 +138,8 @@ class LinearSolver {
   struct Impl;  // (public for the PETSc shell callback in the .cpp)
 
  private:
+  void assemble_impl(const Evaluation& ev, const std::vector<double>& ground,
+                     std::vector<PairTangent>* take);
   std::unique_ptr<Impl> impl_;
   std::string method_;
 };

@@ -291,15 +291,17 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       ++since_factor;
     } else {
       if (ev.pairs.empty()) evaluate(q, ev, true);  // a trial point's evaluation: no blocks
-      solver.assemble(ev, ground);
-      // The matrix holds the blocks now: the pair tangents are not kept through the line search.
-      std::vector<PairTangent>().swap(ev.pairs);
+      // The solver takes the pair tangents over (no copy): they are not kept here through the
+      // line search.
+      solver.assemble_taking_pairs(ev, ground);
       std::vector<SelfBlock>().swap(ev.selves);
       res.seconds_assembly += seconds_since(t0);
-      // Inexact Newton: the linear solve needs to be only as accurate as the remaining distance
-      // to the tolerance, with a safety factor of 10 (no looser than 1e-2, no tighter than
-      // linear_rtol).
-      solver.set_rtol(std::clamp(0.1 * opt.tolerance * ref / inf, opt.linear_rtol, 1e-2));
+      // Inexact Newton (a forcing term, as Eisenstat and Walker's): the linear solve needs to be
+      // only as accurate as the remaining distance to the tolerance, with a safety factor of 10,
+      // and no more accurate than the Newton step itself can be, `forcing` (newton.hpp); no
+      // looser than 1e-2, no tighter than linear_rtol.
+      solver.set_rtol(std::clamp(std::max(opt.forcing, 0.1 * opt.tolerance * ref / inf),
+                                 opt.linear_rtol, 1e-2));
       t0 = std::chrono::steady_clock::now();
       LinearStats ls = solver.solve(ev.load, dq);
       res.factorizations += ls.refactored;

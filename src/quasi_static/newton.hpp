@@ -46,6 +46,13 @@ struct NewtonOptions {
   bool remove_drift = true;
   double ground = 1e-8;        // ground stiffness relative to the mean pair stiffness
   double linear_rtol = 1e-6;   // the tightest relative residual asked of a linear solve
+  // The least relative residual asked of an iterative solve (its forcing term). The tangent
+  // leaves out the geometric stiffness, about 1e-3 of the bonds' (system.hpp), so a Newton step
+  // does not contract the residual by much more than that however exactly it is solved: asking
+  // the linear solve for 1e-6 took 410 CG iterations on the 3·10^4 bench beam where 1e-3 takes
+  // 257, in the same 39 Newton iterations (1e-2: 256 CG iterations but 50 Newton iterations).
+  // The equilibrium reached is the same, within the tolerance (docs/static-solver.md).
+  double forcing = 1e-3;
   double max_approach_m = 0;   // a step grows no support overlap by more than this (0: no limit)
 };
 

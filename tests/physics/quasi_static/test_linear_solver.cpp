@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "core/parallel.hpp"
 #include "quasi_static/linear_solver.hpp"
 #include "quasi_static/system.hpp"
 #include "support/scenes.hpp"
@@ -152,6 +153,57 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_and_assembled_matrix_are_the_s
     ASSERT_EQ(y.size(), ref.size());
     for (std::size_t k = 0; k < ref.size(); ++k)
       ASSERT_NEAR(y[k], ref[k], 1e-12 * ((k % 6) < 3 ? fmax : mmax)) << method << " entry " << k;
+  }
+}
+
+// The product runs over the thread team in blocks of rows (Impl::pair_product); each row must
+// get its terms in the pairs' order whatever the team size, so that a run has the same bits on
+// any number of threads. A 70 x 8 x 8 lattice beam (4,480 particles) has three row blocks, with
+// pairs across both block faces.
+TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_number_of_threads) {
+  Model m = testing::alumina_model(0.0);
+  State s;
+  testing::bonded_lattice(m, s, {70, 8, 8}, 32e-6, 15e-6, 1e15, 1e15 / 1.16, 11e-6, 3e-6);
+  m.finalize_pairs(0.9, 0.0);
+  const std::size_t n = s.particles.size();
+  const qs::System sys(m, s, qs::SystemOptions{});
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  // A trial point off the lattice, so that the normals and springs differ from pair to pair.
+  std::vector<double> q(6 * n), x(6 * n);
+  for (std::size_t k = 0; k < q.size(); ++k) q[k] = (k % 6) < 3 ? 2e-8 * u(rng) : 1e-4 * u(rng);
+  for (std::size_t k = 0; k < x.size(); ++k) x[k] = (k % 6) < 3 ? 1e-9 * u(rng) : 1e-4 * u(rng);
+  qs::Evaluation ev;
+  sys.evaluate(q, true, ev);
+  const std::vector<double> ground(6 * n, 0.0);
+  std::vector<double> px(s.particles.x.begin(), s.particles.x.end());
+  std::vector<double> py(s.particles.y.begin(), s.particles.y.end());
+  std::vector<double> pz(s.particles.z.begin(), s.particles.z.end());
+  const qs::Layout layout = qs::slab_layout(px);
+  qs::LinearSolver ls(layout, "cg-gamg", px, py, pz, 1e-10, 15e-6);
+  ls.assemble(ev, ground);
+  std::vector<std::vector<double>> y(3);
+  for (int t = 1; t <= 3; ++t) {
+    parallel::ScopedThreads team(t);
+    ls.multiply(x, y[t - 1]);
+  }
+  // The product is the sum of the blocks (as above), and the same bits on 1, 2 and 3 threads.
+  std::vector<double> ref(6 * n, 0.0);
+  for (const qs::PairTangent& p : ev.pairs) {
+    double K[12][12];
+    p.block(K);
+    const std::size_t at[2] = {6 * std::size_t{p.i}, 6 * std::size_t{p.j}};
+    for (int r = 0; r < 12; ++r)
+      for (int c = 0; c < 12; ++c) ref[at[r / 6] + r % 6] += K[r][c] * x[at[c / 6] + c % 6];
+  }
+  double fmax = 0, mmax = 0;
+  for (std::size_t k = 0; k < ref.size(); ++k)
+    ((k % 6) < 3 ? fmax : mmax) = std::max((k % 6) < 3 ? fmax : mmax, std::fabs(ref[k]));
+  ASSERT_GT(fmax, 0.0);
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    ASSERT_NEAR(y[0][k], ref[k], 1e-12 * ((k % 6) < 3 ? fmax : mmax)) << "entry " << k;
+    ASSERT_EQ(y[1][k], y[0][k]) << "entry " << k << " on 2 threads";
+    ASSERT_EQ(y[2][k], y[0][k]) << "entry " << k << " on 3 threads";
   }
 }
 
