@@ -275,6 +275,7 @@ struct LinearSolver::Impl {
   Mat P = nullptr;  // the multigrid set-up's matrix (AIJ): the tangent at the last set-up
   int its_fresh = 0;         // Krylov iterations of the first solve after a set-up
 
+  std::string method;  // cg-gamg or cg-hypre: the preconditioner renew_P makes anew
   explicit Impl(const Layout& l) : layout(l) {}
 
   /// u_c^T v for a vector in PETSc's unknowns (the translations are not scaled), over the ranks.
@@ -475,17 +476,38 @@ struct LinearSolver::Impl {
   /// motion of its point (laws/pair_stiffness.hpp), K q = B^T K_u B q + C^T K_theta C q, added
   /// into the rows this rank owns. Each row's sum runs over its pairs in their fixed order, so
   /// it has the same bits on any number of ranks.
-  void tangent_product(Vec xv, Vec yv) { pair_product(*pairs_now, *diag_now, xv, yv); }
+  void tangent_product(Vec xv, Vec yv) {
+    pair_product(*pairs_now, *diag_now, *slots_now, xv, yv);
+  }
   /// The same product with the tangent of the last set-up of the hierarchy (its finest level).
-  void setup_product(Vec xv, Vec yv) { pair_product(*pairs_setup, *diag_setup, xv, yv); }
-  // Where the product reads each pair's two ends (make_slots, per pattern): slot s of the local
-  // array x_l = [this rank's rows | its ghost rows], 6 unknowns each; s < rows: an owned row.
-  // With several ranks x_l is gathered from x by one scatter of the owned and ghost rows.
-  std::vector<std::uint32_t> pair_slots;  // [2 pairs]
-  Vec xg = nullptr;
-  VecScatter toghost = nullptr;
+  void setup_product(Vec xv, Vec yv) {
+    pair_product(*pairs_setup, *diag_setup, *slots_setup, xv, yv);
+  }
+  // Where the product reads each pair's two ends, for one pattern of pairs (make_slots): slot s
+  // of the local array x_l = [this rank's rows | its ghost rows], 6 unknowns each; s < rows: an
+  // owned row. With several ranks x_l is gathered from x by one scatter of the owned and ghost
+  // rows. The current tangent's and the set-up's are the same object while their patterns are
+  // the same; a new pattern (a contact candidate that appears) gets its own, and the set-up
+  // keeps its pattern's until the next set-up.
+  struct Slots {
+    std::vector<std::uint32_t> slot;         // [2 pairs]
+    std::vector<std::uint32_t> block_start;  // [blocks + 1] into block_pairs (make_row_blocks)
+    std::vector<std::uint32_t> block_pairs;  // the pairs of each block, in the pairs' order
+    Vec xg = nullptr;
+    VecScatter toghost = nullptr;
+    Slots() = default;
+    Slots(const Slots&) = delete;
+    Slots& operator=(const Slots&) = delete;
+    ~Slots() {
+      if (toghost) VecScatterDestroy(&toghost);
+      if (xg) VecDestroy(&xg);
+    }
+  };
+  std::shared_ptr<const Slots> slots_now, slots_setup;
 
-  void make_slots(const std::vector<PairTangent>& pairs) {
+  std::shared_ptr<const Slots> make_slots(const std::vector<PairTangent>& pairs) const {
+    auto out = std::make_shared<Slots>();
+    std::vector<std::uint32_t>& pair_slots = out->slot;
     const std::uint32_t rb = layout.row_begin, re = layout.row_end;
     constexpr std::uint32_t none = ~std::uint32_t{0};
     std::vector<std::uint32_t> ghost_of(layout.global.size(), none);
@@ -505,16 +527,15 @@ struct LinearSolver::Impl {
         }
         pair_slots[2 * k + end] = slot;
       }
-    make_row_blocks(re - rb);
-    if (mpi_size() == 1) return;
-    if (toghost) FLEXDEM_PETSC(VecScatterDestroy(&toghost));
-    if (xg) FLEXDEM_PETSC(VecDestroy(&xg));
+    make_row_blocks(re - rb, *out);
+    if (mpi_size() == 1) return out;
     IS is;
-    FLEXDEM_PETSC(VecCreateSeq(PETSC_COMM_SELF, 6 * static_cast<PetscInt>(rows.size()), &xg));
+    FLEXDEM_PETSC(VecCreateSeq(PETSC_COMM_SELF, 6 * static_cast<PetscInt>(rows.size()), &out->xg));
     FLEXDEM_PETSC(ISCreateBlock(PETSC_COMM_SELF, 6, static_cast<PetscInt>(rows.size()),
                                 rows.data(), PETSC_COPY_VALUES, &is));
-    FLEXDEM_PETSC(VecScatterCreate(x, is, xg, nullptr, &toghost));
+    FLEXDEM_PETSC(VecScatterCreate(x, is, out->xg, nullptr, &out->toghost));
     FLEXDEM_PETSC(ISDestroy(&is));
+    return out;
   }
 
   // The product over the thread team (core/parallel.hpp): the owned rows are cut into blocks of
@@ -524,10 +545,11 @@ struct LinearSolver::Impl {
   // pair with its two ends in two blocks is evaluated in both (rows are ordered along x, so
   // these are the pairs across a block's two faces: a few per cent).
   static constexpr std::uint32_t kRowsPerBlock = 2048;
-  std::vector<std::uint32_t> block_start;  // [blocks + 1] into block_pairs
-  std::vector<std::uint32_t> block_pairs;  // the pairs of each block, in the pairs' order
 
-  void make_row_blocks(std::size_t nrow) {
+  static void make_row_blocks(std::size_t nrow, Slots& sl) {
+    const std::vector<std::uint32_t>& pair_slots = sl.slot;
+    std::vector<std::uint32_t>& block_start = sl.block_start;
+    std::vector<std::uint32_t>& block_pairs = sl.block_pairs;
     const std::size_t nb = (nrow + kRowsPerBlock - 1) / kRowsPerBlock;
     const std::size_t np = pair_slots.size() / 2;
     block_start.assign(nb + 1, 0);
@@ -557,14 +579,18 @@ struct LinearSolver::Impl {
   }
 
   void pair_product(const std::vector<PairTangent>& pairs, const std::vector<double>& diag,
-                    Vec xv, Vec yv) {
+                    const Slots& sl, Vec xv, Vec yv) {
+    const std::vector<std::uint32_t>& pair_slots = sl.slot;
+    const std::vector<std::uint32_t>& block_start = sl.block_start;
+    const std::vector<std::uint32_t>& block_pairs = sl.block_pairs;
+    Vec xg = sl.xg;
     if (2 * pairs.size() != pair_slots.size())
       throw std::logic_error("LinearSolver: the pair points are not of the matrix's pattern");
     const bool many = mpi_size() > 1;
     const PetscScalar* xl;  // x_l: the owned rows, then the ghosts
     if (many) {
-      FLEXDEM_PETSC(VecScatterBegin(toghost, xv, xg, INSERT_VALUES, SCATTER_FORWARD));
-      FLEXDEM_PETSC(VecScatterEnd(toghost, xv, xg, INSERT_VALUES, SCATTER_FORWARD));
+      FLEXDEM_PETSC(VecScatterBegin(sl.toghost, xv, xg, INSERT_VALUES, SCATTER_FORWARD));
+      FLEXDEM_PETSC(VecScatterEnd(sl.toghost, xv, xg, INSERT_VALUES, SCATTER_FORWARD));
       FLEXDEM_PETSC(VecGetArrayRead(xg, &xl));
     } else {
       FLEXDEM_PETSC(VecGetArrayRead(xv, &xl));
@@ -644,7 +670,67 @@ struct LinearSolver::Impl {
   std::shared_ptr<const std::vector<double>> diag_setup;
   Mat S0 = nullptr;
 
+  /// A matrix with 6 x 6 blocks of the pattern of `pairs` plus the diagonal blocks, on this
+  /// rank's rows (the type's own counts: full rows for AIJ, their upper triangles for SBAIJ).
+  void create_blocked(Mat& M, MatType type, const std::vector<PairTangent>& pairs) const {
+    const Layout& l = layout;
+    const std::size_t nrow = l.row_end - l.row_begin;
+    std::vector<std::vector<std::uint32_t>> rowcols(nrow);  // full block rows
+    auto add = [&](std::uint32_t gr, std::uint32_t gc) {
+      if (gr >= l.row_begin && gr < l.row_end) rowcols[gr - l.row_begin].push_back(gc);
+    };
+    for (std::size_t r = 0; r < nrow; ++r) rowcols[r].push_back(l.row_begin + static_cast<std::uint32_t>(r));
+    for (const PairTangent& p : pairs) {
+      const std::uint32_t gi = l.global[p.i], gj = l.global[p.j];
+      add(gi, gj), add(gj, gi);
+    }
+    // Block counts per row in the diagonal and off-diagonal parts, of the full rows and of
+    // their upper triangles.
+    std::vector<PetscInt> dnnz(nrow), onnz(nrow), dup(nrow), oup(nrow);
+    for (std::size_t r = 0; r < nrow; ++r) {
+      auto& c = rowcols[r];
+      std::sort(c.begin(), c.end());
+      c.erase(std::unique(c.begin(), c.end()), c.end());
+      const std::uint32_t gr = l.row_begin + static_cast<std::uint32_t>(r);
+      for (std::uint32_t g : c) {
+        const bool in = g >= l.row_begin && g < l.row_end;
+        (in ? dnnz[r] : onnz[r]) += 1;
+        if (g >= gr) (in ? dup[r] : oup[r]) += 1;
+      }
+      std::vector<std::uint32_t>().swap(c);
+    }
+    const PetscInt nloc = 6 * static_cast<PetscInt>(nrow);
+    FLEXDEM_PETSC(MatCreate(PETSC_COMM_WORLD, &M));
+    FLEXDEM_PETSC(MatSetSizes(M, nloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE));
+    FLEXDEM_PETSC(MatSetBlockSize(M, 6));
+    FLEXDEM_PETSC(MatSetType(M, type));
+    FLEXDEM_PETSC(MatXAIJSetPreallocation(M, 6, dnnz.data(), onnz.data(), dup.data(), oup.data()));
+    FLEXDEM_PETSC(MatSetOption(M, MAT_SYMMETRIC, PETSC_TRUE));
+  }
+
+  /// The multigrid set-up's own matrix P, full AIJ rows with block size 6 (what GAMG and
+  /// BoomerAMG set up from) of the pattern of `pairs`: filled when the hierarchy is set up
+  /// afresh, and kept with it. Every level, the finest one's smoother included, works on the
+  /// set-up's tangent: a kept hierarchy whose finest level saw the next tangent's values while
+  /// its coarse levels held the old ones stalled CG for thousands of iterations, and one whose
+  /// finest smoother follows the current tangent took 870 CG iterations on the reference
+  /// specimen where a frozen one took 544 (docs/static-solver.md).
+  void create_P(const std::vector<PairTangent>& pairs) {
+    create_blocked(P, MATAIJ, pairs);
+    if (near_null) FLEXDEM_PETSC(MatSetNearNullSpace(P, near_null));
+    P_stale = false;
+  }
+  bool P_stale = false;  // P has the pattern of the set-up's pairs, not of the current ones
+
+  /// P and the hierarchy anew for the current pattern (a set-up after a new pattern). Lets go
+  /// of the old matrix and hierarchy before the new ones are made: the Krylov method and the
+  /// multigrid hold references to P, and without this the old P (6 KiB per particle) and its
+  /// hierarchy lived on beside the new ones until the next set-up (a 10^6-sphere run went from
+  /// 16 to over 21 GiB when one new contact candidate appeared).
+  void renew_P();
+
   void refill_P() {
+    if (P_stale) renew_P();
     FLEXDEM_PETSC(MatZeroEntries(P));
     index_P_rows(*pairs_now);
     fill_P_rows(*pairs_now, *diag_now);
@@ -653,6 +739,7 @@ struct LinearSolver::Impl {
     FLEXDEM_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
     pairs_setup = pairs_now;  // shared, not copied
     diag_setup = diag_now;
+    slots_setup = slots_now;
     FLEXDEM_PETSC(MatAssemblyBegin(S0, MAT_FINAL_ASSEMBLY));  // a new state for its users
     FLEXDEM_PETSC(MatAssemblyEnd(S0, MAT_FINAL_ASSEMBLY));
   }
@@ -858,6 +945,20 @@ void make_inner(LinearSolver::Impl& d, const std::string& method) {
 
 }  // namespace
 
+void LinearSolver::Impl::renew_P() {
+  FLEXDEM_PETSC(KSPReset(ksp));
+  FLEXDEM_PETSC(KSPSetResidualHistory(ksp, nullptr, PETSC_DECIDE, PETSC_TRUE));
+  // (PCReset of GAMG left two references to P: its smoothers' Krylov methods keep theirs.)
+  FLEXDEM_PETSC(PCDestroy(&inner));
+  make_inner(*this, method);
+  // Only P itself still refers to the old P, so that MatDestroy frees it.
+  [[maybe_unused]] PetscInt refs = 0;
+  FLEXDEM_PETSC(PetscObjectGetReference(reinterpret_cast<PetscObject>(P), &refs));
+  assert(refs == 1);
+  FLEXDEM_PETSC(MatDestroy(&P));
+  create_P(*pairs_now);
+}
+
 LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
                            const std::vector<double>& px, const std::vector<double>& py,
                            const std::vector<double>& pz, double rtol, double length_m)
@@ -868,6 +969,7 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
     throw std::logic_error("LinearSolver: the rotations' length must be positive");
   for (int c = 3; c < 6; ++c) d.scale[c] = 1.0 / length_m;
   d.symmetric = method == "cholesky";
+  d.method = method;
   const PetscInt nloc = 6 * static_cast<PetscInt>(layout.row_end - layout.row_begin);
   FLEXDEM_PETSC(VecCreateMPI(PETSC_COMM_WORLD, nloc, PETSC_DETERMINE, &d.b));
   FLEXDEM_PETSC(VecSetBlockSize(d.b, 6));
@@ -1007,8 +1109,8 @@ LinearSolver::~LinearSolver() {
   if (d.ksp) KSPDestroy(&d.ksp);
   if (d.A) MatDestroy(&d.A);
   if (d.toall) VecScatterDestroy(&d.toall);
-  if (d.toghost) VecScatterDestroy(&d.toghost);
-  if (d.xg) VecDestroy(&d.xg);
+  d.slots_now.reset();  // (their scatters before PETSc's objects they came from)
+  d.slots_setup.reset();
   if (d.xall) VecDestroy(&d.xall);
   if (d.x) VecDestroy(&d.x);
   if (d.b) VecDestroy(&d.b);
@@ -1036,98 +1138,51 @@ void LinearSolver::assemble_impl(const Evaluation& ev, const std::vector<double>
   const bool new_pattern = !d.A || pattern != d.pattern;
   if (std::getenv("FLEXDEM_NEWTON_DEBUG") && new_pattern) fmt::print(stderr, "linear solver: new pattern ({} pairs)\n", ev.pairs.size());
   if (new_pattern) {
-    if (iterative && d.P) {
-      // Let go of the old matrix and hierarchy before the new ones are made: the Krylov method
-      // and the multigrid hold references to P, and without this the old P (6 KiB per
-      // particle) and its hierarchy lived on beside the new ones until the next set-up (a
-      // 10^6-sphere run went from 16 to over 21 GiB when one new contact candidate appeared).
-      FLEXDEM_PETSC(KSPReset(d.ksp));
-      FLEXDEM_PETSC(KSPSetResidualHistory(d.ksp, nullptr, PETSC_DECIDE, PETSC_TRUE));
-      // (PCReset of GAMG left two references to P: its smoothers' Krylov methods keep theirs.)
-      FLEXDEM_PETSC(PCDestroy(&d.inner));
-      make_inner(d, method_);
-      // Only d.P itself still refers to the old P, so that MatDestroy below frees it.
-      [[maybe_unused]] PetscInt refs = 0;
-      FLEXDEM_PETSC(PetscObjectGetReference(reinterpret_cast<PetscObject>(d.P), &refs));
-      assert(refs == 1);
-    }
-    if (d.A) FLEXDEM_PETSC(MatDestroy(&d.A));
-    if (d.P) FLEXDEM_PETSC(MatDestroy(&d.P));
-    std::vector<std::vector<std::uint32_t>> cols(nrow);  // full block rows
-    auto add = [&](std::uint32_t gr, std::uint32_t gc) {
-      if (gr >= l.row_begin && gr < l.row_end) cols[gr - l.row_begin].push_back(gc);
-    };
-    for (std::size_t r = 0; r < nrow; ++r) cols[r].push_back(l.row_begin + static_cast<std::uint32_t>(r));
-    for (const PairTangent& p : ev.pairs) {
-      const std::uint32_t gi = l.global[p.i], gj = l.global[p.j];
-      add(gi, gj), add(gj, gi);
-    }
-    // Block counts per row in the diagonal and off-diagonal parts, of the full rows and of
-    // their upper triangles.
-    std::vector<PetscInt> dnnz(nrow), onnz(nrow), dup(nrow), oup(nrow);
-    for (std::size_t r = 0; r < nrow; ++r) {
-      auto& c = cols[r];
-      std::sort(c.begin(), c.end());
-      c.erase(std::unique(c.begin(), c.end()), c.end());
-      const std::uint32_t gr = l.row_begin + static_cast<std::uint32_t>(r);
-      for (std::uint32_t g : c) {
-        const bool in = g >= l.row_begin && g < l.row_end;
-        (in ? dnnz[r] : onnz[r]) += 1;
-        if (g >= gr) (in ? dup[r] : oup[r]) += 1;
-      }
-    }
-    const PetscInt nloc = 6 * static_cast<PetscInt>(nrow);
-    // A matrix of this pattern, 6 x 6 blocks (the type's own counts: full rows for AIJ, their
-    // upper triangles for SBAIJ).
-    auto create = [&](Mat& M, MatType type) {
-      FLEXDEM_PETSC(MatCreate(PETSC_COMM_WORLD, &M));
-      FLEXDEM_PETSC(MatSetSizes(M, nloc, nloc, PETSC_DETERMINE, PETSC_DETERMINE));
-      FLEXDEM_PETSC(MatSetBlockSize(M, 6));
-      FLEXDEM_PETSC(MatSetType(M, type));
-      FLEXDEM_PETSC(MatXAIJSetPreallocation(M, 6, dnnz.data(), onnz.data(), dup.data(), oup.data()));
-      FLEXDEM_PETSC(MatSetOption(M, MAT_SYMMETRIC, PETSC_TRUE));
-    };
     if (!iterative) {
       // The factor's matrix is the tangent's upper triangle (SBAIJ): a third of the memory of
       // the full AIJ matrix.
-      create(d.A, MATSBAIJ);
+      if (d.A) FLEXDEM_PETSC(MatDestroy(&d.A));
+      d.create_blocked(d.A, MATSBAIJ, ev.pairs);
       FLEXDEM_PETSC(MatSetOption(d.A, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE));
       // The tangent is definite (the laws' material tangents are semi-definite, the ground
       // stiffness makes the sum definite): MUMPS then factors without pivoting (its SYM = 1),
       // 10 % faster on the reference specimen than as a general symmetric matrix.
       FLEXDEM_PETSC(MatSetOption(d.A, MAT_SPD, PETSC_TRUE));
+      d.factor_valid = false;
     } else {
-      // CG's operator is the current tangent without a matrix: its product is made from the
-      // pair points and the diagonal blocks (Impl::tangent_product), 0.8 KiB per particle
-      // where the SBAIJ matrix took 2.2 KiB, and nothing to assemble at each iteration.
-      FLEXDEM_PETSC(MatCreateShell(PETSC_COMM_WORLD, nloc, nloc, PETSC_DETERMINE,
-                                   PETSC_DETERMINE, &d, &d.A));
-      FLEXDEM_PETSC(MatShellSetOperation(d.A, MATOP_MULT,
-                                         reinterpret_cast<void (*)(void)>(tangent_mult)));
-      FLEXDEM_PETSC(MatSetBlockSize(d.A, 6));
-      FLEXDEM_PETSC(MatSetOption(d.A, MAT_SYMMETRIC, PETSC_TRUE));
-    }
-    if (iterative) {
-      // The multigrid set-up's own matrix P, full AIJ rows with block size 6 (what GAMG and
-      // BoomerAMG set up from): filled when the hierarchy is set up afresh, and kept with it.
-      // Every level, the finest one's smoother included, works on P: a kept hierarchy whose
-      // finest level saw the next tangent's values while its coarse levels held the old ones
-      // stalled CG for thousands of iterations, and one whose finest smoother follows the
-      // current tangent took 870 CG iterations on the reference specimen where a frozen one
-      // took 544 (docs/static-solver.md).
-      create(d.P, MATAIJ);
-      d.make_slots(ev.pairs);
-      if (d.near_null) FLEXDEM_PETSC(MatSetNearNullSpace(d.P, d.near_null));
+      if (!d.A) {
+        // CG's operator is the current tangent without a matrix: its product is made from the
+        // pair points and the diagonal blocks (Impl::tangent_product), 0.8 KiB per particle
+        // where the SBAIJ matrix took 2.2 KiB, and nothing to assemble at each iteration.
+        const PetscInt nloc = 6 * static_cast<PetscInt>(nrow);
+        FLEXDEM_PETSC(MatCreateShell(PETSC_COMM_WORLD, nloc, nloc, PETSC_DETERMINE,
+                                     PETSC_DETERMINE, &d, &d.A));
+        FLEXDEM_PETSC(MatShellSetOperation(d.A, MATOP_MULT,
+                                           reinterpret_cast<void (*)(void)>(tangent_mult)));
+        FLEXDEM_PETSC(MatSetBlockSize(d.A, 6));
+        FLEXDEM_PETSC(MatSetOption(d.A, MAT_SYMMETRIC, PETSC_TRUE));
+      }
+      d.slots_now = d.make_slots(ev.pairs);
+      if (!d.P) {
+        d.create_P(ev.pairs);
+        d.factor_valid = false;
+      } else {
+        // The kept hierarchy and its P stay those of the set-up's pattern, with its own slots
+        // for its finest level (S0), until the next set-up makes them anew for the current one
+        // (refill_P; the preconditioner only sets how many iterations a solve takes). A new
+        // pattern is a contact candidate that appeared, as a rule still open, so that the
+        // tangent is the same: a set-up for it took some 45 s of a 10^6-sphere run.
+        d.P_stale = true;
+      }
     }
     d.pattern = std::move(pattern);
-    d.factor_valid = false;
   } else if (!iterative) {
     FLEXDEM_PETSC(MatZeroEntries(d.A));
   }
   // Iterative methods: is the kept hierarchy still good for this tangent? It only sets how many
-  // Krylov iterations a solve takes, never its answer. It is set up afresh on a new pattern and
-  // when a solve takes more than twice the iterations of the first solve after the last set-up
-  // (solve()). The support contacts that touched, opened or stiffened since are taken in by a
+  // Krylov iterations a solve takes, never its answer. It is set up afresh when a solve takes
+  // more than twice the iterations of the first solve after the last set-up (solve()), and
+  // kept through a new pattern (above). The support contacts that touched, opened or stiffened since are taken in by a
   // low-rank update of it (Impl::mg_update): without one, a contact the preconditioner lacked
   // left it far too soft along the mode that contact holds and CG stalled for thousands of
   // iterations, and every change of the touching set, or a contact twice as stiff, meant a

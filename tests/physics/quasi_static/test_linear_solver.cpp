@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "core/parallel.hpp"
@@ -207,9 +208,11 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_numbe
   }
 }
 
-// A new pattern (a contact candidate appears between increments) after a set-up: the solver
-// lets go of its old matrix and hierarchy (KSPReset, PCReset) and builds new ones; the step must
-// be that of a solver that never saw the old pattern.
+// A new pattern (a contact candidate appears between increments) after a set-up. The factor's
+// method factors the new pattern; the iterative methods keep their hierarchy (the set-up's
+// pattern, with its own slots for the finest level) until a set-up is due, and then make P and
+// the hierarchy anew for the current pattern, letting go of the old ones (renew_P). Every step
+// must be that of a solver that never saw the old pattern.
 TEST(QuasiStaticLinearSolver, a_new_pattern_after_a_set_up_gives_the_step_of_a_fresh_solver) {
   const SupportScene sc;
   qs::Evaluation wider = sc.now;
@@ -217,19 +220,45 @@ TEST(QuasiStaticLinearSolver, a_new_pattern_after_a_set_up_gives_the_step_of_a_f
   // pattern whose springs are zero, so the tangent itself is unchanged.
   wider.pairs.push_back(qs::PairTangent{0, static_cast<std::uint32_t>(sc.s.particles.size() - 1),
                                         laws::PairPoint{}});
+  // The same pattern with the bonds of one half of the beam a thousand times stiffer: a tangent
+  // the kept hierarchy preconditions badly, so that a set-up becomes due.
+  qs::Evaluation stiff = wider;
+  const std::size_t n = sc.s.particles.size();
+  for (qs::PairTangent& p : stiff.pairs)
+    if (sc.px[p.i] < sc.px[0] + 0.5 * (sc.px[n - 1] - sc.px[0])) {
+      laws::PairSprings& k = p.point.k;
+      k.normal *= 1e3, k.shear *= 1e3, k.twist *= 1e3, k.bend *= 1e3;
+    }
   for (const char* method : {"cg-gamg", "cholesky"}) {
+    const bool direct = std::string(method) == "cholesky";
     qs::LinearSolver ls(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
     std::vector<double> x0, x1, x_fresh;
     ls.assemble(sc.then, sc.ground);
     ls.solve(sc.rhs, x0);
     ls.assemble(wider, sc.ground);
     const qs::LinearStats st = ls.solve(sc.rhs, x1);
-    EXPECT_TRUE(st.refactored) << method;
+    EXPECT_EQ(st.refactored, direct) << method;
     qs::LinearSolver fresh(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
     fresh.assemble(sc.now, sc.ground);
     fresh.solve(sc.rhs, x_fresh);
     EXPECT_LT(relative_distance(x1, x_fresh), 1e-6) << method;
     EXPECT_GT(relative_distance(x0, x_fresh), 1e-4) << method << ": the two tangents differ";
+    if (direct) continue;
+    // The stiffened tangent: solved with the kept hierarchy until a set-up is due, then with
+    // one made anew for the new pattern.
+    bool renewed = false;
+    std::vector<double> x2;
+    for (int k = 0; k < 3 && !renewed; ++k) {
+      ls.assemble(stiff, sc.ground);
+      renewed = ls.solve(sc.rhs, x2).refactored;
+    }
+    EXPECT_TRUE(renewed) << "no set-up for a tangent the kept hierarchy preconditions badly";
+    qs::LinearSolver fresh_stiff(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    fresh_stiff.assemble(stiff, sc.ground);
+    std::vector<double> x_stiff;
+    fresh_stiff.solve(sc.rhs, x_stiff);
+    EXPECT_LT(relative_distance(x2, x_stiff), 1e-6);
+    EXPECT_GT(relative_distance(x_stiff, x_fresh), 1e-2) << "the stiffening changed nothing";
   }
 }
 
