@@ -341,13 +341,15 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       if (grow > opt.max_approach_m) alpha = opt.max_approach_m / grow, clipped = true;
     }
     // The tangent blocks are needed only where a matrix is made (above): trial points go
-    // without them.
+    // without them, but for the full step of the iterative methods, which nearly always becomes
+    // the next iterate, whose tangent they need (its second evaluation then falls away: the
+    // loads are the same either way).
     auto try_step = [&](double a, std::vector<double>& qa, Evaluation& ea, double& inf_a,
-                        double& two_a) {
+                        double& two_a, bool tangent = false) {
       qa = q;
       for (std::size_t k = 0; k < qa.size(); ++k) qa[k] += a * dq[k];
       if (opt.remove_drift) drift.project_displacement(qa);
-      evaluate(qa, ea, false);
+      evaluate(qa, ea, tangent);
       norms(ea.load, inf_a, two_a);
       if (!std::isfinite(two_a)) two_a = inf_a = std::numeric_limits<double>::infinity();
     };
@@ -381,7 +383,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       }
     }
     for (int h = 0; !taken && h <= opt.max_halvings; ++h, alpha *= 0.5) {
-      try_step(alpha, qt, trial, inf_t, two_t);
+      try_step(alpha, qt, trial, inf_t, two_t, !direct && h == 0 && alpha == 1.0);
       if (!std::isfinite(two_t)) continue;  // too long a step: halve it
       const bool lower = two_t < (1.0 - 1e-4 * alpha) * two;
       if (!lower && h == opt.max_halvings && direct && since_factor > 0) {
@@ -438,6 +440,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     std::swap(ev, trial);
     inf = inf_t, two = two_t;
   }
+  std::vector<PairTangent>().swap(ev.pairs);  // (the last full step's, of no further use)
   res.last = std::move(ev);
   return res;
 }

@@ -63,7 +63,7 @@ struct NewtonResult {
   double residual_N = 0;       // final residual (see above) [N]
   double residual_rel = 0;     // over the reference force
   double seconds_assembly = 0, seconds_linear = 0, seconds_evaluation = 0;
-  Evaluation last;             // the evaluation at the converged q
+  Evaluation last;             // the evaluation at the converged q (its loads; no tangents)
 };
 
 /// Finds q with equilibrium, starting from q (the predictor; [6 n], replicated, updated in place).
