@@ -100,7 +100,7 @@ cfg::Schema bend_schema() {
   s.string("test.linear_solver").def("auto").choices({"auto", "cholesky", "cg-gamg", "cg-hypre"})
       .doc("test.solver = \"static\": \"cholesky\" (a MUMPS factor kept across the Newton "
            "iterations, updated for the support contacts), \"cg-gamg\" or \"cg-hypre\" "
-           "(conjugate gradients with algebraic multigrid); \"auto\": cholesky up to 10,000 "
+           "(conjugate gradients with algebraic multigrid); \"auto\": cholesky up to 2,000 "
            "particles (docs/static-solver.md).");
   s.string("test.petsc_options").def("")
       .doc("test.solver = \"static\": extra PETSc options, e.g. \"-ksp_monitor\" or "

@@ -29,7 +29,7 @@ struct StaticSpec {
   int max_iterations = 60;          // Newton iterations per increment
   std::string linear_solver = "auto";
   double linear_rtol = 1e-6;        // relative residual of an iterative linear solve
-  std::size_t direct_max_particles = 10000;  // "auto": direct Cholesky up to this size (docs/static-solver.md)
+  std::size_t direct_max_particles = 2000;  // "auto": direct Cholesky up to this size (docs/static-solver.md)
   std::string petsc_options;        // extra PETSc options ("-ksp_monitor ...")
 };
 
