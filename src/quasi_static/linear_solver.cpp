@@ -493,6 +493,7 @@ struct LinearSolver::Impl {
     std::vector<std::uint32_t> slot;         // [2 pairs]
     std::vector<std::uint32_t> block_start;  // [blocks + 1] into block_pairs (make_row_blocks)
     std::vector<std::uint32_t> block_pairs;  // the pairs of each block, in the pairs' order
+    std::size_t rows_per_block = 1;          // block b: rows [b, b + 1) * rows_per_block
     Vec xg = nullptr;
     VecScatter toghost = nullptr;
     Slots() = default;
@@ -539,18 +540,23 @@ struct LinearSolver::Impl {
   }
 
   // The product over the thread team (core/parallel.hpp): the owned rows are cut into blocks of
-  // kRowsPerBlock consecutive rows, and a block adds into its own rows the responses of every
-  // pair with an end in them, in the pairs' order. A row then gets the same terms in the same
-  // order as in one pass over all pairs, so y has the same bits for any number of threads. A
-  // pair with its two ends in two blocks is evaluated in both (rows are ordered along x, so
-  // these are the pairs across a block's two faces: a few per cent).
-  static constexpr std::uint32_t kRowsPerBlock = 2048;
+  // consecutive rows, and a block adds into its own rows the responses of every pair with an
+  // end in them, in the pairs' order. A row then gets the same terms in the same order as in
+  // one pass over all pairs, whatever the blocks, so y has the same bits for any number of
+  // threads. A pair with its two ends in two blocks is evaluated in both: rows are ordered along
+  // x, so these are the pairs across a block's faces, about (mean |dx| of a pair) / (the block's
+  // length) of its pairs. Hence few blocks, four per thread for the balance, and no fewer than
+  // kMinRowsPerBlock rows each (FLEXDEM_NEWTON_DEBUG prints the share): 2,048 rows of the 10^6
+  // bench beam are 38 um of its length, about a diameter.
+  static constexpr std::size_t kMinRowsPerBlock = 2048;
 
   static void make_row_blocks(std::size_t nrow, Slots& sl) {
     const std::vector<std::uint32_t>& pair_slots = sl.slot;
     std::vector<std::uint32_t>& block_start = sl.block_start;
     std::vector<std::uint32_t>& block_pairs = sl.block_pairs;
-    const std::size_t nb = (nrow + kRowsPerBlock - 1) / kRowsPerBlock;
+    const std::size_t nb = std::clamp<std::size_t>(
+        nrow / kMinRowsPerBlock, 1, 4 * static_cast<std::size_t>(parallel::threads()));
+    sl.rows_per_block = (nrow + nb - 1) / std::max<std::size_t>(nb, 1);
     const std::size_t np = pair_slots.size() / 2;
     block_start.assign(nb + 1, 0);
     auto blocks_of = [&](std::size_t k, std::uint32_t (&blks)[2]) {
@@ -558,7 +564,7 @@ struct LinearSolver::Impl {
       for (int end = 0; end < 2; ++end) {
         const std::uint32_t s = pair_slots[2 * k + end];
         if (s >= nrow) continue;  // a ghost row: another rank's
-        const std::uint32_t blk = s / kRowsPerBlock;
+        const std::uint32_t blk = static_cast<std::uint32_t>(s / sl.rows_per_block);
         if (m == 0 || blks[0] != blk) blks[m++] = blk;
       }
       return m;
@@ -576,6 +582,10 @@ struct LinearSolver::Impl {
       const int m = blocks_of(k, bk);
       for (int e = 0; e < m; ++e) block_pairs[fill[bk[e]]++] = static_cast<std::uint32_t>(k);
     }
+    if (std::getenv("FLEXDEM_NEWTON_DEBUG"))
+      fmt::print(stderr, "linear solver: product in {} blocks of {} rows, {:.1f} % of the pairs in two\n",
+                 nb, sl.rows_per_block,
+                 np ? 100.0 * static_cast<double>(block_pairs.size() - np) / static_cast<double>(np) : 0.0);
   }
 
   void pair_product(const std::vector<PairTangent>& pairs, const std::vector<double>& diag,
@@ -601,7 +611,7 @@ struct LinearSolver::Impl {
     const double sr = scale[3];  // theta = sr * (the unknown), moment rows times sr
     const std::size_t nb = block_start.size() - 1;
     parallel::for_each_block(nb, [&](std::size_t blk) {
-      const std::size_t r0 = blk * kRowsPerBlock, r1 = std::min(nrow, r0 + kRowsPerBlock);
+      const std::size_t r0 = blk * sl.rows_per_block, r1 = std::min(nrow, r0 + sl.rows_per_block);
       for (std::size_t r = r0; r < r1; ++r) {
         const double* D = &diag[36 * r];
         const PetscScalar* xr = xl + 6 * r;
@@ -908,8 +918,8 @@ PetscErrorCode constrained_apply(PC pc, Vec r, Vec z) {
 }  // namespace
 
 namespace {
-/// The multigrid preconditioner inside the constrained one (made anew when the pattern changes,
-/// so that nothing of the old matrix and hierarchy is held).
+/// The multigrid preconditioner inside the constrained one (made anew at the first set-up after
+/// the pattern changed, renew_P, so that nothing of the old matrix and hierarchy is held).
 void make_inner(LinearSolver::Impl& d, const std::string& method) {
   FLEXDEM_PETSC(PCCreate(PETSC_COMM_WORLD, &d.inner));
   if (method == "cg-gamg") {
@@ -930,7 +940,8 @@ void make_inner(LinearSolver::Impl& d, const std::string& method) {
     // and the gathered rows of the other ranks) freed once the coarse matrix is made, instead
     // of kept for a numeric-only redo that this solver never asks for (a set-up is always a
     // full one): on two processes the 3·10^4 bench beam peaked at 355 MiB per process instead
-    // of 410, in the same time.
+    // of 410, in the same time. (A user's -pc_gamg_reuse_interpolation needs them: then also
+    // -mat_product_clear false.)
     FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mat_product_clear", &has));
     if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mat_product_clear", "true"));
   } else {
@@ -952,9 +963,10 @@ void LinearSolver::Impl::renew_P() {
   FLEXDEM_PETSC(PCDestroy(&inner));
   make_inner(*this, method);
   // Only P itself still refers to the old P, so that MatDestroy frees it.
-  [[maybe_unused]] PetscInt refs = 0;
+  PetscInt refs = 0;
   FLEXDEM_PETSC(PetscObjectGetReference(reinterpret_cast<PetscObject>(P), &refs));
-  assert(refs == 1);
+  if (refs != 1)  // (checked in every build: an old P held on is 6 KiB per particle)
+    throw std::logic_error(fmt::format("LinearSolver: {} references to the old P", refs));
   FLEXDEM_PETSC(MatDestroy(&P));
   create_P(*pairs_now);
 }

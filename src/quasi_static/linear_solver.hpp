@@ -18,7 +18,7 @@
 //               matrix (block size 6) of the tangent of the set-up; CG's operator, the current
 //               tangent, is a matrix-free product over the pair points (no matrix);
 //   "cg-hypre"  conjugate gradients with hypre's BoomerAMG (the same AIJ matrix and operator);
-//   "auto"      cholesky up to `direct_max_particles` (10,000 particles), cg-gamg above.
+//   "auto"      cholesky up to `direct_max_particles` (2,000 particles), cg-gamg above.
 #include <cstdint>
 #include <map>
 #include <memory>

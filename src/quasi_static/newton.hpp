@@ -52,6 +52,7 @@ struct NewtonOptions {
   // the linear solve for 1e-6 took 410 CG iterations on the 3·10^4 bench beam where 1e-3 takes
   // 257, in the same 39 Newton iterations (1e-2: 256 CG iterations but 50 Newton iterations).
   // The equilibrium reached is the same, within the tolerance (docs/static-solver.md).
+  // (With it above linear_rtol, linear_rtol no longer binds the iterative methods.)
   double forcing = 1e-3;
   double max_approach_m = 0;   // a step grows no support overlap by more than this (0: no limit)
 };
@@ -63,7 +64,7 @@ struct NewtonResult {
   double residual_N = 0;       // final residual (see above) [N]
   double residual_rel = 0;     // over the reference force
   double seconds_assembly = 0, seconds_linear = 0, seconds_evaluation = 0;
-  Evaluation last;             // the evaluation at the converged q (its loads; no tangents)
+  Evaluation last;             // the evaluation at the converged q (its loads; no pair tangents)
 };
 
 /// Finds q with equilibrium, starting from q (the predictor; [6 n], replicated, updated in place).

@@ -159,8 +159,8 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_and_assembled_matrix_are_the_s
 
 // The product runs over the thread team in blocks of rows (Impl::pair_product); each row must
 // get its terms in the pairs' order whatever the team size, so that a run has the same bits on
-// any number of threads. A 70 x 8 x 8 lattice beam (4,480 particles) has three row blocks, with
-// pairs across both block faces.
+// any number of threads. A 70 x 8 x 8 lattice beam (4,480 particles) has two row blocks, with
+// pairs across their face.
 TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_number_of_threads) {
   Model m = testing::alumina_model(0.0);
   State s;
@@ -176,7 +176,10 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_numbe
   for (std::size_t k = 0; k < x.size(); ++k) x[k] = (k % 6) < 3 ? 1e-9 * u(rng) : 1e-4 * u(rng);
   qs::Evaluation ev;
   sys.evaluate(q, true, ev);
-  const std::vector<double> ground(6 * n, 0.0);
+  // A ground stiffness of its own per unknown, so that the diagonal part of every block counts.
+  std::vector<double> ground(6 * n);
+  for (std::size_t k = 0; k < ground.size(); ++k)
+    ground[k] = ((k % 6) < 3 ? 1e3 : 1e-7) * (1.5 + u(rng));
   std::vector<double> px(s.particles.x.begin(), s.particles.x.end());
   std::vector<double> py(s.particles.y.begin(), s.particles.y.end());
   std::vector<double> pz(s.particles.z.begin(), s.particles.z.end());
@@ -197,6 +200,7 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_numbe
     for (int r = 0; r < 12; ++r)
       for (int c = 0; c < 12; ++c) ref[at[r / 6] + r % 6] += K[r][c] * x[at[c / 6] + c % 6];
   }
+  for (std::size_t k = 0; k < ref.size(); ++k) ref[k] += ground[k] * x[k];
   double fmax = 0, mmax = 0;
   for (std::size_t k = 0; k < ref.size(); ++k)
     ((k % 6) < 3 ? fmax : mmax) = std::max((k % 6) < 3 ? fmax : mmax, std::fabs(ref[k]));
