@@ -3,7 +3,6 @@
 #include <petscksp.h>
 
 #include <algorithm>
-#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
