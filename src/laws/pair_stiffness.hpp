@@ -84,4 +84,17 @@ inline void pair_tangent_part(const PairPoint& pt, int side, int other, double (
     for (int q = 0; q < 6; ++q) K[p][q] = t.at(6 * side + p, 6 * other + q);
 }
 
+/// The traces of end i's diagonal 3 x 3 blocks, K[0..3][0..3] (translation) and K[3..6][3..6]
+/// (rotation), without the block: with |n| = 1,
+///   tr K_u = k_n + 2 k_s,
+///   tr(l_i^2 [n]x^T K_u [n]x + K_θ) = 2 l_i^2 k_s + k_twist + 2 k_bend,
+/// since [n]x^T [n]x = I - n nᵀ and [n]x n = 0. The solver's ground stiffness and its residual
+/// scale are the mean of these over the pairs (quasi_static/newton.cpp, tests_virtual/
+/// bending_static.cpp); expanding each pair's part for them took about 1.5 s an increment at
+/// 10^6 particles.
+inline void pair_tangent_traces(const PairPoint& pt, double& translational, double& rotational) {
+  translational = pt.k.normal + 2.0 * pt.k.shear;
+  rotational = 2.0 * pt.li * pt.li * pt.k.shear + pt.k.twist + 2.0 * pt.k.bend;
+}
+
 }  // namespace flexdem::laws

@@ -20,6 +20,7 @@
 
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
+#include "quasi_static/threaded_prolongator.hpp"
 
 namespace flexdem::quasi_static {
 
@@ -255,6 +256,7 @@ struct LinearSolver::Impl {
   Vec work = nullptr;        // r - C lambda
   bool rebuild_pc = true;    // the next solve sets the preconditioner up afresh
   std::vector<Vec> zbase;    // M^-1 cvec of the set-up (zvec is that of the support update)
+  std::vector<std::vector<double>> c_raw;  // the columns as set_constraints last got them
   // The support update of a kept hierarchy, as that of the factor (LinearSolver::factor): the
   // preconditioner is that of M + sum_c u_c d_c u_c^T, with M the set-up's multigrid operator,
   // u_c a touching support contact's normal on its particle's translations and d_c its
@@ -275,6 +277,7 @@ struct LinearSolver::Impl {
   int its_fresh = 0;         // Krylov iterations of the first solve after a set-up
 
   std::string method;  // cg-gamg or cg-hypre: the preconditioner renew_P makes anew
+  int threaded_levels = 0;  // prolongators of the last set-up applied on the thread team
   explicit Impl(const Layout& l) : layout(l) {}
 
   /// u_c^T v for a vector in PETSc's unknowns (the translations are not scaled), over the ranks.
@@ -855,6 +858,9 @@ PetscErrorCode setup_mult(Mat M, Vec x, Vec y) {
 // of M^-1 r onto C's complement would not do: M^-1 is large along the rigid modes the ground
 // stiffness alone holds, and the projected preconditioner took 150 iterations where this takes
 // as many as the unconstrained solve.)
+// Prolongators with fewer rows are left to PETSc: their products take microseconds.
+constexpr std::size_t kThreadedProlongatorRows = 4096;
+
 PetscErrorCode constrained_setup(PC pc) {
   void* ctx = nullptr;
   PetscCall(PCShellGetContext(pc, &ctx));
@@ -864,8 +870,14 @@ PetscErrorCode constrained_setup(PC pc) {
   (void)A;  // CG's operator, the current tangent; the hierarchy works on the set-up's (assemble())
   // Set up from P; its finest smoother and residual use S0, the same tangent without a matrix
   // (PCSetUseAmat in the constructor).
+  // (GAMG's own AIJ prolongators back first: a set-up may reuse them in its Galerkin products.)
+  if (d->threaded_levels > 0) unthread_prolongators(d->inner), d->threaded_levels = 0;
   PetscCall(PCSetOperators(d->inner, d->S0, P));
   PetscCall(PCSetUp(d->inner));
+  // GAMG's grid transfers on the thread team (threaded_prolongator.hpp): on one process always,
+  // whatever the thread count, so that the bits do not depend on it.
+  if (d->method == "cg-gamg" && mpi_size() == 1)
+    d->threaded_levels = thread_prolongators(d->inner, kThreadedProlongatorRows);
   d->mg_reset();  // the touching contacts are in P now
   const std::size_t m = d->cvec.size();
   for (Vec& z : d->zvec) PetscCall(VecDestroy(&z));
@@ -939,10 +951,23 @@ void make_inner(LinearSolver::Impl& d, const std::string& method) {
     // and the gathered rows of the other ranks) freed once the coarse matrix is made, instead
     // of kept for a numeric-only redo that this solver never asks for (a set-up is always a
     // full one): on two processes the 3·10^4 bench beam peaked at 355 MiB per process instead
-    // of 410, in the same time. (A user's -pc_gamg_reuse_interpolation needs them: then also
-    // -mat_product_clear false.)
+    // of 410, in the same time. (A user's -pc_gamg_reuse_interpolation true needs them: then
+    // also -mat_product_clear false.)
     FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mat_product_clear", &has));
     if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mat_product_clear", "true"));
+    // A set-up on the same pattern reuses the last one's prolongators (PETSc 3.18's default,
+    // set here because unthread_prolongators is there for it), but the Chebyshev smoothers
+    // estimate their eigenvalues from the new operators, with CG: GAMG's own estimates come from
+    // its prolongator smoothing, which a reuse skips, and with the old ones the smoothers of a
+    // thousand times stiffer tangent diverged (test a_set_up_again_on_the_same_pattern_gives_
+    // the_step_of_a_fresh_solver). On the 10^5 bench beam: 42.9 s, 283 CG iterations, against
+    // 42.7 s and 290 with the old estimates and 46.0 s and 303 with no reuse. (GMRES estimates,
+    // PETSc's default, kept 37 MiB more there.) The user's -pc_gamg_* / -mg_levels_esteig_*
+    // options override these.
+    FLEXDEM_PETSC(PCGAMGSetReuseInterpolation(d.inner, PETSC_TRUE));
+    FLEXDEM_PETSC(PCGAMGSetUseSAEstEig(d.inner, PETSC_FALSE));
+    FLEXDEM_PETSC(PetscOptionsHasName(nullptr, nullptr, "-mg_levels_esteig_ksp_type", &has));
+    if (!has) FLEXDEM_PETSC(PetscOptionsSetValue(nullptr, "-mg_levels_esteig_ksp_type", "cg"));
   } else {
     FLEXDEM_PETSC(PCSetType(d.inner, PCHYPRE));
     FLEXDEM_PETSC(PCHYPRESetType(d.inner, "boomeramg"));
@@ -1072,9 +1097,19 @@ void LinearSolver::set_constraints(const std::vector<std::vector<double>>& C) {
   Impl& d = *impl_;
   if (method_ == "cholesky")
     throw std::logic_error("LinearSolver::set_constraints: for the iterative methods only");
-  for (Vec& v : d.cvec) FLEXDEM_PETSC(VecDestroy(&v));
-  d.cvec.assign(C.size(), nullptr);
-  for (std::size_t k = 0; k < C.size(); ++k) {
+  // A kept hierarchy keeps M^-1 of the leading columns that have not changed: the translations
+  // in x and y do not depend on the positions, and modified Gram–Schmidt makes a column from
+  // those before it, so their orthonormal columns and M^-1 of them have the same bits as at the
+  // last call. Only the turns (yaw, roll), which move with the particles, need their V-cycles:
+  // two per increment instead of four (at 10^6 particles a V-cycle is about 1.5 s).
+  const bool kept = d.factor_valid && !d.rebuild_pc && d.inner && d.zbase.size() == C.size() &&
+                    d.cvec.size() == C.size() && d.c_raw.size() == C.size();
+  std::size_t same = 0;
+  if (kept)
+    while (same < C.size() && C[same] == d.c_raw[same]) ++same;
+  for (std::size_t k = same; k < d.cvec.size(); ++k) FLEXDEM_PETSC(VecDestroy(&d.cvec[k]));
+  d.cvec.resize(C.size(), nullptr);
+  for (std::size_t k = same; k < C.size(); ++k) {
     Vec& v = d.cvec[k];
     FLEXDEM_PETSC(VecDuplicate(d.b, &v));
     PetscScalar* a;
@@ -1088,18 +1123,20 @@ void LinearSolver::set_constraints(const std::vector<std::vector<double>>& C) {
     }
     FLEXDEM_PETSC(VecNormalize(v, nullptr));
   }
+  d.c_raw = C;
   if (!d.work) FLEXDEM_PETSC(VecDuplicate(d.b, &d.work));
   if (!d.factor_valid || d.rebuild_pc || !d.inner) {
     d.rebuild_pc = true;  // Z = M^-1 C is made with the set-up
     return;
   }
   // A kept hierarchy (a new increment, whose constraint vectors moved with the particles): its
-  // M^-1 C afresh, four V-cycles; the support update corrects it before the next solve.
-  for (Vec& z : d.zvec) FLEXDEM_PETSC(VecDestroy(&z));
-  for (Vec& z : d.zbase) FLEXDEM_PETSC(VecDestroy(&z));
-  d.zvec.assign(C.size(), nullptr);
-  d.zbase.assign(C.size(), nullptr);
-  for (std::size_t k = 0; k < C.size(); ++k) {
+  // M^-1 C afresh for the columns that changed, a V-cycle each; the support update corrects
+  // them before the next solve.
+  for (std::size_t k = same; k < d.zvec.size(); ++k) FLEXDEM_PETSC(VecDestroy(&d.zvec[k]));
+  for (std::size_t k = same; k < d.zbase.size(); ++k) FLEXDEM_PETSC(VecDestroy(&d.zbase[k]));
+  d.zvec.resize(C.size(), nullptr);
+  d.zbase.resize(C.size(), nullptr);
+  for (std::size_t k = same; k < C.size(); ++k) {
     FLEXDEM_PETSC(VecDuplicate(d.b, &d.zbase[k]));
     FLEXDEM_PETSC(VecDuplicate(d.b, &d.zvec[k]));
     FLEXDEM_PETSC(PCApply(d.inner, d.cvec[k], d.zbase[k]));

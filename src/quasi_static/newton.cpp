@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "core/errors.hpp"
+#include "laws/pair_stiffness.hpp"
 
 namespace flexdem::quasi_static {
 
@@ -196,11 +197,10 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   // mass and inertia (the pair blocks' diagonals).
   double kt = 0, kr = 0, npair = 0;
   for (const PairTangent& b : ev.pairs) {
-    double K[6][6];
-    b.part(0, 0, K);
-    const double t = K[0][0] + K[1][1] + K[2][2];
+    double t, r;
+    laws::pair_tangent_traces(b.point, t, r);
     if (t <= 0) continue;
-    kt += t / 3, kr += (K[3][3] + K[4][4] + K[5][5]) / 3, npair += 1;
+    kt += t / 3, kr += r / 3, npair += 1;
   }
   kt = mpi_sum(kt), kr = mpi_sum(kr), npair = mpi_sum(npair);
   double mmean = 0, imean = 0;
@@ -220,9 +220,11 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   if (!direct && opt.remove_drift) {
     // The iterative methods solve the constrained step themselves (LinearSolver::
     // set_constraints): no solve per constraint.
+    const auto t0 = std::chrono::steady_clock::now();
     std::vector<std::vector<double>> C(DriftModes::kModes);
     for (int k = 0; k < DriftModes::kModes; ++k) drift.constraint(k, C[k]);
-    solver.set_constraints(C);
+    solver.set_constraints(C);  // (a kept hierarchy's M^-1 C: preconditioner work)
+    res.seconds_assembly += seconds_since(t0);
   }
   bool refactor = false;
   int since_factor = 0;

@@ -7,6 +7,7 @@
 #include "bodies/body_contacts.hpp"
 #include "laws/hertz_mindlin.hpp"
 #include "laws/pair_stiffness.hpp"
+#include "core/parallel.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "step/engine.hpp"
 
@@ -60,6 +61,66 @@ System::System(const Model& m, const State& committed, const SystemOptions& opt)
   contacts_ = committed.contacts;
   verlet_rebuild(committed.particles, intact_bond_partners(committed), opt.contact_margin_m, false,
                  contacts_);
+  std::size_t off = 0;
+  committed.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    table_offset_.push_back(off);
+    off += b.size();
+    contexts_.push_back(std::make_shared<const typename L::Context>(L::context(m_, L::cache(b))));
+  });
+  contacts_offset_ = off;
+  if (off + contacts_.size() >= kNone)
+    throw std::logic_error("quasi_static::System: more than 2^32 - 1 pairs");
+}
+
+const System::Blocks& System::blocks_for(const std::vector<std::uint8_t>& owned) const {
+  Blocks& B = blocks_;
+  if (B.made && B.owned == owned) return B;
+  const std::size_t n = n_;
+  auto own = [&](std::uint32_t a) { return owned.empty() || owned[a] != 0; };
+  // Four blocks per thread for the balance, no fewer than 2,048 rows each (as the linear
+  // solver's product, linear_solver.cpp): the pairs across a block's faces are evaluated twice.
+  const std::size_t nb = std::clamp<std::size_t>(n / 2048, 1, 4 * static_cast<std::size_t>(parallel::threads()));
+  B.rows_per_block = std::max<std::size_t>((n + nb - 1) / nb, 1);
+  B.start.assign(nb + 1, 0);
+  B.slot.assign(contacts_offset_ + contacts_.size(), kNone);
+  B.slots = 0;
+  // Every pair once, in id order: f(id, i, j) for the pairs that are evaluated.
+  auto each = [&](auto&& f) {
+    std::size_t t = 0;
+    s0_.bonds.for_each([&](const auto& b) {
+      const std::size_t off = table_offset_[t++];
+      for (std::size_t k = 0; k < b.size(); ++k)
+        if (b.intact[k] && (own(b.i[k]) || own(b.j[k])))
+          f(static_cast<std::uint32_t>(off + k), b.i[k], b.j[k]);
+    });
+    for (std::size_t k = 0; k < contacts_.size(); ++k)
+      if (own(contacts_.i[k]) || own(contacts_.j[k]))
+        f(static_cast<std::uint32_t>(contacts_offset_ + k), contacts_.i[k], contacts_.j[k]);
+  };
+  auto blocks_of = [&](std::uint32_t i, std::uint32_t j, std::size_t (&bk)[2]) {
+    int m = 0;
+    if (own(i)) bk[m++] = i / B.rows_per_block;
+    if (own(j) && (m == 0 || bk[0] != j / B.rows_per_block)) bk[m++] = j / B.rows_per_block;
+    return m;
+  };
+  each([&](std::uint32_t id, std::uint32_t i, std::uint32_t j) {
+    B.slot[id] = static_cast<std::uint32_t>(B.slots++);
+    std::size_t bk[2];
+    const int m = blocks_of(i, j, bk);
+    for (int e = 0; e < m; ++e) ++B.start[bk[e] + 1];
+  });
+  for (std::size_t b = 0; b < nb; ++b) B.start[b + 1] += B.start[b];
+  B.ids.assign(B.start[nb], 0);
+  std::vector<std::uint32_t> fill(B.start.begin(), B.start.end() - 1);
+  each([&](std::uint32_t id, std::uint32_t i, std::uint32_t j) {
+    std::size_t bk[2];
+    const int m = blocks_of(i, j, bk);
+    for (int e = 0; e < m; ++e) B.ids[fill[bk[e]]++] = id;
+  });
+  B.owned = owned;
+  B.made = true;
+  return B;
 }
 
 void System::evaluate(const std::vector<double>& q, bool tangent, Evaluation& out,
@@ -91,50 +152,36 @@ double System::support_approach(const std::vector<double>& q, const std::vector<
   return worst;
 }
 
-void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
-                 const std::vector<std::uint8_t>& owned, BondSet* bonds_out,
-                 Contacts* contacts_out) const {
-  const Particles& p = s0_.particles;
-  const std::size_t n = n_;
-  if (q.size() != 6 * n) throw std::logic_error("quasi_static::System: q has the wrong size");
-  auto own = [&](std::uint32_t a) { return owned.empty() || owned[a] != 0; };
-  out.load.assign(6 * n, 0.0);
-  out.pairs.clear();
-  if (tangent) {  // the exact count: no reallocation of a vector of 10^5..10^6 entries
-    std::size_t np = 0;
-    s0_.bonds.for_each([&](const auto& b) {
-      for (std::size_t k = 0; k < b.size(); ++k)
-        if (b.intact[k] && (own(b.i[k]) || own(b.j[k]))) ++np;
-    });
-    for (std::size_t k = 0; k < contacts_.size(); ++k)
-      if (own(contacts_.i[k]) || own(contacts_.j[k])) ++np;
-    out.pairs.reserve(np);
-  }
-  out.selves.clear();
-  out.springs.clear();
-  out.body_force.assign(m_.bodies.size(), Vec3{});
-  out.body_torque.assign(m_.bodies.size(), Vec3{});
-  out.active_contacts = out.support_contacts = 0;
+template <class Mine, class Writes>
+std::size_t System::eval_pairs(const std::vector<double>& q, bool tangent, const std::uint32_t* p,
+                               const std::uint32_t* pe, const Mine& mine, const Writes& writes,
+                               const std::vector<std::uint32_t>* slot, Evaluation& out,
+                               BondSet* bonds_out, Contacts* contacts_out) const {
+  const Particles& pa = s0_.particles;
   auto X = [&](std::uint32_t a, int c) {
-    const double base = c == 0 ? p.x[a] : c == 1 ? p.y[a] : p.z[a];
+    const double base = c == 0 ? pa.x[a] : c == 1 ? pa.y[a] : pa.z[a];
     return base + q[6 * std::size_t{a} + c];
   };
 
   // ---- bonds of every law: the law's incremental update for the relative increment ----
+  std::size_t t = 0;
   s0_.bonds.for_each([&](const auto& b) {
     using L = typename std::decay_t<decltype(b)>::Law;
-    const typename L::Context x = L::context(m_, L::cache(b));
+    const std::size_t off = table_offset_[t];
+    const typename L::Context& x = *static_cast<const typename L::Context*>(contexts_[t].get());
+    ++t;
+    const std::size_t end = off + b.size();
+    if (p == pe || *p >= end) return;
     RowCopy<L::n_columns> row;
     BondTable<L>* out_table = bonds_out ? &bonds_out->template of<L>() : nullptr;
     L::with_variant(x, [&](auto variant) {
-      for (std::size_t k = 0; k < b.size(); ++k) {
-        if (!b.intact[k]) continue;
+      for (; p < pe && *p < end; ++p) {
+        const std::size_t k = *p - off;
         const std::uint32_t i = b.i[k], j = b.j[k];
-        if (!own(i) && !own(j)) continue;
         const double* qi = &q[6 * std::size_t{i}];
         const double* qj = &q[6 * std::size_t{j}];
         const laws::BondGeometry g{X(j, 0) - X(i, 0), X(j, 1) - X(i, 1), X(j, 2) - X(i, 2),
-                                   p.radius[i], p.radius[j],
+                                   pa.radius[i], pa.radius[j],
                                    qj[0] - qi[0], qj[1] - qi[1], qj[2] - qi[2],
                                    qi[3], qi[4], qi[5], qj[3], qj[4], qj[5]};
         row.load(b, k);
@@ -142,11 +189,11 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
         double mn = 0, ms = 0;
         L::template eval_row<false>(row.col, k, g, x, variant, 1.0, ld, mn, ms);
         add_pair_loads(out.load, i, j, ld.fx, ld.fy, ld.fz, ld.mix, ld.miy, ld.miz, ld.mjx,
-                       ld.mjy, ld.mjz, own(i), own(j));
+                       ld.mjy, ld.mjz, mine(i), mine(j));
         if (out_table)
           for (std::size_t c = 0; c < L::n_columns; ++c)
             if (L::fields[c].kind == laws::FieldKind::history) out_table->col[c][k] = row.value[c];
-        if (tangent) {
+        if (tangent && writes(i, j)) {
           const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
           const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
           double li, lj;
@@ -155,50 +202,62 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
           // trial overlap only). A contact part (the parallel bond's Hertz force where the
           // physical radii overlap) resists only while it touches, like any contact.
           const double ov = g.ri + g.rj - dist;
-          out.pairs.push_back(PairTangent{
-              i, j, laws::PairPoint{{nv[0], nv[1], nv[2]}, li, lj, L::tangent_springs_at(b.col, k, ov, x)}});
+          out.pairs[(*slot)[*p]] = PairTangent{
+              i, j, laws::PairPoint{{nv[0], nv[1], nv[2]}, li, lj, L::tangent_springs_at(b.col, k, ov, x)}};
         }
       }
     });
   });
 
   // ---- unbonded Hertz–Mindlin contacts, without damping ----
+  std::size_t touching = 0;
   const Contacts& c = contacts_;
-  for (std::size_t k = 0; k < c.size(); ++k) {
+  for (; p < pe; ++p) {
+    const std::size_t k = *p - contacts_offset_;
     const std::uint32_t i = c.i[k], j = c.j[k];
-    if (!own(i) && !own(j)) continue;
     const double* qi = &q[6 * std::size_t{i}];
     const double* qj = &q[6 * std::size_t{j}];
-    laws::HertzMindlin::Params prm = laws::HertzMindlin::params(m_.pp(p.material[i], p.material[j]));
+    laws::HertzMindlin::Params prm = laws::HertzMindlin::params(m_.pp(pa.material[i], pa.material[j]));
     prm.beta = 0.0;
-    const double mi = p.mass(i), mj = p.mass(j);
+    const double mi = pa.mass(i), mj = pa.mass(j);
     const laws::ContactGeometry g{X(j, 0) - X(i, 0), X(j, 1) - X(i, 1), X(j, 2) - X(i, 2),
-                                  p.radius[i], p.radius[j],
+                                  pa.radius[i], pa.radius[j],
                                   qj[0] - qi[0], qj[1] - qi[1], qj[2] - qi[2],
                                   qi[3], qi[4], qi[5], qj[3], qj[4], qj[5], mi * mj / (mi + mj)};
     laws::HertzMindlin::History h = laws::HertzMindlin::history_at(c, k);
     laws::ContactLoad ld;
     laws::HertzMindlin::eval(g, prm, h, 1.0, ld);
     add_pair_loads(out.load, i, j, ld.fx, ld.fy, ld.fz, ld.mix, ld.miy, ld.miz, ld.mjx, ld.mjy,
-                   ld.mjz, own(i), own(j));
+                   ld.mjz, mine(i), mine(j));
     if (contacts_out) laws::HertzMindlin::store_history(*contacts_out, k, h);
-    if (tangent) {
+    if (tangent && writes(i, j)) {
       // Every candidate has its entry (a fixed pattern over the Newton iterations); an open one
       // has zero springs, hence a zero block.
-      PairTangent& t = out.pairs.emplace_back(PairTangent{i, j, laws::PairPoint{}});
+      PairTangent& tp = out.pairs[(*slot)[*p]];
+      tp = PairTangent{i, j, laws::PairPoint{}};
       const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
       const double dn = g.ri + g.rj - dist;
       if (dn > 0) {
-        ++out.active_contacts;
+        ++touching;
         const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
-        t.point = laws::HertzMindlin::tangent_point(nv, g.ri, g.rj, dn, prm);
+        tp.point = laws::HertzMindlin::tangent_point(nv, g.ri, g.rj, dn, prm);
       }
     }
   }
+  return touching;
+}
 
+template <class Mine>
+void System::eval_supports(const std::vector<double>& q, bool tangent, std::uint32_t r0,
+                           std::uint32_t r1, const Mine& mine, Evaluation& out) const {
+  const Particles& p = s0_.particles;
+  auto X = [&](std::uint32_t a, int c) {
+    const double base = c == 0 ? p.x[a] : c == 1 ? p.y[a] : p.z[a];
+    return base + q[6 * std::size_t{a} + c];
+  };
   // ---- Hertz contacts with the supports, at their prescribed positions ----
-  for (std::uint32_t a = 0; a < n; ++a) {
-    if (!own(a)) continue;
+  for (std::uint32_t a = r0; a < r1; ++a) {
+    if (!mine(a)) continue;
     SelfBlock* self = nullptr;
     for (std::size_t bi = 0; bi < m_.bodies.size(); ++bi) {
       double dn, Re;
@@ -238,6 +297,66 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
       }
     }
   }
+}
+
+void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
+                 const std::vector<std::uint8_t>& owned_in, BondSet* bonds_out,
+                 Contacts* contacts_out) const {
+  const std::size_t n = n_;
+  if (q.size() != 6 * n) throw std::logic_error("quasi_static::System: q has the wrong size");
+  // Every particle owned is the same as no flags (one process): one set of blocks for both.
+  const bool all = std::all_of(owned_in.begin(), owned_in.end(), [](std::uint8_t v) { return v != 0; });
+  static const std::vector<std::uint8_t> none;
+  const std::vector<std::uint8_t>& owned = all ? none : owned_in;
+  auto own = [&](std::uint32_t a) { return owned.empty() || owned[a] != 0; };
+  out.load.resize(6 * n);
+  out.pairs.clear();
+  out.selves.clear();
+  out.springs.clear();
+  out.body_force.assign(m_.bodies.size(), Vec3{});
+  out.body_torque.assign(m_.bodies.size(), Vec3{});
+  out.active_contacts = out.support_contacts = 0;
+  if (bonds_out || contacts_out) {
+    // Commit: one pass over every pair in id order (it writes the histories in place, which
+    // two blocks evaluating the same pair would race on).
+    if (tangent) throw std::logic_error("quasi_static::System: no tangent with the histories");
+    std::fill(out.load.begin(), out.load.end(), 0.0);
+    std::vector<std::uint32_t> ids;
+    ids.reserve(contacts_offset_ + contacts_.size());
+    std::size_t t = 0;
+    s0_.bonds.for_each([&](const auto& b) {
+      const std::size_t off = table_offset_[t++];
+      for (std::size_t k = 0; k < b.size(); ++k)
+        if (b.intact[k] && (own(b.i[k]) || own(b.j[k])))
+          ids.push_back(static_cast<std::uint32_t>(off + k));
+    });
+    for (std::size_t k = 0; k < contacts_.size(); ++k)
+      if (own(contacts_.i[k]) || own(contacts_.j[k]))
+        ids.push_back(static_cast<std::uint32_t>(contacts_offset_ + k));
+    eval_pairs(q, false, ids.data(), ids.data() + ids.size(), own,
+               [](std::uint32_t, std::uint32_t) { return false; }, nullptr, out, bonds_out,
+               contacts_out);
+  } else {
+    const Blocks& B = blocks_for(owned);
+    if (tangent) out.pairs.resize(B.slots);  // (PairTangent: not zeroed, each block fills its own)
+    const std::size_t nb = B.start.size() - 1;
+    std::vector<std::size_t> touching(nb, 0);
+    parallel::for_each_block(nb, [&](std::size_t blk) {
+      const std::size_t r0 = blk * B.rows_per_block, r1 = std::min(n, r0 + B.rows_per_block);
+      std::fill(out.load.begin() + static_cast<std::ptrdiff_t>(6 * r0),
+                out.load.begin() + static_cast<std::ptrdiff_t>(6 * r1), 0.0);
+      auto mine = [&](std::uint32_t a) { return a >= r0 && a < r1 && own(a); };
+      // The tangent entry of a pair is written by the block of its first owned end.
+      auto writes = [&](std::uint32_t i, std::uint32_t j) { return own(i) ? mine(i) : mine(j); };
+      touching[blk] = eval_pairs(q, tangent, B.ids.data() + B.start[blk],
+                                 B.ids.data() + B.start[blk + 1], mine, writes, &B.slot, out,
+                                 nullptr, nullptr);
+    });
+    for (std::size_t v : touching) out.active_contacts += v;
+  }
+  // The supports after the pairs, as each row summed them in one pass, and in particle order for
+  // the bodies' reactions (a few contacts per particle at the faces: one thread).
+  eval_supports(q, tangent, 0, static_cast<std::uint32_t>(n), own, out);
 }
 
 void System::commit(const std::vector<double>& q, State& s) const {

@@ -32,6 +32,7 @@
 // Jacobian is changed; the loads are exact.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/model.hpp"
@@ -46,6 +47,10 @@ namespace flexdem::quasi_static {
 struct PairTangent {
   std::uint32_t i, j;      // storage indices
   laws::PairPoint point;   // normal, arms and springs; zero springs: an open contact
+  // Left unset by default, so that a vector of 10^6..10^7 of them is sized without a pass that
+  // zeroes it (System::run's blocks fill their entries).
+  PairTangent() {}  // NOLINT(modernize-use-equals-default): = default would zero them in resize
+  PairTangent(std::uint32_t i_, std::uint32_t j_, const laws::PairPoint& p) : i(i_), j(j_), point(p) {}
   void block(double (&K)[12][12]) const { laws::pair_tangent(point, K); }
   /// The 6 x 6 part K[6 side .., 6 other ..] (0: i, 1: j).
   void part(int side, int other, double (&K)[6][6]) const {
@@ -113,6 +118,45 @@ class System {
   SystemOptions opt_;
   std::size_t n_;
   Contacts contacts_;  // candidate unbonded pairs with the committed tangential history
+
+  // The pairs are numbered across the bond tables, in their order, and then the candidates:
+  // pair id = table_offset_[t] + k for bond k of table t, contacts_offset_ + k for candidate k.
+  std::vector<std::size_t> table_offset_;
+  std::size_t contacts_offset_ = 0;
+  std::vector<std::shared_ptr<const void>> contexts_;  // [tables] each law's Context (laws)
+
+  // The evaluation's blocks of consecutive rows for the thread team (core/parallel.hpp), made at
+  // the first evaluation with a given `owned`. A block sums into its own rows the loads of every
+  // pair with an owned end in it, in pair order, and then those of the supports: each row gets
+  // the terms of one serial pass in the same order, so the loads have the same bits for any
+  // number of threads and blocks. A pair across two blocks is evaluated in both; only the block
+  // of its first owned end writes its tangent.
+  struct Blocks {
+    std::vector<std::uint8_t> owned;  // the flags they were made for
+    std::size_t rows_per_block = 0;
+    std::vector<std::uint32_t> start;  // [blocks + 1] into ids
+    std::vector<std::uint32_t> ids;    // pair ids with an owned end in the block, increasing
+    std::vector<std::uint32_t> slot;   // [pair ids] its entry in Evaluation::pairs, or kNone
+    std::size_t slots = 0;             // entries of Evaluation::pairs
+    bool made = false;
+  };
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  mutable Blocks blocks_;
+  const Blocks& blocks_for(const std::vector<std::uint8_t>& owned) const;
+
+  // The pairs `ids` (increasing) evaluated into the rows [r0, r1) that `mine` accepts: loads
+  // (the rows zeroed first), the tangent entries whose slot this block writes, the advanced
+  // histories into `bonds` / `contacts` when given. Returns the touching candidates it wrote.
+  template <class Mine, class Writes>
+  std::size_t eval_pairs(const std::vector<double>& q, bool tangent, const std::uint32_t* ids,
+                         const std::uint32_t* ids_end, const Mine& mine, const Writes& writes,
+                         const std::vector<std::uint32_t>* slot, Evaluation& out, BondSet* bonds,
+                         Contacts* contacts) const;
+  // The support contacts of the rows [r0, r1) that `mine` accepts: loads, springs and self
+  // blocks appended in particle order, the bodies' reactions summed in particle order.
+  template <class Mine>
+  void eval_supports(const std::vector<double>& q, bool tangent, std::uint32_t r0, std::uint32_t r1,
+                     const Mine& mine, Evaluation& out) const;
 
   // The work shared by evaluate and commit; writes the advanced histories into `bonds`,
   // `contacts` when given.

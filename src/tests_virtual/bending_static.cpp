@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <optional>
 
 #include <fmt/format.h>
 
 #include "analysis/energy.hpp"
 #include "core/errors.hpp"
+#include "laws/pair_stiffness.hpp"
 #include "quasi_static/linear_solver.hpp"
 #include "quasi_static/newton.hpp"
 #include "quasi_static/system.hpp"
@@ -119,6 +121,7 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
   };
   std::vector<double> q(6 * n, 0.0), q_prev(6 * n, 0.0);
   double dz_prev = 0;
+  const bool debug = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
   for (int k = 0; k <= total; ++k) {
     const double dz = std::min(k * h, spec.dz_max_m);
     for (std::size_t b = kFirstUpper; b < nb; ++b) s.bodies[b].position.z = pr.z0[b] - dz;
@@ -128,8 +131,11 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       const double ratio = (dz - dz_prev) / h;
       for (std::size_t c = 0; c < q.size(); ++c) q[c] = ratio * q_prev[c];
     }
+    const auto T0 = std::chrono::steady_clock::now();
     const qs::System sys(m, s, so);
+    const auto T1 = std::chrono::steady_clock::now();
     if (k == 1) settle(sys, q);
+    const auto T2 = std::chrono::steady_clock::now();
     if (k == 0) {
       // Before the supports carry force: the force one bond of mean stiffness carries when an
       // increment stretches it.
@@ -137,9 +143,8 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       sys.evaluate(q, true, ev, layout.owned);
       double kn = 0, np = 0;
       for (const qs::PairTangent& b : ev.pairs) {
-        double K[6][6];
-        b.part(0, 0, K);
-        const double t = K[0][0] + K[1][1] + K[2][2];
+        double t, r;
+        laws::pair_tangent_traces(b.point, t, r);
         if (t > 0) kn += t / 3, np += 1;
       }
       kn = qs::mpi_sum(kn), np = qs::mpi_sum(np);
@@ -160,7 +165,9 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       throw NumericalError(fmt::format("increment {} of {} (dz = {:.4g} um): {}", k, total,
                                        dz * 1e6, e.what()));
     }
+    const auto T3 = std::chrono::steady_clock::now();
     sys.commit(q, s);
+    const auto T4 = std::chrono::steady_clock::now();
     q_prev = q;
     dz_prev = dz;
     st.increments = k + 1;
@@ -174,7 +181,17 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
     pr.load_steps = k;
     s.step = k;
     s.time_s = dz / spec.v_load_m_s;
+    const auto T5 = std::chrono::steady_clock::now();
     update_energy(m, s);
+    const auto T6 = std::chrono::steady_clock::now();
+    if (debug) {  // where an increment's time goes (FLEXDEM_NEWTON_DEBUG)
+      auto D = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+      fmt::print(stderr,
+                 "increment {}: {:.3f} s: system {:.3f}, settle {:.3f}, solve {:.3f} (evaluation "
+                 "{:.3f}, assembly {:.3f}, linear {:.3f}), commit {:.3f}, energies {:.3f}\n",
+                 k, D(T0, T6), D(T0, T1), D(T1, T2), D(T2, T3), nr.seconds_evaluation,
+                 nr.seconds_assembly, nr.seconds_linear, D(T3, T4), D(T5, T6));
+    }
     Record r;
     r.step = k;
     r.time_s = s.time_s;

@@ -190,5 +190,22 @@ TEST(TangentStiffness, every_6x6_part_of_a_pair_point_has_the_bits_of_its_whole_
   EXPECT_GT(nonzero, 100);  // the comparison is not one of zeros
 }
 
+// The closed-form traces of end i's diagonal blocks (laws::pair_tangent_traces) are those of the
+// expanded part, for a bond's springs and for a contact's (no twist or bending).
+TEST(TangentStiffness, traces_of_the_diagonal_blocks_are_those_of_the_expanded_part) {
+  const Pair P;
+  for (const laws::PairSprings k :
+       {laws::PairSprings{3.1e4, 1.7e4, 2.3e-7, 4.9e-7}, laws::PairSprings{5.3e4, 4.1e4, 0.0, 0.0}}) {
+    const laws::PairPoint pt{{P.n[0], P.n[1], P.n[2]}, P.li, P.lj, k};
+    double part[6][6];
+    laws::pair_tangent_part(pt, 0, 0, part);
+    double t = 0, r = 0;
+    laws::pair_tangent_traces(pt, t, r);
+    EXPECT_NEAR(t, part[0][0] + part[1][1] + part[2][2], 1e-14 * t);
+    EXPECT_NEAR(r, part[3][3] + part[4][4] + part[5][5], 1e-14 * r);
+    EXPECT_GT(r, k.twist + 2.0 * k.bend);  // the arm's share is there
+  }
+}
+
 }  // namespace
 }  // namespace flexdem

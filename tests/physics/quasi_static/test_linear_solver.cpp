@@ -157,34 +157,47 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_and_assembled_matrix_are_the_s
   }
 }
 
-// The product runs over the thread team in blocks of rows (Impl::pair_product); each row must
-// get its terms in the pairs' order whatever the team size, so that a run has the same bits on
-// any number of threads. A 70 x 8 x 8 lattice beam (4,480 particles) has two row blocks, with
-// pairs across their face.
-TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_number_of_threads) {
+// A bonded 70 x 8 x 8 lattice beam (4,480 particles, 26,880 unknowns: two row blocks of the
+// product, and a finest prolongator large enough to run on the thread team) at a trial point off
+// the lattice, so that the normals and springs differ from pair to pair, with a ground stiffness
+// of its own per unknown, so that the diagonal part of every block counts.
+struct LatticeScene {
   Model m = testing::alumina_model(0.0);
   State s;
-  testing::bonded_lattice(m, s, {70, 8, 8}, 32e-6, 15e-6, 1e15, 1e15 / 1.16, 11e-6, 3e-6);
-  m.finalize_pairs(0.9, 0.0);
-  const std::size_t n = s.particles.size();
-  const qs::System sys(m, s, qs::SystemOptions{});
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  // A trial point off the lattice, so that the normals and springs differ from pair to pair.
-  std::vector<double> q(6 * n), x(6 * n);
-  for (std::size_t k = 0; k < q.size(); ++k) q[k] = (k % 6) < 3 ? 2e-8 * u(rng) : 1e-4 * u(rng);
-  for (std::size_t k = 0; k < x.size(); ++k) x[k] = (k % 6) < 3 ? 1e-9 * u(rng) : 1e-4 * u(rng);
   qs::Evaluation ev;
-  sys.evaluate(q, true, ev);
-  // A ground stiffness of its own per unknown, so that the diagonal part of every block counts.
-  std::vector<double> ground(6 * n);
-  for (std::size_t k = 0; k < ground.size(); ++k)
-    ground[k] = ((k % 6) < 3 ? 1e3 : 1e-7) * (1.5 + u(rng));
-  std::vector<double> px(s.particles.x.begin(), s.particles.x.end());
-  std::vector<double> py(s.particles.y.begin(), s.particles.y.end());
-  std::vector<double> pz(s.particles.z.begin(), s.particles.z.end());
-  const qs::Layout layout = qs::slab_layout(px);
-  qs::LinearSolver ls(layout, "cg-gamg", px, py, pz, 1e-10, 15e-6);
+  std::vector<double> ground, px, py, pz, x;
+  qs::Layout layout;
+  LatticeScene() {
+    testing::bonded_lattice(m, s, {70, 8, 8}, 32e-6, 15e-6, 1e15, 1e15 / 1.16, 11e-6, 3e-6);
+    m.finalize_pairs(0.9, 0.0);
+    const std::size_t n = s.particles.size();
+    const qs::System sys(m, s, qs::SystemOptions{});
+    std::mt19937_64 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    std::vector<double> q(6 * n);
+    x.resize(6 * n);
+    for (std::size_t k = 0; k < q.size(); ++k) q[k] = (k % 6) < 3 ? 2e-8 * u(rng) : 1e-4 * u(rng);
+    for (std::size_t k = 0; k < x.size(); ++k) x[k] = (k % 6) < 3 ? 1e-9 * u(rng) : 1e-4 * u(rng);
+    sys.evaluate(q, true, ev);
+    ground.resize(6 * n);
+    for (std::size_t k = 0; k < ground.size(); ++k)
+      ground[k] = ((k % 6) < 3 ? 1e3 : 1e-7) * (1.5 + u(rng));
+    px.assign(s.particles.x.begin(), s.particles.x.end());
+    py.assign(s.particles.y.begin(), s.particles.y.end());
+    pz.assign(s.particles.z.begin(), s.particles.z.end());
+    layout = qs::slab_layout(px);
+  }
+};
+
+// The product runs over the thread team in blocks of rows (Impl::pair_product); each row must
+// get its terms in the pairs' order whatever the team size, so that a run has the same bits on
+// any number of threads. The lattice scene has pairs across the face of its two row blocks.
+TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_number_of_threads) {
+  const LatticeScene sc;
+  const std::size_t n = sc.s.particles.size();
+  const qs::Evaluation& ev = sc.ev;
+  const std::vector<double>&ground = sc.ground, &x = sc.x;
+  qs::LinearSolver ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
   ls.assemble(ev, ground);
   std::vector<std::vector<double>> y(3);
   for (int t = 1; t <= 3; ++t) {
@@ -210,6 +223,57 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_numbe
     ASSERT_EQ(y[1][k], y[0][k]) << "entry " << k << " on 2 threads";
     ASSERT_EQ(y[2][k], y[0][k]) << "entry " << k << " on 3 threads";
   }
+}
+
+// A whole solve (the multigrid set-up, its grid transfers on the thread team, CG) has the same
+// bits on 1, 2 and 3 threads.
+TEST(QuasiStaticLinearSolver, multigrid_solve_has_the_same_bits_on_any_number_of_threads) {
+  const LatticeScene sc;
+  std::vector<std::vector<double>> dq(3);
+  for (int t = 1; t <= 3; ++t) {
+    parallel::ScopedThreads team(t);
+    qs::LinearSolver ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    ls.assemble(sc.ev, sc.ground);
+    ls.solve(sc.x, dq[static_cast<std::size_t>(t - 1)]);
+  }
+  double big = 0;
+  for (double v : dq[0]) big = std::max(big, std::fabs(v));
+  ASSERT_GT(big, 0.0);
+  EXPECT_EQ(dq[1], dq[0]) << "2 threads against 1";
+  EXPECT_EQ(dq[2], dq[0]) << "3 threads against 1";
+}
+
+// A kept hierarchy that preconditions a changed tangent of the same pattern badly is set up
+// again on it, and the step must be that of a fresh solver. (With GAMG's reuse of its
+// prolongators, PETSc 3.18's default, the set-up kept the old smoothed aggregation's eigenvalue
+// estimates too, and the Chebyshev smoothers of the thousand times stiffer tangent made the
+// preconditioner indefinite: the solve failed after 2 iterations. And the levels must then hold
+// the prolongators as GAMG made them: threaded_prolongator.hpp, unthread_prolongators.)
+TEST(QuasiStaticLinearSolver, a_set_up_again_on_the_same_pattern_gives_the_step_of_a_fresh_solver) {
+  const LatticeScene sc;
+  qs::Evaluation stiff = sc.ev;
+  const std::size_t n = sc.s.particles.size();
+  for (qs::PairTangent& p : stiff.pairs)
+    if (sc.px[p.i] < sc.px[0] + 0.5 * (sc.px[n - 1] - sc.px[0])) {
+      laws::PairSprings& k = p.point.k;
+      k.normal *= 1e3, k.shear *= 1e3, k.twist *= 1e3, k.bend *= 1e3;
+    }
+  qs::LinearSolver ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  std::vector<double> x0, x1;
+  ls.assemble(sc.ev, sc.ground);
+  ASSERT_TRUE(ls.solve(sc.x, x0).refactored);
+  bool again = false;
+  for (int k = 0; k < 3 && !again; ++k) {
+    ls.assemble(stiff, sc.ground);
+    again = ls.solve(sc.x, x1).refactored;
+  }
+  ASSERT_TRUE(again) << "no set-up for a tangent the kept hierarchy preconditions badly";
+  qs::LinearSolver fresh(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  fresh.assemble(stiff, sc.ground);
+  std::vector<double> x_fresh;
+  fresh.solve(sc.x, x_fresh);
+  EXPECT_LT(relative_distance(x1, x_fresh), 1e-6);
+  EXPECT_GT(relative_distance(x0, x_fresh), 1e-2) << "the stiffening changed nothing";
 }
 
 // A new pattern (a contact candidate appears between increments) after a set-up. The factor's

@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 #include <vector>
 
 #include "bodies/bodies.hpp"
+#include "core/parallel.hpp"
 #include "quasi_static/system.hpp"
 #include "support/scenes.hpp"
 
@@ -106,6 +109,63 @@ TEST(QuasiStaticSystem, support_block_is_the_hertz_normal_stiffness_without_the_
   EXPECT_NEAR(fd(0, 0), -F / (R + r - overlap), 1e-6 * F / R);
   // Along the cylinder's axis nothing changes.
   EXPECT_NEAR(fd(1, 1), 0.0, 1e-9 * K[2][2]);
+}
+
+// The evaluation runs over the thread team in blocks of rows (System::run): each row must sum
+// its pairs' loads in the pairs' order whatever the blocks, and each tangent entry be written
+// once, so that a run has the same bits on any number of threads, and the bits of the commit's
+// one serial pass. A 100 x 15 x 20 lattice beam (30,000 spheres: 4, 8 and 12 row blocks on 1, 2
+// and 3 threads) of overlapping spheres, every fifth bond broken so that its pair is a touching
+// Hertz contact, at a trial point off the lattice.
+TEST(QuasiStaticSystem, evaluation_has_the_same_bits_on_any_number_of_threads_and_as_the_commit) {
+  Model m = testing::alumina_model(0.0);
+  State s;
+  testing::bonded_lattice(m, s, {100, 15, 20}, 32e-6, 16.2e-6, 1e15, 1e15 / 1.16, 11e-6, 3e-6);
+  m.finalize_pairs(0.9, 0.0);
+  auto& b = s.bonds.parallel();
+  for (std::size_t k = 0; k < b.size(); k += 5) b.intact[k] = 0;
+  const std::size_t n = s.particles.size();
+  quasi_static::SystemOptions so;
+  so.contact_margin_m = 1e-6;
+  const System sys(m, s, so);
+  ASSERT_GT(sys.candidate_contacts(), b.size() / 6);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> q(6 * n);
+  for (std::size_t k = 0; k < q.size(); ++k) q[k] = (k % 6) < 3 ? 2e-8 * u(rng) : 1e-4 * u(rng);
+  std::vector<Evaluation> ev(3);
+  for (int t = 1; t <= 3; ++t) {
+    const parallel::ScopedThreads team(t);
+    sys.evaluate(q, true, ev[static_cast<std::size_t>(t - 1)]);
+  }
+  ASSERT_GT(ev[0].active_contacts, 0u);
+  ASSERT_EQ(ev[0].pairs.size(), b.size() - (b.size() + 4) / 5 + sys.candidate_contacts());
+  for (std::size_t t = 1; t < 3; ++t) {
+    ASSERT_EQ(ev[t].load, ev[0].load) << (t + 1) << " threads against 1: loads";
+    ASSERT_EQ(ev[t].active_contacts, ev[0].active_contacts);
+    ASSERT_EQ(ev[t].pairs.size(), ev[0].pairs.size());
+    for (std::size_t k = 0; k < ev[0].pairs.size(); ++k) {
+      const auto &a = ev[t].pairs[k], &r = ev[0].pairs[k];
+      ASSERT_TRUE(a.i == r.i && a.j == r.j &&
+                  std::memcmp(&a.point, &r.point, sizeof(a.point)) == 0)
+          << (t + 1) << " threads against 1: pair " << k;
+    }
+  }
+  // The pairs in order: the intact bonds, then the candidates.
+  std::size_t k = 0;
+  for (std::size_t e = 0; e < b.size(); ++e)
+    if (b.intact[e]) {
+      ASSERT_EQ(ev[0].pairs[k].i, b.i[e]) << "pair " << k;
+      ASSERT_EQ(ev[0].pairs[k].j, b.j[e]) << "pair " << k;
+      ++k;
+    }
+  // The commit's loads (one pass over every pair, histories written back) are the same bits.
+  sys.commit(q, s);
+  for (std::size_t a = 0; a < n; ++a) {
+    const double f[6] = {s.particles.fx[a], s.particles.fy[a], s.particles.fz[a],
+                         s.particles.tx[a], s.particles.ty[a], s.particles.tz[a]};
+    for (int c = 0; c < 6; ++c) ASSERT_EQ(f[c], ev[0].load[6 * a + c]) << "particle " << a;
+  }
 }
 
 }  // namespace
