@@ -1,7 +1,11 @@
 #include "integrate/fire.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
+#include "core/blocks.hpp"
+#include "core/parallel.hpp"
 #include "core/reduce.hpp"
 
 namespace flexdem {
@@ -36,39 +40,48 @@ double Fire::iterate() {
   Particles& p = engine_.state().particles;
   const std::size_t n = p.size();
   // Power, |v|^2, |F|^2 and max |F|^2 over free particles (translation only: generation is
-  // frictionless, so torques vanish).
+  // frictionless, so torques vanish). The per-particle loops below run over the thread team:
+  // each touches only its own particle, and a maximum does not depend on the order, so the bits
+  // are those of one thread (at 10^6 particles the serial loops were some 5 ms an iteration).
   const auto r = deterministic_sum<3>(n, [&](std::size_t a, std::array<double, 3>& acc) {
     if (p.motion[a] != Motion::free) return;
     acc[0] += p.fx[a] * p.vx[a] + p.fy[a] * p.vy[a] + p.fz[a] * p.vz[a];
     acc[1] += p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
     acc[2] += p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a];
   });
+  const std::size_t nb = (n + kReduceBlock - 1) / kReduceBlock;
+  std::vector<double> block_max(nb, 0.0);
+  parallel::for_each_block(nb, [&](std::size_t b) {
+    double m = 0;
+    for (std::size_t a = b * kReduceBlock, e = std::min(n, (b + 1) * kReduceBlock); a < e; ++a)
+      if (p.motion[a] == Motion::free)
+        m = std::max(m, p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a]);
+    block_max[b] = m;
+  });
   double fmax2 = 0;
-  for (std::size_t a = 0; a < n; ++a)
-    if (p.motion[a] == Motion::free)
-      fmax2 = std::max(fmax2, p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a]);
+  for (double m : block_max) fmax2 = std::max(fmax2, m);
   const double P = r[0], vnorm = std::sqrt(r[1]), fnorm = std::sqrt(r[2]);
   if (P > 0) {
-    if (fnorm > 0) {
-      const double mix = alpha_ * vnorm / fnorm;
-      for (std::size_t a = 0; a < n; ++a) {
-        if (p.motion[a] != Motion::free) continue;
-        p.vx[a] = (1 - alpha_) * p.vx[a] + mix * p.fx[a];
-        p.vy[a] = (1 - alpha_) * p.vy[a] + mix * p.fy[a];
-        p.vz[a] = (1 - alpha_) * p.vz[a] + mix * p.fz[a];
-      }
-    }
+    const bool mix_in = fnorm > 0;
+    const double mix = mix_in ? alpha_ * vnorm / fnorm : 0.0, keep = 1 - alpha_;
     const double dt_next = ++n_pos_ > prm_.n_min
                                ? std::min(model_.dt_s * prm_.f_inc, prm_.dt_max_factor * dt0_)
                                : model_.dt_s;
-    for (std::size_t a = 0; a < n; ++a) {
-      const double v2 = p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
-      const double vmax = prm_.max_move_frac * p.radius[a] / dt_next;
-      if (v2 > vmax * vmax) {
-        const double f = vmax / std::sqrt(v2);
-        p.vx[a] *= f, p.vy[a] *= f, p.vz[a] *= f;
+    for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+      for (std::size_t a = a0; a < a1; ++a) {
+        if (mix_in && p.motion[a] == Motion::free) {
+          p.vx[a] = keep * p.vx[a] + mix * p.fx[a];
+          p.vy[a] = keep * p.vy[a] + mix * p.fy[a];
+          p.vz[a] = keep * p.vz[a] + mix * p.fz[a];
+        }
+        const double v2 = p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
+        const double vmax = prm_.max_move_frac * p.radius[a] / dt_next;
+        if (v2 > vmax * vmax) {
+          const double f = vmax / std::sqrt(v2);
+          p.vx[a] *= f, p.vy[a] *= f, p.vz[a] *= f;
+        }
       }
-    }
+    });
     if (n_pos_ > prm_.n_min) {
       model_.dt_s = std::min(model_.dt_s * prm_.f_inc, prm_.dt_max_factor * dt0_);
       alpha_ *= prm_.f_alpha;
@@ -77,10 +90,12 @@ double Fire::iterate() {
     n_pos_ = 0;
     model_.dt_s *= prm_.f_dec;
     alpha_ = prm_.alpha_start;
-    for (std::size_t a = 0; a < n; ++a) {
-      p.vx[a] = p.vy[a] = p.vz[a] = 0.0;
-      p.wx[a] = p.wy[a] = p.wz[a] = 0.0;
-    }
+    for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+      for (std::size_t a = a0; a < a1; ++a) {
+        p.vx[a] = p.vy[a] = p.vz[a] = 0.0;
+        p.wx[a] = p.wy[a] = p.wz[a] = 0.0;
+      }
+    });
   }
   return std::sqrt(fmax2);
 }
