@@ -9,30 +9,6 @@
 
 namespace flexdem {
 
-bool body_geometry(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
-                   double r, double& dn, Vec3& n, double& Re, double margin) {
-  if (sh.kind == BodyKind::cylinder) {
-    const double dy = y - bs.position.y;
-    if (std::fabs(dy) > 0.5 * sh.length_m) return false;
-    const double dx = x - bs.position.x, dz = z - bs.position.z;
-    const double d2 = dx * dx + dz * dz, reach = r + sh.radius_m, within = reach + margin;
-    if (d2 >= within * within) return false;
-    const double d = std::sqrt(d2);
-    dn = reach - d;
-    n = Vec3{dx / d, 0.0, dz / d};
-    const double Rp = 1.0 / (1.0 / r + 1.0 / sh.radius_m);
-    Re = std::sqrt(Rp * r);
-    return true;
-  }
-  const double dist = (x - bs.position.x) * sh.normal.x + (y - bs.position.y) * sh.normal.y +
-                      (z - bs.position.z) * sh.normal.z;
-  if (dist >= r + margin) return false;
-  dn = r - dist;
-  n = sh.normal;
-  Re = r;
-  return true;
-}
-
 double body_overlap(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
                     double r) {
   double dn = 0, Re = 0;

@@ -2,6 +2,8 @@
 // Particle–body contacts (spec §2 "Particle–support contact"): Hertz normal force with the
 // equivalent radius R_e = sqrt(R' R''), R' = (1/r + 1/R)^-1 across the axis, R'' = r along it;
 // a plane uses R_e = r. Bodies act on physical radii. Frictionless (supports are ideal rollers).
+#include <cmath>
+
 #include "core/model.hpp"
 #include "core/state.hpp"
 
@@ -26,8 +28,31 @@ inline const avec<double>& body_contact_radii(const Model& m, const State& s) {
 /// Overlap dn [m], unit normal n (from the body towards the particle) and equivalent radius Re [m]
 /// of a sphere of radius r at (x, y, z) against a body; false when they do not touch. With
 /// margin > 0 [m], also true for a sphere within margin of touching (then dn is minus the gap).
-bool body_geometry(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
-                   double r, double& dn, Vec3& n, double& Re, double margin = 0.0);
+/// Inline: it runs for every particle and body at every step (a generation's six walls), where
+/// the call was 14 % of a step's time.
+inline bool body_geometry(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
+                          double r, double& dn, Vec3& n, double& Re, double margin = 0.0) {
+  if (sh.kind == BodyKind::cylinder) {
+    const double dy = y - bs.position.y;
+    if (std::fabs(dy) > 0.5 * sh.length_m) return false;
+    const double dx = x - bs.position.x, dz = z - bs.position.z;
+    const double d2 = dx * dx + dz * dz, reach = r + sh.radius_m, within = reach + margin;
+    if (d2 >= within * within) return false;
+    const double d = std::sqrt(d2);
+    dn = reach - d;
+    n = Vec3{dx / d, 0.0, dz / d};
+    const double Rp = 1.0 / (1.0 / r + 1.0 / sh.radius_m);
+    Re = std::sqrt(Rp * r);
+    return true;
+  }
+  const double dist = (x - bs.position.x) * sh.normal.x + (y - bs.position.y) * sh.normal.y +
+                      (z - bs.position.z) * sh.normal.z;
+  if (dist >= r + margin) return false;
+  dn = r - dist;
+  n = sh.normal;
+  Re = r;
+  return true;
+}
 
 /// Overlap [m] of a sphere of radius r at (x, y, z) with a body; 0 when they do not touch.
 double body_overlap(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
