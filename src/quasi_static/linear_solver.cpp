@@ -1183,7 +1183,11 @@ void LinearSolver::assemble_impl(const Evaluation& ev, const std::vector<double>
   std::vector<std::uint64_t> pattern;
   pattern.reserve(ev.pairs.size());
   for (const PairTangent& p : ev.pairs) pattern.push_back((std::uint64_t{p.i} << 32) | p.j);
-  const bool new_pattern = !d.A || pattern != d.pattern;
+  // Decided together: a rank's pairs are those with an end in its slab, so a contact candidate
+  // that appears in one slab changes one rank's pattern only, and what follows (the slots' ghost
+  // scatter, the factor's new matrix) is collective: one rank deciding alone left the other
+  // waiting in another collective call for ever (a 10^6 run on two processes).
+  const bool new_pattern = mpi_max(!d.A || pattern != d.pattern ? 1.0 : 0.0) > 0.0;
   if (std::getenv("FLEXDEM_NEWTON_DEBUG") && new_pattern) fmt::print(stderr, "linear solver: new pattern ({} pairs)\n", ev.pairs.size());
   if (new_pattern) {
     if (!iterative) {
