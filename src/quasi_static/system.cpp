@@ -73,6 +73,21 @@ System::System(const Model& m, const State& committed, const SystemOptions& opt)
     throw std::logic_error("quasi_static::System: more than 2^32 - 1 pairs");
 }
 
+template <class F>
+void System::each_evaluated_pair(const std::vector<std::uint8_t>& owned, F&& f) const {
+  auto own = [&](std::uint32_t a) { return owned.empty() || owned[a] != 0; };
+  std::size_t t = 0;
+  s0_.bonds.for_each([&](const auto& b) {
+    const std::size_t off = table_offset_[t++];
+    for (std::size_t k = 0; k < b.size(); ++k)
+      if (b.intact[k] && (own(b.i[k]) || own(b.j[k])))
+        f(static_cast<std::uint32_t>(off + k), b.i[k], b.j[k]);
+  });
+  for (std::size_t k = 0; k < contacts_.size(); ++k)
+    if (own(contacts_.i[k]) || own(contacts_.j[k]))
+      f(static_cast<std::uint32_t>(contacts_offset_ + k), contacts_.i[k], contacts_.j[k]);
+}
+
 const System::Blocks& System::blocks_for(const std::vector<std::uint8_t>& owned) const {
   Blocks& B = blocks_;
   if (B.made && B.owned == owned) return B;
@@ -86,18 +101,7 @@ const System::Blocks& System::blocks_for(const std::vector<std::uint8_t>& owned)
   B.slot.assign(contacts_offset_ + contacts_.size(), kNone);
   B.slots = 0;
   // Every pair once, in id order: f(id, i, j) for the pairs that are evaluated.
-  auto each = [&](auto&& f) {
-    std::size_t t = 0;
-    s0_.bonds.for_each([&](const auto& b) {
-      const std::size_t off = table_offset_[t++];
-      for (std::size_t k = 0; k < b.size(); ++k)
-        if (b.intact[k] && (own(b.i[k]) || own(b.j[k])))
-          f(static_cast<std::uint32_t>(off + k), b.i[k], b.j[k]);
-    });
-    for (std::size_t k = 0; k < contacts_.size(); ++k)
-      if (own(contacts_.i[k]) || own(contacts_.j[k]))
-        f(static_cast<std::uint32_t>(contacts_offset_ + k), contacts_.i[k], contacts_.j[k]);
-  };
+  auto each = [&](auto&& f) { each_evaluated_pair(owned, f); };
   auto blocks_of = [&](std::uint32_t i, std::uint32_t j, std::size_t (&bk)[2]) {
     int m = 0;
     if (own(i)) bk[m++] = i / B.rows_per_block;
@@ -323,16 +327,7 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
     std::fill(out.load.begin(), out.load.end(), 0.0);
     std::vector<std::uint32_t> ids;
     ids.reserve(contacts_offset_ + contacts_.size());
-    std::size_t t = 0;
-    s0_.bonds.for_each([&](const auto& b) {
-      const std::size_t off = table_offset_[t++];
-      for (std::size_t k = 0; k < b.size(); ++k)
-        if (b.intact[k] && (own(b.i[k]) || own(b.j[k])))
-          ids.push_back(static_cast<std::uint32_t>(off + k));
-    });
-    for (std::size_t k = 0; k < contacts_.size(); ++k)
-      if (own(contacts_.i[k]) || own(contacts_.j[k]))
-        ids.push_back(static_cast<std::uint32_t>(contacts_offset_ + k));
+    each_evaluated_pair(owned, [&](std::uint32_t id, std::uint32_t, std::uint32_t) { ids.push_back(id); });
     eval_pairs(q, false, ids.data(), ids.data() + ids.size(), own,
                [](std::uint32_t, std::uint32_t) { return false; }, nullptr, out, bonds_out,
                contacts_out);

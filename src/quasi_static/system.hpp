@@ -143,6 +143,10 @@ class System {
   static constexpr std::uint32_t kNone = 0xffffffffu;
   mutable Blocks blocks_;
   const Blocks& blocks_for(const std::vector<std::uint8_t>& owned) const;
+  // f(pair id, i, j) for every pair an evaluation with `owned` evaluates (an intact bond or a
+  // candidate with an owned end), in id order.
+  template <class F>
+  void each_evaluated_pair(const std::vector<std::uint8_t>& owned, F&& f) const;
 
   // The pairs `ids` (increasing) evaluated into the rows [r0, r1) that `mine` accepts: loads
   // (the rows zeroed first), the tangent entries whose slot this block writes, the advanced
