@@ -197,21 +197,31 @@ Mat make_threaded_prolongator(Mat aij) {
   return S;
 }
 
-int thread_prolongators(PC mg, std::size_t min_rows) {
+namespace {
+/// f(level, its interpolation, whether it is of `type`) for every level of `mg` below the coarsest.
+template <class F>
+void each_interpolation(PC mg, MatType type, F&& f) {
   PetscInt levels = 0;
   must(PCMGGetLevels(mg, &levels), "PCMGGetLevels");
-  int wrapped = 0;
   for (PetscInt l = 1; l < levels; ++l) {
     Mat I = nullptr;
     must(PCMGGetInterpolation(mg, l, &I), "PCMGGetInterpolation");
-    PetscBool seq = PETSC_FALSE;
-    must(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(I), MATSEQAIJ, &seq), "type");
+    PetscBool is = PETSC_FALSE;
+    must(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(I), type, &is), "type");
+    f(l, I, is == PETSC_TRUE);
+  }
+}
+}  // namespace
+
+int thread_prolongators(PC mg, std::size_t min_rows) {
+  int wrapped = 0;
+  each_interpolation(mg, MATSEQAIJ, [&](PetscInt l, Mat I, bool seq) {
     PetscInt rows = 0, cols = 0;
     must(MatGetSize(I, &rows, &cols), "MatGetSize");
-    if (!seq || static_cast<std::size_t>(rows) < min_rows) continue;
+    if (!seq || static_cast<std::size_t>(rows) < min_rows) return;
     Mat R = nullptr;
     must(PCMGGetRestriction(mg, l, &R), "PCMGGetRestriction");
-    if (R != I) continue;  // a restriction of its own: not GAMG's
+    if (R != I) return;  // a restriction of its own: not GAMG's
     Mat S = make_threaded_prolongator(I);
     // The level's restriction is the same matrix (PCMG applies its transpose): both replaced, so
     // that the level holds the AIJ only through the shell.
@@ -219,23 +229,17 @@ int thread_prolongators(PC mg, std::size_t min_rows) {
     must(PCMGSetRestriction(mg, l, S), "PCMGSetRestriction");
     must(MatDestroy(&S), "MatDestroy");
     ++wrapped;
-  }
+  });
   return wrapped;
 }
 
 int unthread_prolongators(PC mg) {
-  PetscInt levels = 0;
-  must(PCMGGetLevels(mg, &levels), "PCMGGetLevels");
   int restored = 0;
-  for (PetscInt l = 1; l < levels; ++l) {
-    Mat S = nullptr;
-    must(PCMGGetInterpolation(mg, l, &S), "PCMGGetInterpolation");
-    PetscBool shell = PETSC_FALSE;
-    must(PetscObjectTypeCompare(reinterpret_cast<PetscObject>(S), MATSHELL, &shell), "type");
-    if (!shell) continue;
+  each_interpolation(mg, MATSHELL, [&](PetscInt l, Mat S, bool shell) {
+    if (!shell) return;
     void (*op)(void) = nullptr;
     must(MatShellGetOperation(S, MATOP_MULT, &op), "MatShellGetOperation");
-    if (op != reinterpret_cast<void (*)(void)>(mult)) continue;  // not one of ours
+    if (op != reinterpret_cast<void (*)(void)>(mult)) return;  // not one of ours
     Mat aij = context(S)->aij;
     // The level takes its AIJ back (its own reference first: the shell, and with it the
     // shell's reference, goes when the level lets go of it).
@@ -244,7 +248,7 @@ int unthread_prolongators(PC mg) {
     must(PCMGSetRestriction(mg, l, aij), "PCMGSetRestriction");
     must(MatDestroy(&aij), "MatDestroy");
     ++restored;
-  }
+  });
   return restored;
 }
 
