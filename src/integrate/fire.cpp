@@ -42,7 +42,7 @@ double Fire::iterate() {
   // Power, |v|^2, |F|^2 and max |F|^2 over free particles (translation only: generation is
   // frictionless, so torques vanish). The per-particle loops below run over the thread team:
   // each touches only its own particle, and a maximum does not depend on the order, so the bits
-  // are those of one thread (at 10^6 particles the serial loops were some 5 ms an iteration).
+  // are those of one thread (their time on one thread was not measured apart).
   const auto r = deterministic_sum<3>(n, [&](std::size_t a, std::array<double, 3>& acc) {
     if (p.motion[a] != Motion::free) return;
     acc[0] += p.fx[a] * p.vx[a] + p.fy[a] * p.vy[a] + p.fz[a] * p.vz[a];

@@ -90,8 +90,8 @@ inline void pair_tangent_part(const PairPoint& pt, int side, int other, double (
 ///   tr(l_i^2 [n]x^T K_u [n]x + K_θ) = 2 l_i^2 k_s + k_twist + 2 k_bend,
 /// since [n]x^T [n]x = I - n nᵀ and [n]x n = 0. The solver's ground stiffness and its residual
 /// scale are the mean of these over the pairs (quasi_static/newton.cpp, tests_virtual/
-/// bending_static.cpp); expanding each pair's part for them took about 1.5 s an increment at
-/// 10^6 particles.
+/// bending_static.cpp); expanding each pair's part for them was most of the 2.2 s an increment
+/// outside the solver at 10^6 particles (session 15, FLEXDEM_NEWTON_DEBUG).
 inline void pair_tangent_traces(const PairPoint& pt, double& translational, double& rotational) {
   translational = pt.k.normal + 2.0 * pt.k.shear;
   rotational = 2.0 * pt.li * pt.li * pt.k.shear + pt.k.twist + 2.0 * pt.k.bend;
