@@ -31,13 +31,39 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
   parallel::for_each_block(nblk, [&](std::size_t blk) {
     double* acc = &part[blk * stride];
     const std::size_t a1 = std::min(n, (blk + 1) * kReduceBlock);
+    // Groups of 64 particles, consecutive in storage and so close in space (the generator numbers
+    // them along a Morton curve): the bodies none of a group's spheres can reach are skipped for
+    // the whole group. Most particles of a specimen touch no wall; the test per particle and body
+    // was a sixth of a generation step.
+    constexpr std::size_t kGroup = 64;
+    std::uint64_t near = ~std::uint64_t{0};
     for (std::size_t a = blk * kReduceBlock; a < a1; ++a) {
+      if ((a - blk * kReduceBlock) % kGroup == 0 && nbody <= 64) {
+        const std::size_t g1 = std::min(a1, a + kGroup);
+        double lo[3] = {p.x[a], p.y[a], p.z[a]}, hi[3] = {p.x[a], p.y[a], p.z[a]}, rm = 0;
+        for (std::size_t b = a; b < g1; ++b) {
+          lo[0] = std::min(lo[0], p.x[b]), hi[0] = std::max(hi[0], p.x[b]);
+          lo[1] = std::min(lo[1], p.y[b]), hi[1] = std::max(hi[1], p.y[b]);
+          lo[2] = std::min(lo[2], p.z[b]), hi[2] = std::max(hi[2], p.z[b]);
+          rm = std::max(rm, radius[b]);
+        }
+        near = 0;
+        for (std::size_t k = 0; k < nbody; ++k)
+          if (body_may_touch_box(m.bodies[k], s.bodies[k], lo, hi, rm))
+            near |= std::uint64_t{1} << k;
+      }
+      if (near == 0) continue;
+      // The particle's force in registers, the bodies' terms added in body order as before: with
+      // no store inside the body loop the bodies' fields stay in registers too.
+      double fxa = p.fx[a], fya = p.fy[a], fza = p.fz[a];
+      const double xa = p.x[a], ya = p.y[a], za = p.z[a], ra = radius[a];
       for (std::size_t k = 0; k < nbody; ++k) {
+        if (nbody <= 64 && !(near >> k & 1u)) continue;
         const BodyShape& sh = m.bodies[k];
         const BodyState& bs = s.bodies[k];
         double dn, Re;
         Vec3 nrm;
-        if (!body_geometry(sh, bs, p.x[a], p.y[a], p.z[a], radius[a], dn, nrm, Re)) continue;
+        if (!body_geometry(sh, bs, xa, ya, za, ra, dn, nrm, Re)) continue;
         const PairParams& pp = m.bp(k, p.material[a]);
         const Vec3 vrel = p.vel(a) - bs.velocity;
         const double vn = dot(vrel, nrm);
@@ -45,9 +71,9 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
         const double fn = laws::HertzBody::normal_force(pp.E_star_Pa, pp.beta, Re, dn,
                                                         p.mass(a), vn, Sn);
         const Vec3 f = nrm * fn;  // on the particle
-        p.fx[a] += f.x, p.fy[a] += f.y, p.fz[a] += f.z;
+        fxa += f.x, fya += f.y, fza += f.z;
         // Contact point on the particle surface towards the body.
-        const Vec3 cp = p.pos(a) - nrm * (radius[a] - 0.5 * dn);
+        const Vec3 cp = Vec3{xa, ya, za} - nrm * (ra - 0.5 * dn);
         const Vec3 tq = cross(cp - bs.position, -f);
         double* ab = acc + 6 * k;
         ab[0] -= f.x, ab[1] -= f.y, ab[2] -= f.z;
@@ -56,6 +82,7 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
         acc[6 * nbody] += -fd * vn * dt;
         acc[6 * nbody + 1] += dot(f, bs.velocity) * dt;
       }
+      p.fx[a] = fxa, p.fy[a] = fya, p.fz[a] = fza;
     }
   });
   std::vector<double> tot(stride, 0.0);

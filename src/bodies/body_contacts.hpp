@@ -2,6 +2,7 @@
 // Particle–body contacts (spec §2 "Particle–support contact"): Hertz normal force with the
 // equivalent radius R_e = sqrt(R' R''), R' = (1/r + 1/R)^-1 across the axis, R'' = r along it;
 // a plane uses R_e = r. Bodies act on physical radii. Frictionless (supports are ideal rollers).
+#include <algorithm>
 #include <cmath>
 
 #include "core/model.hpp"
@@ -52,6 +53,33 @@ inline bool body_geometry(const BodyShape& sh, const BodyState& bs, double x, do
   n = sh.normal;
   Re = r;
   return true;
+}
+
+/// False only when no sphere of radius at most r_max [m] with its centre in the box lo..hi [m]
+/// can touch the body, within margin [m]: a conservative test for a group of particles, which
+/// then need no body_geometry. The bound is widened by a relative 1e-9 of the lengths involved,
+/// far above the rounding of body_geometry's own distance, so the test never skips a particle
+/// that body_geometry would find touching.
+inline bool body_may_touch_box(const BodyShape& sh, const BodyState& bs, const double (&lo)[3],
+                               const double (&hi)[3], double r_max, double margin = 0.0) {
+  const double P[3] = {bs.position.x, bs.position.y, bs.position.z};
+  double scale = r_max + std::fabs(margin);
+  for (int c = 0; c < 3; ++c)
+    scale += std::fabs(lo[c]) + std::fabs(hi[c]) + std::fabs(P[c]);
+  const double slack = 1e-9 * scale;
+  if (sh.kind == BodyKind::cylinder) {
+    // Axis along y through (P_x, P_z), of length length_m.
+    if (lo[1] - P[1] > 0.5 * sh.length_m + slack || P[1] - hi[1] > 0.5 * sh.length_m + slack)
+      return false;
+    const double dx = std::max({lo[0] - P[0], 0.0, P[0] - hi[0]});
+    const double dz = std::max({lo[2] - P[2], 0.0, P[2] - hi[2]});
+    const double within = r_max + sh.radius_m + margin + slack;
+    return dx * dx + dz * dz < within * within;
+  }
+  const double nrm[3] = {sh.normal.x, sh.normal.y, sh.normal.z};
+  double dmin = 0;  // the smallest signed distance of a centre in the box from the plane
+  for (int c = 0; c < 3; ++c) dmin += (nrm[c] > 0 ? lo[c] - P[c] : hi[c] - P[c]) * nrm[c];
+  return dmin < r_max + margin + slack;
 }
 
 /// Overlap [m] of a sphere of radius r at (x, y, z) with a body; 0 when they do not touch.

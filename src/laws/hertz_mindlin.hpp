@@ -127,6 +127,41 @@ struct HertzMindlin {
     h = History{tx, ty, tz};
   }
 
+  /// True when the pair is elastic (e = 1, beta = 0) and frictionless: then eval reduces to
+  /// eval_elastic_frictionless, which needs neither the velocities nor the effective mass, and
+  /// the history stays zero.
+  static inline bool is_elastic_frictionless(const Params& p) {
+    return p.beta == 0.0 && p.mu == 0.0;
+  }
+  /// eval for a pair with is_elastic_frictionless(p): the same force to the bit. The damping
+  /// force beta(...)v_n is a signed zero that leaves F_n = 2/3 S_n d_n unchanged, and the
+  /// tangential force is +0 (`+ ft` turns a -0 component into +0, as eval's `+ ftx` does). The
+  /// moments and the dissipated energy are zero (eval's are signed zeros; any sum of them from +0
+  /// is +0). The specimen generator's compaction runs this law frictionless with e = 1, where
+  /// eval's velocity reads, m* and sqrt(S_n m*) were a third of the contact stage.
+  [[gnu::always_inline]] static inline void eval_elastic_frictionless(double dx, double dy,
+                                                                      double dz, double ri,
+                                                                      double rj, const Params& p,
+                                                                      double& dist_out,
+                                                                      Load& out) {
+    out = Load{0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    dist_out = -1.0;  // no contact
+    const double dist2 = dx * dx + dy * dy + dz * dz;
+    const double rsum = ri + rj;
+    if (dist2 >= rsum * rsum) return;
+    const double dist = std::sqrt(dist2);
+    dist_out = dist;
+    const double inv = 1.0 / dist;
+    const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
+    const double dn = rsum - dist;
+    const double Rs = ri * rj / rsum;
+    const double a = std::sqrt(Rs * dn);
+    const double Sn = 2.0 * p.E_star * a;
+    const double fn = (2.0 / 3.0) * Sn * dn;
+    const double ft = 0.0;
+    out.fx = fn * nx + ft, out.fy = fn * ny + ft, out.fz = fn * nz + ft;
+  }
+
   /// Normal stiffness S_n = 2 E* a of a contact with R* [m] at overlap dn [m], a = sqrt(R* dn)
   /// the contact radius [N/m] (spec §2).
   static inline double normal_stiffness(double E_star, double R_star, double dn) {

@@ -23,11 +23,11 @@ Partners build_partners(std::size_t n, const avec<std::uint32_t>& i, const avec<
   }
   // Sort each particle's entries by partner id.
   for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+    std::vector<std::pair<std::int64_t, std::uint32_t>> tmp;  // one buffer per block
     for (std::size_t a = a0; a < a1; ++a) {
       const std::uint32_t b = p.offset[a], e = p.offset[a + 1];
       if (e - b < 2) continue;
-      std::vector<std::pair<std::int64_t, std::uint32_t>> tmp;
-      tmp.reserve(e - b);
+      tmp.clear();
       for (std::uint32_t k = b; k < e; ++k) tmp.emplace_back(id[p.partner[k]], p.entry[k]);
       std::sort(tmp.begin(), tmp.end());
       for (std::uint32_t k = b; k < e; ++k) {

@@ -23,12 +23,11 @@ bool is_bonded(const Partners& bonded, std::uint32_t a, std::uint32_t b) {
   return false;
 }
 
-/// Cells of 2 r_max + skin: any candidate pair is closer than that, so neighbours lie in
-/// adjacent cells.
-CellGrid make_grid(const Particles& p, const avec<double>& r, double skin) {
-  double rmax = 0;
-  for (std::size_t a = 0; a < p.size(); ++a) rmax = std::max(rmax, r[a]);
-  return make_cell_grid(p, 2.0 * rmax + skin);
+/// True when every particle's id is its storage index.
+bool ids_are_storage_indices(const Particles& p) {
+  for (std::size_t a = 0; a < p.size(); ++a)
+    if (p.id[a] != static_cast<std::int64_t>(a)) return false;
+  return true;
 }
 
 }  // namespace
@@ -79,44 +78,103 @@ void verlet_rebuild(const Particles& p, const Partners& bonded, double skin,
                     bool use_contact_radius, Contacts& c) {
   const std::size_t n = p.size();
   const avec<double>& r = radii(p, use_contact_radius);
-  const CellGrid g = make_grid(p, r, skin);
-  const std::vector<std::uint32_t> by_id = p.index_by_id_sorted();
+  // Cells of 2 r_max + skin: any candidate pair is closer than that, so neighbours lie in
+  // adjacent cells. (Half-cells searched two out hold fewer candidates, but were slower: 10.9
+  // against 10.3 s for the reference specimen's generation, at 0.6 particles per half-cell.)
+  double rmax = 0;
+  for (std::size_t a = 0; a < n; ++a) rmax = std::max(rmax, r[a]);
+  const CellGrid g = make_cell_grid(p, 2.0 * rmax + skin);
+  // Particles whose ids are their storage indices (the generator's, which numbers them in its
+  // storage order) need no id sort, and ids compare as indices without reading p.id.
+  const bool by_index = ids_are_storage_indices(p);
+  std::vector<std::uint32_t> by_id;
+  if (!by_index) by_id = p.index_by_id_sorted();
 
-  // For each particle (in id order) its partners with a larger id, sorted by id. Two passes
-  // (count, fill) keep the output order independent of the thread count.
-  std::vector<std::vector<std::uint32_t>> nbrs(n);
-  // Blocks of 128 particles: the lists do not depend on the blocks, only the balance does.
-  for_blocks(n, 128, [&](std::size_t k0, std::size_t k1) {
-    for (std::size_t k = k0; k < k1; ++k) {
-      const std::uint32_t a = by_id[k];
-      const std::int64_t ida = p.id[a];
-      const double xa = p.x[a], ya = p.y[a], za = p.z[a], ra = r[a];
-      auto& out = nbrs[k];
-      g.for_each_near(xa, ya, za, [&](std::uint32_t b) {
-        if (p.id[b] <= ida) return;
-        const double dx = p.x[b] - xa, dy = p.y[b] - ya, dz = p.z[b] - za;
-        const double cut = ra + r[b] + skin;
-        if (dx * dx + dy * dy + dz * dz >= cut * cut) return;
-        if (is_bonded(bonded, a, b)) return;
-        out.push_back(b);
-      });
-      std::sort(out.begin(), out.end(), [&](auto u, auto v) { return p.id[u] < p.id[v]; });
+  // For each particle (in id order) its partners with a larger id, sorted by id, into one flat
+  // buffer per block of 128 particles (the lists do not depend on the blocks, only the balance
+  // does), with each particle's count; then concatenated in block order.
+  const std::size_t nblk = (n + 127) / 128;
+  std::vector<std::vector<std::uint32_t>> found(nblk);
+  std::vector<std::uint32_t> count(n);
+  // Centres and radii in the grid's item order, so that each row of three adjacent cells along
+  // x is one contiguous run of memory (the search reads them in that order).
+  struct Packed {
+    double x, y, z, r;
+  };
+  std::vector<Packed> packed(n);
+  parallel::for_each_block((n + kWorkBlock - 1) / kWorkBlock, [&](std::size_t b) {
+    for (std::size_t q = b * kWorkBlock, e = std::min(n, q + kWorkBlock); q < e; ++q) {
+      const std::uint32_t a = g.items[q];
+      packed[q] = {p.x[a], p.y[a], p.z[a], r[a]};
     }
   });
+  auto search = [&](std::uint32_t a, std::vector<std::uint32_t>& out, auto larger) {
+    const double xa = p.x[a], ya = p.y[a], za = p.z[a], ra = r[a];
+    const std::size_t first = out.size();
+    const std::int64_t cx = CellGrid::axis_cell(xa, g.x0, g.inv_h, g.nx),
+                       cy = CellGrid::axis_cell(ya, g.y0, g.inv_h, g.ny),
+                       cz = CellGrid::axis_cell(za, g.z0, g.inv_h, g.nz);
+    const std::int64_t x0 = std::max<std::int64_t>(cx - 1, 0), x1 = std::min(cx + 1, g.nx - 1);
+    for (std::int64_t iz = std::max<std::int64_t>(cz - 1, 0); iz <= std::min(cz + 1, g.nz - 1);
+         ++iz)
+      for (std::int64_t iy = std::max<std::int64_t>(cy - 1, 0); iy <= std::min(cy + 1, g.ny - 1);
+           ++iy) {
+        const auto row = static_cast<std::size_t>((iz * g.ny + iy) * g.nx);
+        for (std::uint32_t q = g.start[row + static_cast<std::size_t>(x0)],
+                           qe = g.start[row + static_cast<std::size_t>(x1) + 1];
+             q < qe; ++q) {
+          const std::uint32_t b = g.items[q];
+          if (!larger(a, b)) continue;
+          const Packed& pb = packed[q];
+          const double dx = pb.x - xa, dy = pb.y - ya, dz = pb.z - za;
+          const double cut = ra + pb.r + skin;
+          if (dx * dx + dy * dy + dz * dz >= cut * cut) continue;
+          if (is_bonded(bonded, a, b)) continue;
+          out.push_back(b);
+        }
+      }
+    if (by_index) std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end());
+    else
+      std::sort(out.begin() + static_cast<std::ptrdiff_t>(first), out.end(),
+                [&](auto u, auto v) { return p.id[u] < p.id[v]; });
+    return static_cast<std::uint32_t>(out.size() - first);
+  };
+  parallel::for_each_block(nblk, [&](std::size_t blk) {
+    auto& out = found[blk];
+    for (std::size_t k = blk * 128, e = std::min(n, k + 128); k < e; ++k) {
+      if (by_index)
+        count[k] = search(static_cast<std::uint32_t>(k), out,
+                          [](std::uint32_t a, std::uint32_t b) { return b > a; });
+      else
+        count[k] = search(by_id[k], out,
+                          [&](std::uint32_t a, std::uint32_t b) { return p.id[b] > p.id[a]; });
+    }
+  });
+  std::vector<std::size_t> at(nblk + 1, 0);
+  for (std::size_t b = 0; b < nblk; ++b) at[b + 1] = at[b] + found[b].size();
+  const std::size_t total = at[nblk];
 
   Contacts fresh;
-  std::size_t total = 0;
-  for (const auto& v : nbrs) total += v.size();
-  fresh.i.reserve(total), fresh.j.reserve(total);
-  for (std::size_t k = 0; k < n; ++k)
-    for (std::uint32_t b : nbrs[k]) fresh.i.push_back(by_id[k]), fresh.j.push_back(b);
+  fresh.i.resize(total), fresh.j.resize(total);
+  parallel::for_each_block(nblk, [&](std::size_t blk) {
+    std::size_t o = at[blk], q = 0;
+    for (std::size_t k = blk * 128, e = std::min(n, k + 128); k < e; ++k) {
+      const std::uint32_t a = by_index ? static_cast<std::uint32_t>(k) : by_id[k];
+      for (std::uint32_t m = 0; m < count[k]; ++m, ++o, ++q)
+        fresh.i[o] = a, fresh.j[o] = found[blk][q];
+    }
+  });
   fresh.dtx.assign(total, 0.0), fresh.dty.assign(total, 0.0), fresh.dtz.assign(total, 0.0);
 
   // Carry tangential history over by id pair: both lists are ordered by (id_i, id_j), so a
-  // merge join finds the survivors in linear time.
-  std::size_t o = 0;
+  // merge join finds the survivors in linear time. A list without history (frictionless
+  // contacts, the generator's) has nothing to carry.
   const std::size_t no = c.size();
-  for (std::size_t k = 0; k < total && o < no; ++k) {
+  bool history = false;
+  for (std::size_t o = 0; o < no && !history; ++o)
+    history = c.dtx[o] != 0.0 || c.dty[o] != 0.0 || c.dtz[o] != 0.0;
+  std::size_t o = 0;
+  for (std::size_t k = 0; history && k < total && o < no; ++k) {
     const auto key = std::make_pair(p.id[fresh.i[k]], p.id[fresh.j[k]]);
     while (o < no && std::make_pair(p.id[c.i[o]], p.id[c.j[o]]) < key) ++o;
     if (o < no && std::make_pair(p.id[c.i[o]], p.id[c.j[o]]) == key) {

@@ -18,21 +18,70 @@
 
 namespace flexdem {
 
+/// Generation only: the elastic Hertz repulsion of the physical cores of i and j, d = x_j - x_i
+/// (see Model, core_repulsion_E_star_Pa), added to the pair's force on j.
+/// `dist` = |d|, computed as sqrt(dx dx + dy dy + dz dz).
+inline void core_repulsion(const Model& m, const Particles& p, std::uint32_t i, std::uint32_t j,
+                           double dx, double dy, double dz, double dist, laws::ContactLoad& out) {
+  const double ov = p.radius[i] + p.radius[j] - dist;
+  if (ov > 0) {
+    const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+    const double f =
+        laws::HertzMindlin::elastic_normal_force(m.core_repulsion_E_star_Pa, Rs, ov) / dist;
+    out.fx += f * dx, out.fy += f * dy, out.fz += f * dz;
+  }
+}
+
 /// Contact law C over the Verlet candidate pairs, by a step of dt (0: loads without advancing
-/// history); writes w.contact_loads and w.contact_dissipated. Returns the energy dissipated in
+/// history); writes w.contact_loads and w.contact_dissipated, or, when every pair is elastic and
+/// frictionless, w.contact_forces only (w.contact_forces_only). Returns the energy dissipated in
 /// the step [J] (deterministic sum).
 template <class C>
 double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
   const Particles& p = s.particles;
   Contacts& c = s.contacts;
   const std::size_t nc = c.size();
-  w.contact_loads.resize(nc);
-  w.contact_dissipated.resize(nc);
-  if (nc == 0) return 0.0;  // bonded specimens often have none: skip the parallel regions
+  w.contact_forces_only = false;
+  if (nc == 0) {  // bonded specimens often have none: skip the parallel regions
+    w.contact_loads.resize(0), w.contact_dissipated.resize(0);
+    return 0.0;
+  }
   PairLoads& L = w.contact_loads;
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
   const bool core_on = s.use_contact_radius && m.core_repulsion_E_star_Pa > 0;
   const std::size_t nblocks = (nc + kPairBlock - 1) / kPairBlock;
+  if constexpr (requires(const typename C::Params& q) { C::is_elastic_frictionless(q); }) {
+    // Every pair of the model elastic and frictionless (the generator's compaction): the law's
+    // lean evaluation, forces only (the moments are zero, the gather takes them as such), the
+    // history stays zero and nothing is dissipated.
+    const bool lean = std::all_of(m.particle_pairs.begin(), m.particle_pairs.end(),
+                                  [](const auto& pp) {
+                                    return C::is_elastic_frictionless(C::params(pp));
+                                  });
+    w.contact_forces_only = lean;
+    if (lean) {
+      w.contact_forces.resize(3 * nc);
+      double* F = w.contact_forces.data();
+      parallel::for_each_block(nblocks, [&](std::size_t blk) {
+        const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
+        for (std::size_t k = k0; k < k1; ++k) {
+          const std::uint32_t i = c.i[k], j = c.j[k];
+          const typename C::Params prm = C::params(m.pp(p.material[i], p.material[j]));
+          const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+          laws::ContactLoad out;
+          double dist;
+          C::eval_elastic_frictionless(dx, dy, dz, r[i], r[j], prm, dist, out);
+          C::store_history(c, k, typename C::History{0, 0, 0});
+          // The cores lie inside the contact radii: no contact, no core overlap.
+          if (core_on && dist >= 0) core_repulsion(m, p, i, j, dx, dy, dz, dist, out);
+          F[3 * k] = out.fx, F[3 * k + 1] = out.fy, F[3 * k + 2] = out.fz;
+        }
+      });
+      return 0.0;
+    }
+  }
+  w.contact_loads.resize(nc);
+  w.contact_dissipated.resize(nc);
   parallel::for_each_block(nblocks, [&](std::size_t blk) {
     const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
     for (std::size_t k = k0; k < k1; ++k) {
@@ -48,18 +97,9 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
       laws::ContactLoad out;
       C::eval(g, prm, h, dt, out);
       C::store_history(c, k, h);
-      if (core_on) {
-        // Generation only: elastic Hertz repulsion of the physical cores (see Model).
-        const double dx = g.dx, dy = g.dy, dz = g.dz;
-        const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-        const double ov = p.radius[i] + p.radius[j] - dist;
-        if (ov > 0) {
-          const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-          const double f =
-              laws::HertzMindlin::elastic_normal_force(m.core_repulsion_E_star_Pa, Rs, ov) / dist;
-          out.fx += f * dx, out.fy += f * dy, out.fz += f * dz;
-        }
-      }
+      if (core_on)
+        core_repulsion(m, p, i, j, g.dx, g.dy, g.dz,
+                       std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz), out);
       double* sl = L.slot(k);
       sl[0] = out.mix, sl[1] = out.miy, sl[2] = out.miz;
       sl[3] = out.fx, sl[4] = out.fy, sl[5] = out.fz;

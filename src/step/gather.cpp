@@ -31,6 +31,27 @@ inline void add_loads(const Partners& pt, const PairLoads& L, std::size_t a, dou
   }
   as_i[0] = s0, as_i[1] = s1, as_i[2] = s2, as_i[3] = s3, as_i[4] = s4, as_i[5] = s5;
 }
+/// add_loads for contacts with forces only (Workspace::contact_forces_only): the same sums of
+/// F_j, in the same order, from [n_pairs][3]; the moment sums are +0, as add_loads' sums of zero
+/// moments are.
+inline void add_forces(const Partners& pt, const avec<double>& F, std::size_t a,
+                       double (&as_i)[6], double (&as_j)[6]) {
+  const double* base = F.data();
+  std::uint32_t k = pt.offset[a];
+  const std::uint32_t end = pt.offset[a + 1];
+  double s0 = 0, s1 = 0, s2 = 0;
+  for (; k < end && (pt.entry[k] & 1u); ++k) {
+    const double* v = base + (pt.entry[k] >> 1) * 3;
+    s0 += v[0], s1 += v[1], s2 += v[2];
+  }
+  as_j[0] = s0, as_j[1] = s1, as_j[2] = s2, as_j[3] = 0.0, as_j[4] = 0.0, as_j[5] = 0.0;
+  s0 = s1 = s2 = 0;
+  for (; k < end; ++k) {
+    const double* v = base + (pt.entry[k] >> 1) * 3;
+    s0 += v[0], s1 += v[1], s2 += v[2];
+  }
+  as_i[0] = 0.0, as_i[1] = 0.0, as_i[2] = 0.0, as_i[3] = s0, as_i[4] = s1, as_i[5] = s2;
+}
 /// Adds a particle's bond records (step/bond_segments.hpp) in segment order: F (3), M (3).
 inline void add_bond_sums(const BondSegments& seg, std::size_t a, double (&out)[6]) {
   double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0;
@@ -63,7 +84,10 @@ void gather_pair_loads(Particles& p, const Workspace& w) {
         add_bond_sums(*tables[t], a, bt);
         for (int q = 0; q < 6; ++q) b[q] += bt[q];
       }
-      if (contacts) add_loads(w.contact_partners, w.contact_loads, a, ci, cj);
+      if (contacts) {
+        if (w.contact_forces_only) add_forces(w.contact_partners, w.contact_forces, a, ci, cj);
+        else add_loads(w.contact_partners, w.contact_loads, a, ci, cj);
+      }
       // Contacts: +F_j where the particle is j, -F_j where it is i; moments add.
       p.fx[a] = b[0] + (cj[0] - ci[3]);
       p.fy[a] = b[1] + (cj[1] - ci[4]);

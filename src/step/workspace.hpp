@@ -61,6 +61,11 @@ struct Workspace {
   Partners contact_partners;  // from the Verlet list; rebuilt with it
   PairLoads contact_loads;    // [n_pairs]
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
+  // With every particle pair elastic and frictionless (the generator's compaction) the contact
+  // stage writes the force on j only, [n_pairs][3] [N]: the moments are zero. A third of the
+  // memory traffic of contact_loads, in the stage and the gather.
+  bool contact_forces_only = false;
+  avec<double> contact_forces;
   std::int64_t contact_builds_seen = -1;
   bool bond_failure = false;  // some table checks failure
   std::vector<BondBreak> breaks;  // broken at the end of the last step: table by table in

@@ -11,7 +11,9 @@
 #include "core/parallel.hpp"
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
+#include <random>
 
 #include "laws/hertz_mindlin.hpp"
 #include "step/engine.hpp"
@@ -291,6 +293,51 @@ TEST(HertzMindlin, history_turns_with_the_contact_keeping_its_length_in_the_tang
   const double phi = Omega * dt * nsteps;
   const Vec3 rotated = Vec3{-std::sin(phi), std::cos(phi), 0} * h0.y + axis * h0.z;
   EXPECT_LT(norm(Vec3{h.tx, h.ty, h.tz} - rotated), 10 * phi * Omega * dt * norm(h0));
+}
+
+TEST(HertzMindlin, elastic_frictionless_evaluation_gives_the_full_evaluation_s_force_to_the_bit) {
+  // e = 1 and mu = 0, as in the generator's compaction: the lean evaluation needs no velocities,
+  // and its force must be eval's to the last bit, whatever the relative motion.
+  const Model m = testing::alumina_model(1e-9, 1.0, 0.0);
+  const HertzMindlin::Params prm = params(m);
+  ASSERT_TRUE(HertzMindlin::is_elastic_frictionless(prm));
+  EXPECT_FALSE(HertzMindlin::is_elastic_frictionless(params(testing::alumina_model(1e-9, 0.9))));
+  EXPECT_FALSE(
+      HertzMindlin::is_elastic_frictionless(params(testing::alumina_model(1e-9, 1.0, 0.3))));
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int touching = 0;
+  for (int t = 0; t < 2000; ++t) {
+    const double ri = kRi * (1 + 0.5 * u(rng)), rj = kRj * (1 + 0.5 * u(rng));
+    // Directions of every sign, some exactly along an axis (signed zeros in the normal).
+    Vec3 d{u(rng), u(rng), u(rng)};
+    if (t % 7 == 0) d.y = 0.0, d.z = (t % 14 == 0) ? -0.0 : 0.0;
+    d = d / norm(d) * ((ri + rj) * (1.0 + 0.02 * u(rng)));
+    const HertzMindlin::Geometry g{d.x,      d.y,      d.z,      ri,       rj,
+                                   u(rng),   u(rng),   u(rng),   1e3 * u(rng), 1e3 * u(rng),
+                                   1e3 * u(rng), 1e3 * u(rng), 1e3 * u(rng), 1e3 * u(rng),
+                                   mass(ri) * mass(rj) / (mass(ri) + mass(rj))};
+    HertzMindlin::History h{0, 0, 0};
+    HertzMindlin::Load full, lean;
+    HertzMindlin::eval(g, prm, h, 1e-9, full);
+    double dist = 0;
+    HertzMindlin::eval_elastic_frictionless(d.x, d.y, d.z, ri, rj, prm, dist, lean);
+    const double f_full[3] = {full.fx, full.fy, full.fz}, f_lean[3] = {lean.fx, lean.fy, lean.fz};
+    EXPECT_EQ(std::memcmp(f_full, f_lean, sizeof f_full), 0) << t;
+    const double mom[6] = {full.mix, full.miy, full.miz, full.mjx, full.mjy, full.mjz};
+    for (double q : mom) EXPECT_EQ(q, 0.0) << t;  // eval's moments: (signed) zeros
+    EXPECT_EQ(lean.mix, 0.0);
+    EXPECT_EQ(lean.mjz, 0.0);
+    EXPECT_EQ(h.tx, 0.0);
+    if (full.fx != 0 || full.fy != 0 || full.fz != 0) {
+      ++touching;
+      EXPECT_EQ(dist, std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z)) << t;
+    } else {
+      EXPECT_LT(dist, 0.0) << t;  // no contact
+    }
+  }
+  EXPECT_GT(touching, 500);
+  EXPECT_LT(touching, 1500);
 }
 
 }  // namespace

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <random>
 
 #include "laws/contact_pair.hpp"
 #include "laws/hertz_mindlin.hpp"
@@ -78,7 +80,8 @@ TEST(ContactStage, a_second_law_runs_through_the_same_loop_with_its_own_force) {
 }
 
 TEST(ContactStage, hertz_mindlin_through_the_stage_is_its_eval_bit_for_bit) {
-  const Model m = testing::alumina_model(1e-9);
+  // Damped and frictional: the full evaluation, loads in the per-pair slots.
+  const Model m = testing::alumina_model(1e-9, 0.9, 0.3);
   State s = row_of_three(m);
   s.particles.vx[1] = 0.02, s.particles.wz[2] = 300;
   Workspace w;
@@ -94,11 +97,72 @@ TEST(ContactStage, hertz_mindlin_through_the_stage_is_its_eval_bit_for_bit) {
     laws::HertzMindlin::History h{0, 0, 0};
     laws::HertzMindlin::Load out;
     laws::HertzMindlin::eval(g, laws::HertzMindlin::params(m.pp(0, 0)), h, 1e-9, out);
+    ASSERT_FALSE(w.contact_forces_only);
     const double* sl = w.contact_loads.slot(k);
     EXPECT_EQ(sl[3], out.fx) << k;
     EXPECT_EQ(sl[4], out.fy) << k;
     EXPECT_EQ(sl[8], out.mjz) << k;
     EXPECT_EQ(s.contacts.dtx[k], h.tx) << k;
+  }
+}
+
+TEST(ContactStage, elastic_frictionless_contacts_give_the_full_evaluation_s_loads_to_the_bit) {
+  // Every pair elastic and frictionless (the generator's compaction): the stage writes forces
+  // only, and the gathered forces and torques must be those of the full evaluation's slots, bit
+  // for bit, on a random cloud with moving, spinning particles and candidates out of contact.
+  const Model m = testing::alumina_model(1e-9, 1.0, 0.0, 3e-6);
+  State s;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int k = 0; k < 400; ++k) {
+    const double r = 8e-6 * (1 + u(rng));
+    s.particles.add(10 + 7 * k, {150e-6 * u(rng), 150e-6 * u(rng), 150e-6 * u(rng)}, r, r + 3e-6,
+                    3980);
+    s.particles.vx.back() = u(rng) - 0.5, s.particles.wz.back() = 1e3 * (u(rng) - 0.5);
+  }
+  for (bool shells : {false, true}) {
+    s.use_contact_radius = shells;
+    verlet_rebuild(s.particles, Partners{}, m.neighbor_skin_m, shells, s.contacts);
+    Workspace lean;
+    lean.contact_partners = build_partners(s.particles.size(), s.contacts.i, s.contacts.j,
+                                           s.particles.id);
+    Workspace full = lean;
+    EXPECT_EQ(contact_forces(m, s, lean, 1e-9), 0.0);
+    ASSERT_TRUE(lean.contact_forces_only);
+    // The full evaluation of every pair into the slots, as the stage's general loop does.
+    const Particles& p = s.particles;
+    const avec<double>& r = shells ? p.contact_radius : p.radius;
+    const std::size_t nc = s.contacts.size();
+    full.contact_loads.resize(nc);
+    std::size_t touching = 0;
+    for (std::size_t k = 0; k < nc; ++k) {
+      const std::uint32_t i = s.contacts.i[k], j = s.contacts.j[k];
+      const laws::HertzMindlin::Geometry g{
+          p.x[j] - p.x[i],   p.y[j] - p.y[i],   p.z[j] - p.z[i],   r[i],    r[j],
+          p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i], p.wy[i],
+          p.wz[i],           p.wx[j],           p.wy[j],           p.wz[j],
+          1.0 / (p.inv_mass[i] + p.inv_mass[j])};
+      laws::HertzMindlin::History h{0, 0, 0};
+      laws::HertzMindlin::Load out;
+      laws::HertzMindlin::eval(g, laws::HertzMindlin::params(m.pp(0, 0)), h, 1e-9, out);
+      double* sl = full.contact_loads.slot(k);
+      sl[0] = out.mix, sl[1] = out.miy, sl[2] = out.miz, sl[3] = out.fx, sl[4] = out.fy;
+      sl[5] = out.fz, sl[6] = out.mjx, sl[7] = out.mjy, sl[8] = out.mjz;
+      EXPECT_EQ(std::memcmp(sl + 3, &lean.contact_forces[3 * k], 3 * sizeof(double)), 0) << k;
+      if (out.fx != 0) ++touching;
+    }
+    full.contact_forces_only = false;
+    EXPECT_GT(touching, 100u);
+    EXPECT_LT(touching, nc);  // some candidates out of contact
+    State a = s, b = s;
+    gather_pair_loads(a.particles, lean);
+    gather_pair_loads(b.particles, full);
+    for (const auto q : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::tx,
+                         &Particles::ty, &Particles::tz})
+      EXPECT_EQ(std::memcmp((a.particles.*q).data(), (b.particles.*q).data(),
+                            p.size() * sizeof(double)),
+                0)
+          << "shells " << shells;
   }
 }
 

@@ -40,17 +40,19 @@ struct Spec {
   double shell;        // contact radius = r + shell
   double bond_frac;    // fraction of particles that get a bond to a near neighbour
   double cluster = 0;  // if > 0: half the particles sit in a dense corner cube of this side [m]
+  bool index_ids = false;  // ids equal to storage indices (the generator's numbering)
 };
 
 /// Random polydisperse assembly (overlaps allowed: this is geometry only). Ids are unique, not
-/// contiguous, and in random storage order, so id order and storage order differ.
+/// contiguous, and in random storage order, so id order and storage order differ; or, with
+/// index_ids, the storage indices (the rebuild's other branch).
 Assembly make(const Spec& sp) {
   std::mt19937_64 rng(sp.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   Assembly a;
   std::vector<std::int64_t> ids(static_cast<std::size_t>(sp.n));
-  for (int k = 0; k < sp.n; ++k) ids[static_cast<std::size_t>(k)] = 5 + 3 * k;
-  std::shuffle(ids.begin(), ids.end(), rng);
+  for (int k = 0; k < sp.n; ++k) ids[static_cast<std::size_t>(k)] = sp.index_ids ? k : 5 + 3 * k;
+  if (!sp.index_ids) std::shuffle(ids.begin(), ids.end(), rng);
   for (int k = 0; k < sp.n; ++k) {
     const double r = sp.rmin * (1.0 + (sp.ratio - 1.0) * u01(rng));
     const Vec3 b =
@@ -114,6 +116,10 @@ TEST(VerletList, equals_brute_force_on_random_polydisperse_assemblies) {
       // dilute with a dense corner cluster: the grid is coarsened to bound the cell count
       {5, 400, {5e-3, 5e-3, 5e-3}, 8e-6, 3.0, 0.0, 0.3, 150e-6},
       {6, 200, {60e-6, 60e-6, 60e-6}, 8e-6, 3.0, 6e-6, 0.5},  // very dense, one or two cells
+      // ids equal to storage indices: compared as indices, no id sort
+      {7, 400, {300e-6, 300e-6, 300e-6}, 8e-6, 3.0, 6e-6, 0.5, 0, true},
+      {8, 600, {800e-6, 120e-6, 120e-6}, 8e-6, 3.0, 6e-6, 0.5, 0, true},
+      {9, 400, {5e-3, 5e-3, 5e-3}, 8e-6, 3.0, 0.0, 0.3, 150e-6, true},
   };
   int checked_with_bonds = 0;
   for (const Spec& sp : specs) {
