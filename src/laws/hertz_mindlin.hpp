@@ -6,6 +6,7 @@
 // collision rebounds with a velocity ratio close to e.
 //
 // Pure: geometry, parameters and history in, loads out. No I/O, no allocation, no virtual call.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 
@@ -139,27 +140,31 @@ struct HertzMindlin {
   /// moments and the dissipated energy are zero (eval's are signed zeros; any sum of them from +0
   /// is +0). The specimen generator's compaction runs this law frictionless with e = 1, where
   /// eval's velocity reads, m* and sqrt(S_n m*) were a third of the contact stage.
-  [[gnu::always_inline]] static inline void eval_elastic_frictionless(double dx, double dy,
+  /// Branch-free, so that the stage's loop over pairs vectorises: every lane computes the
+  /// contact's numbers and the result is selected; for a touching pair they are eval's
+  /// operations in eval's order (max(x, 0) leaves a positive x as it is). Returns true when the
+  /// spheres touch, with `dist` = |d|; the force on j in f.
+  [[gnu::always_inline]] static inline bool eval_elastic_frictionless(double dx, double dy,
                                                                       double dz, double ri,
                                                                       double rj, const Params& p,
-                                                                      double& dist_out,
-                                                                      Load& out) {
-    out = Load{0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    dist_out = -1.0;  // no contact
+                                                                      double& dist, double& fx,
+                                                                      double& fy, double& fz) {
     const double dist2 = dx * dx + dy * dy + dz * dz;
     const double rsum = ri + rj;
-    if (dist2 >= rsum * rsum) return;
-    const double dist = std::sqrt(dist2);
-    dist_out = dist;
+    const bool touching = dist2 < rsum * rsum;
+    dist = std::sqrt(dist2);
     const double inv = 1.0 / dist;
     const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
     const double dn = rsum - dist;
     const double Rs = ri * rj / rsum;
-    const double a = std::sqrt(Rs * dn);
+    const double a = std::sqrt(std::max(Rs * dn, 0.0));
     const double Sn = 2.0 * p.E_star * a;
     const double fn = (2.0 / 3.0) * Sn * dn;
     const double ft = 0.0;
-    out.fx = fn * nx + ft, out.fy = fn * ny + ft, out.fz = fn * nz + ft;
+    fx = touching ? fn * nx + ft : 0.0;
+    fy = touching ? fn * ny + ft : 0.0;
+    fz = touching ? fn * nz + ft : 0.0;
+    return touching;
   }
 
   /// Normal stiffness S_n = 2 E* a of a contact with R* [m] at overlap dn [m], a = sqrt(R* dn)

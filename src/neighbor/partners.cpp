@@ -27,6 +27,13 @@ Partners build_partners(std::size_t n, const avec<std::uint32_t>& i, const avec<
     for (std::size_t a = a0; a < a1; ++a) {
       const std::uint32_t b = p.offset[a], e = p.offset[a + 1];
       if (e - b < 2) continue;
+      // A list sorted by id pair (the Verlet list, the bond tables) fills each particle's entries
+      // already in partner-id order: those where it is j (partner i, id_i < id) come from
+      // earlier pairs than those where it is i. Only other lists need the sort.
+      bool sorted = true;
+      for (std::uint32_t k = b + 1; k < e && sorted; ++k)
+        sorted = id[p.partner[k - 1]] < id[p.partner[k]];
+      if (sorted) continue;
       tmp.clear();
       for (std::uint32_t k = b; k < e; ++k) tmp.emplace_back(id[p.partner[k]], p.entry[k]);
       std::sort(tmp.begin(), tmp.end());

@@ -24,6 +24,33 @@ bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin_m,
 void verlet_rebuild(const Particles& p, const Partners& bonded, double skin_m,
                     bool use_contact_radius, Contacts& c);
 
+/// A wider list the Verlet list is rebuilt from (a Verlet list of the Verlet list): every unbonded
+/// pair within r_i + r_j + skin_outer at its build, ordered by id pair, with the positions then.
+/// While no particle has moved far enough from them (OuterList::covers) it holds every pair the
+/// Verlet list can need, and a rebuild only filters its pairs instead of searching the cell grid:
+/// the list is the same, pair for pair. Derived data (step/workspace.hpp), never saved; whoever
+/// changes the bond exclusions invalidates it.
+struct OuterList {
+  double skin_factor = 4.0;       // skin_outer / skin
+  avec<std::uint32_t> i, j;       // [n_outer] storage indices, id[i] < id[j]
+  avec<double> ref_x, ref_y, ref_z;  // [n_particles] positions at the build [m]
+  double skin_inner_m = 0, skin_outer_m = 0;
+  double affine = 1.0;            // affine shrink since the build, up to the current inner list
+  bool contact_radius = false;    // radius mode of the build
+  bool valid = false;
+  std::int64_t inner_builds = -1;  // Contacts::builds of the list it last produced
+  std::int64_t builds = 0;        // number of builds (diagnostics)
+  void invalidate() { valid = false; }
+  /// True when the list holds every pair the inner list c can need with this skin: c is the list
+  /// it last produced, and no particle has moved too far from the (affinely moved) build.
+  bool covers(const Particles& p, const Contacts& c, double skin_m, bool use_contact_radius) const;
+};
+
+/// verlet_rebuild through an outer list, rebuilt first when it no longer covers the list. The
+/// result is verlet_rebuild's, pair for pair.
+void verlet_rebuild(const Particles& p, const Partners& bonded, double skin_m,
+                    bool use_contact_radius, Contacts& c, OuterList& outer);
+
 /// O(n^2) reference: all unbonded pairs (id_i < id_j) with |x_j - x_i| < r_i + r_j + skin.
 std::vector<std::pair<std::int64_t, std::int64_t>> brute_force_pairs(const Particles& p,
                                                                      const Partners& bonded,

@@ -6,6 +6,7 @@
 // Hertz–Mindlin (contact_forces).
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "core/blocks.hpp"
 #include "core/model.hpp"
@@ -61,22 +62,58 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
     w.contact_forces_only = lean;
     if (lean) {
       w.contact_forces.resize(3 * nc);
-      double* F = w.contact_forces.data();
-      parallel::for_each_block(nblocks, [&](std::size_t blk) {
-        const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
-        for (std::size_t k = k0; k < k1; ++k) {
-          const std::uint32_t i = c.i[k], j = c.j[k];
-          const typename C::Params prm = C::params(m.pp(p.material[i], p.material[j]));
-          const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
-          laws::ContactLoad out;
-          double dist;
-          C::eval_elastic_frictionless(dx, dy, dz, r[i], r[j], prm, dist, out);
-          C::store_history(c, k, typename C::History{0, 0, 0});
-          // The cores lie inside the contact radii: no contact, no core overlap.
-          if (core_on && dist >= 0) core_repulsion(m, p, i, j, dx, dy, dz, dist, out);
-          F[3 * k] = out.fx, F[3 * k + 1] = out.fy, F[3 * k + 2] = out.fz;
-        }
-      });
+      // One material (every compaction): its parameters once, and the loop vectorises.
+      const bool one = m.materials.size() == 1;
+      const typename C::Params prm0 = C::params(m.pp(0, 0));
+      const double Ec = m.core_repulsion_E_star_Pa;
+      // The loop once per case, with the case known at compile time: no branch in the loop.
+      auto run = [&](auto one_material, auto cores) {
+        parallel::for_each_block(nblocks, [&](std::size_t blk) {
+          const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
+          // Restrict pointers in the loop's own scope, so that the loop vectorises.
+          double* __restrict F = w.contact_forces.data();
+          const std::uint32_t *__restrict ci = c.i.data(), *__restrict cj = c.j.data();
+          double *__restrict hx = c.dtx.data(), *__restrict hy = c.dty.data(),
+                 *__restrict hz = c.dtz.data();
+          const double *__restrict x = p.x.data(), *__restrict y = p.y.data(),
+                       *__restrict z = p.z.data(), *__restrict rr = r.data(),
+                       *__restrict rc = p.radius.data();
+          const std::uint16_t* __restrict mat = p.material.data();
+#pragma omp simd
+          for (std::size_t k = k0; k < k1; ++k) {
+            const std::uint32_t i = ci[k], j = cj[k];
+            const double dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
+            double dist, fx, fy, fz;
+            bool touching;
+            if constexpr (one_material)
+              touching =
+                  C::eval_elastic_frictionless(dx, dy, dz, rr[i], rr[j], prm0, dist, fx, fy, fz);
+            else
+              touching = C::eval_elastic_frictionless(dx, dy, dz, rr[i], rr[j],
+                                                      C::params(m.pp(mat[i], mat[j])), dist, fx,
+                                                      fy, fz);
+            // The history of an elastic frictionless pair is zero (eval's too).
+            hx[k] = 0.0, hy[k] = 0.0, hz[k] = 0.0;
+            if constexpr (cores) {
+              // core_repulsion's operations, selected: the cores lie inside the contact radii,
+              // so only touching pairs can have a core overlap.
+              const double ov = rc[i] + rc[j] - dist;
+              const double Rs = rc[i] * rc[j] / (rc[i] + rc[j]);
+              const double f =
+                  laws::HertzMindlin::elastic_normal_force(Ec, Rs, std::max(ov, 0.0)) / dist;
+              const bool core = touching && ov > 0;
+              fx = core ? fx + f * dx : fx;
+              fy = core ? fy + f * dy : fy;
+              fz = core ? fz + f * dz : fz;
+            }
+            F[3 * k] = fx, F[3 * k + 1] = fy, F[3 * k + 2] = fz;
+          }
+        });
+      };
+      using T = std::true_type;
+      using N = std::false_type;
+      if (one) core_on ? run(T{}, T{}) : run(T{}, N{});
+      else core_on ? run(N{}, T{}) : run(N{}, N{});
       return 0.0;
     }
   }

@@ -78,7 +78,10 @@ Partners intact_bond_partners(const State& s) {
   return build_partners(n, i, j, s.particles.id);
 }
 
-void Engine::derive_bond_exclusions() { ws_.bond_partners = intact_bond_partners(state_); }
+void Engine::derive_bond_exclusions() {
+  ws_.bond_partners = intact_bond_partners(state_);
+  ws_.outer_contacts.invalidate();  // built with the old exclusions
+}
 
 void Engine::refresh() {
   derive_bond_topology();
@@ -149,7 +152,7 @@ void Engine::compute_forces(double dt_hist) {
   // 3. neighbours: rebuild only when the largest displacement exceeds skin/2
   if (verlet_needs_rebuild(s.particles, s.contacts, m.neighbor_skin_m, s.use_contact_radius)) {
     verlet_rebuild(s.particles, ws_.bond_partners, m.neighbor_skin_m, s.use_contact_radius,
-                   s.contacts);
+                   s.contacts, ws_.outer_contacts);
   }
   if (ws_.contact_builds_seen != s.contacts.builds) {
     ws_.contact_partners =

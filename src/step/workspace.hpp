@@ -9,6 +9,7 @@
 #include "core/aligned.hpp"
 #include "core/bond_laws.hpp"
 #include "neighbor/partners.hpp"
+#include "neighbor/verlet_list.hpp"
 #include "step/bond_breaks.hpp"
 #include "step/bond_segments.hpp"
 
@@ -59,6 +60,7 @@ struct Workspace {
   Partners bond_partners;     // from the intact bonds of every table (Verlet exclusions)
   BondWork bonds;             // per table: segments, cache, failure flags
   Partners contact_partners;  // from the Verlet list; rebuilt with it
+  OuterList outer_contacts;   // the wider list the Verlet list is rebuilt from
   PairLoads contact_loads;    // [n_pairs]
   avec<double> contact_dissipated;  // [n_pairs] energy dissipated this step [J]
   // With every particle pair elastic and frictionless (the generator's compaction) the contact

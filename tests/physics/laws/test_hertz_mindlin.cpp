@@ -318,23 +318,19 @@ TEST(HertzMindlin, elastic_frictionless_evaluation_gives_the_full_evaluation_s_f
                                    1e3 * u(rng), 1e3 * u(rng), 1e3 * u(rng), 1e3 * u(rng),
                                    mass(ri) * mass(rj) / (mass(ri) + mass(rj))};
     HertzMindlin::History h{0, 0, 0};
-    HertzMindlin::Load full, lean;
+    HertzMindlin::Load full;
     HertzMindlin::eval(g, prm, h, 1e-9, full);
-    double dist = 0;
-    HertzMindlin::eval_elastic_frictionless(d.x, d.y, d.z, ri, rj, prm, dist, lean);
-    const double f_full[3] = {full.fx, full.fy, full.fz}, f_lean[3] = {lean.fx, lean.fy, lean.fz};
+    double dist = 0, f_lean[3];
+    const bool touch = HertzMindlin::eval_elastic_frictionless(d.x, d.y, d.z, ri, rj, prm, dist,
+                                                               f_lean[0], f_lean[1], f_lean[2]);
+    const double f_full[3] = {full.fx, full.fy, full.fz};
     EXPECT_EQ(std::memcmp(f_full, f_lean, sizeof f_full), 0) << t;
     const double mom[6] = {full.mix, full.miy, full.miz, full.mjx, full.mjy, full.mjz};
     for (double q : mom) EXPECT_EQ(q, 0.0) << t;  // eval's moments: (signed) zeros
-    EXPECT_EQ(lean.mix, 0.0);
-    EXPECT_EQ(lean.mjz, 0.0);
     EXPECT_EQ(h.tx, 0.0);
-    if (full.fx != 0 || full.fy != 0 || full.fz != 0) {
-      ++touching;
-      EXPECT_EQ(dist, std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z)) << t;
-    } else {
-      EXPECT_LT(dist, 0.0) << t;  // no contact
-    }
+    EXPECT_EQ(dist, std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z)) << t;
+    EXPECT_EQ(touch, full.fx != 0 || full.fy != 0 || full.fz != 0) << t;
+    if (touch) ++touching;
   }
   EXPECT_GT(touching, 500);
   EXPECT_LT(touching, 1500);

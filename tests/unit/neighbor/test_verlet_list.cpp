@@ -242,5 +242,91 @@ TEST(VerletList, needs_rebuild_exactly_when_a_particle_moved_more_than_half_the_
   EXPECT_GT(touching.size(), 10u);
 }
 
+TEST(VerletList, rebuilding_through_an_outer_list_gives_the_grid_search_s_list_pair_for_pair) {
+  // Two lists follow the same particles: one rebuilt by the grid search, one through an outer
+  // list. The particles jitter, sometimes half of them jump, and they are shrunk affinely (as in the
+  // generator's compaction, positions and the lists' references together); whenever the list
+  // needs a rebuild both are rebuilt and must be equal, pair for pair and in order. The outer
+  // list must have been reused, and rebuilt when the motion took particles too far.
+  for (const bool index_ids : {false, true}) {
+    Spec sp{31, 500, {300e-6, 300e-6, 300e-6}, 8e-6, 2.0, 6e-6, 0.3};
+    sp.index_ids = index_ids;
+    Assembly a = make(sp);
+    const double skin = 1.5e-6;
+    Contacts grid, through;
+    OuterList outer;
+    std::mt19937_64 rng(123);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    int rebuilds = 0;
+    for (int step = 0; step < 300; ++step) {
+      if (step % 25 == 10) {  // an affine stage of 0.4 %
+        const double g = 0.996;
+        for (std::size_t k = 0; k < a.p.size(); ++k) a.p.set_pos(k, a.p.pos(k) * g);
+        for (Contacts* c : {&grid, &through}) {
+          for (std::size_t k = 0; k < c->ref_x.size(); ++k)
+            c->ref_x[k] *= g, c->ref_y[k] *= g, c->ref_z[k] *= g;
+          c->affine_since_build *= g;
+        }
+      }
+      for (std::size_t k = 0; k < a.p.size(); ++k) {
+        Vec3 d{0.15e-6 * u(rng), 0.15e-6 * u(rng), 0.15e-6 * u(rng)};
+        if (step % 97 == 50 && k % 2 == 0) {  // half of them jump by 3 inner skins
+          const Vec3 dir{u(rng), u(rng), u(rng)};
+          d = d + dir / norm(dir) * (3.0 * skin);
+        }
+        a.p.set_pos(k, a.p.pos(k) + d);
+      }
+      const bool need = verlet_needs_rebuild(a.p, through, skin, true);
+      ASSERT_EQ(need, verlet_needs_rebuild(a.p, grid, skin, true));
+      if (!need) continue;
+      ++rebuilds;
+      verlet_rebuild(a.p, a.bonded, skin, true, grid);
+      verlet_rebuild(a.p, a.bonded, skin, true, through, outer);
+      ASSERT_EQ(through.size(), grid.size()) << "step " << step;
+      ASSERT_TRUE(std::equal(grid.i.begin(), grid.i.end(), through.i.begin())) << step;
+      ASSERT_TRUE(std::equal(grid.j.begin(), grid.j.end(), through.j.begin())) << step;
+      EXPECT_EQ(id_pairs(a.p, through), brute_force_pairs(a.p, a.bonded, skin, true));
+      EXPECT_EQ(through.builds, grid.builds);
+    }
+    EXPECT_GT(rebuilds, 20);
+    EXPECT_GE(outer.builds, 3);             // the motion outran it now and then
+    EXPECT_LT(outer.builds, rebuilds / 2);  // and it was reused in between
+    // The pair nearest beyond the outer cut-off, brought inside the inner one by moving one of
+    // its particles: the outer list cannot hold it, so it must not be taken as covering.
+    outer.invalidate();
+    verlet_rebuild(a.p, a.bonded, skin, true, through, outer);  // a fresh outer list
+    verlet_rebuild(a.p, a.bonded, skin, true, through, outer);  // and an inner list from it
+    EXPECT_TRUE(outer.covers(a.p, through, skin, true));
+    const auto outer_pairs = [&] {
+      std::set<IdPair> q;
+      for (std::size_t k = 0; k < outer.i.size(); ++k)
+        q.emplace(a.p.id[outer.i[k]], a.p.id[outer.j[k]]);
+      return q;
+    }();
+    const auto wide = brute_force_pairs(a.p, a.bonded, 3.0 * outer.skin_outer_m, true);
+    std::map<std::int64_t, std::size_t> at_id;
+    for (std::size_t k = 0; k < a.p.size(); ++k) at_id[a.p.id[k]] = k;
+    std::size_t ia = 0, ib = 0;
+    double gap = 1e300;  // the smallest surface gap of the contact radii beyond the outer list
+    for (const auto& q : wide) {
+      if (outer_pairs.count(q)) continue;
+      const std::size_t u0 = at_id[q.first], u1 = at_id[q.second];
+      const double g = norm(a.p.pos(u1) - a.p.pos(u0)) - a.p.contact_radius[u0] -
+                       a.p.contact_radius[u1];
+      if (g < gap) gap = g, ia = u0, ib = u1;
+    }
+    ASSERT_LT(gap, 1e300);
+    EXPECT_GE(gap, outer.skin_outer_m);
+    const Vec3 dir = (a.p.pos(ib) - a.p.pos(ia)) / norm(a.p.pos(ib) - a.p.pos(ia));
+    a.p.set_pos(ia, a.p.pos(ia) + dir * (gap - 0.5 * skin));  // now 0.5 skin apart
+    EXPECT_FALSE(outer.covers(a.p, through, skin, true));
+    verlet_rebuild(a.p, a.bonded, skin, true, through, outer);
+    EXPECT_EQ(id_pairs(a.p, through), brute_force_pairs(a.p, a.bonded, skin, true));
+    // A list it did not produce (here: rebuilt without it) is never taken as covered.
+    verlet_rebuild(a.p, a.bonded, skin, true, through);
+    EXPECT_FALSE(outer.covers(a.p, through, skin, true));
+  }
+}
+
 }  // namespace
 }  // namespace flexdem
