@@ -1,6 +1,7 @@
 #include "integrate/fire.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -40,26 +41,31 @@ double Fire::iterate() {
   Particles& p = engine_.state().particles;
   const std::size_t n = p.size();
   // Power, |v|^2, |F|^2 and max |F|^2 over free particles (translation only: generation is
-  // frictionless, so torques vanish). The per-particle loops below run over the thread team:
-  // each touches only its own particle, and a maximum does not depend on the order, so the bits
-  // are those of one thread (their time on one thread was not measured apart).
-  const auto r = deterministic_sum<3>(n, [&](std::size_t a, std::array<double, 3>& acc) {
-    if (p.motion[a] != Motion::free) return;
-    acc[0] += p.fx[a] * p.vx[a] + p.fy[a] * p.vy[a] + p.fz[a] * p.vz[a];
-    acc[1] += p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
-    acc[2] += p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a];
-  });
+  // frictionless, so torques vanish), in one pass: the sums as deterministic_sum forms them
+  // (each block in index order, the blocks in order), the maximum per block. The per-particle
+  // loops run over the thread team: each touches only its own particle, and a maximum does not
+  // depend on the order, so the bits are those of one thread.
   const std::size_t nb = (n + kReduceBlock - 1) / kReduceBlock;
-  std::vector<double> block_max(nb, 0.0);
+  std::vector<std::array<double, 4>> partial(nb);
   parallel::for_each_block(nb, [&](std::size_t b) {
+    std::array<double, 3> acc{};
     double m = 0;
-    for (std::size_t a = b * kReduceBlock, e = std::min(n, (b + 1) * kReduceBlock); a < e; ++a)
-      if (p.motion[a] == Motion::free)
-        m = std::max(m, p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a]);
-    block_max[b] = m;
+    for (std::size_t a = b * kReduceBlock, e = std::min(n, (b + 1) * kReduceBlock); a < e; ++a) {
+      if (p.motion[a] != Motion::free) continue;
+      const double f2 = p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a];
+      acc[0] += p.fx[a] * p.vx[a] + p.fy[a] * p.vy[a] + p.fz[a] * p.vz[a];
+      acc[1] += p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
+      acc[2] += f2;
+      m = std::max(m, f2);
+    }
+    partial[b] = {acc[0], acc[1], acc[2], m};
   });
+  std::array<double, 3> r{};
   double fmax2 = 0;
-  for (double m : block_max) fmax2 = std::max(fmax2, m);
+  for (const auto& q : partial) {
+    for (std::size_t k = 0; k < 3; ++k) r[k] += q[k];
+    fmax2 = std::max(fmax2, q[3]);
+  }
   const double P = r[0], vnorm = std::sqrt(r[1]), fnorm = std::sqrt(r[2]);
   if (P > 0) {
     const bool mix_in = fnorm > 0;

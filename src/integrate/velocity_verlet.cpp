@@ -14,6 +14,9 @@ DriftReport integrate_first_half(const Model& m, State& s) {
   const double dt = m.dt_s, h = 0.5 * m.dt_s;
   const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
   std::vector<double> worst(nblk, 0.0);  // per block: max (|v| dt / r)^2
+  const Contacts& c = s.contacts;
+  const bool have_ref = c.ref_x.size() == n && c.ref_y.size() == n && c.ref_z.size() == n;
+  std::vector<double> ref_worst(have_ref ? nblk : 0, 0.0);  // per block: max |x - ref|^2
   for_blocks(n, [&](std::size_t a0, std::size_t a1) {
     // Restrict-qualified pointers declared here, in the loop's own scope: through the lambda's
     // captures GCC cannot prove the arrays distinct and leaves the loop scalar (both half steps
@@ -67,8 +70,25 @@ DriftReport integrate_first_half(const Model& m, State& s) {
       qw[a] = nw * inv, qx[a] = nx * inv, qy[a] = ny * inv, qz[a] = nz * inv;
     }
     worst[a0 / kWorkBlock] = wmax;
+    if (have_ref) {
+      // The block's new positions are still in cache: verlet_needs_rebuild's pass, done here.
+      const double *__restrict rx = c.ref_x.data(), *__restrict ry = c.ref_y.data(),
+                   *__restrict rz = c.ref_z.data();
+      double dmax = 0;
+#pragma omp simd reduction(max : dmax)
+      for (std::size_t a = a0; a < a1; ++a) {
+        const double dx = x[a] - rx[a], dy = y[a] - ry[a], dz = z[a] - rz[a];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        dmax = d2 > dmax ? d2 : dmax;
+      }
+      ref_worst[a0 / kWorkBlock] = dmax;
+    }
   });
   DriftReport rep;
+  if (have_ref) {
+    rep.ref_d2_max = 0;
+    for (double v : ref_worst) rep.ref_d2_max = std::max(rep.ref_d2_max, v);
+  }
   double w2 = 0;
   for (double v : worst) w2 = std::max(w2, v);
   rep.max_frac = std::sqrt(w2);

@@ -13,6 +13,10 @@ namespace flexdem {
 struct DriftReport {
   double max_frac = 0;
   std::size_t particle = 0;
+  /// Largest squared displacement from the Verlet list's reference positions after the drift,
+  /// max |x - ref|^2 [m^2] (verlet_needs_rebuild's own measure, to the bit), or -1 when the list
+  /// has no reference for these particles. Measured here, where x is in cache anyway.
+  double ref_d2_max = -1;
 };
 DriftReport integrate_first_half(const Model& m, State& s);
 /// Returns false if some velocity, force or torque is not finite (the caller finds which).

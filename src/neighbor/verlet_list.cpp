@@ -33,7 +33,7 @@ bool ids_are_storage_indices(const Particles& p) {
 }  // namespace
 
 bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin,
-                          bool use_contact_radius) {
+                          bool use_contact_radius, double worst_d2) {
   const std::size_t n = p.size();
   if (c.ref_x.size() != n || c.builds == 0 || c.built_with_contact_radius != use_contact_radius)
     return true;
@@ -51,6 +51,7 @@ bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin,
   const double room = 0.5 * (G * skin - (1.0 - G) * 2.0 * rmax);
   if (room <= 0) return true;
   const double lim2 = room * room;
+  if (worst_d2 >= 0) return worst_d2 > lim2;
   // Largest squared displacement per block, then over blocks (a maximum is exact in any order).
   const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
   std::vector<double> block_worst(nblk, 0.0);

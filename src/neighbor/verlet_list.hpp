@@ -14,9 +14,11 @@
 namespace flexdem {
 
 /// True when the largest displacement since the last build exceeds skin/2, or no list exists yet,
-/// or the radius mode changed.
+/// or the radius mode changed. `worst_d2` >= 0 [m^2] is the largest squared displacement from the
+/// list's reference when the caller has measured it (the integrator's DriftReport::ref_d2_max,
+/// the same measure to the bit); then the particles are not read again.
 bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin_m,
-                          bool use_contact_radius);
+                          bool use_contact_radius, double worst_d2 = -1);
 
 /// Rebuilds the candidate pairs. `bonded` holds each particle's bonded partners (storage indices),
 /// which are excluded. Tangential history of pairs present before and after is carried over by

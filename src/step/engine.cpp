@@ -110,7 +110,9 @@ void Engine::step() {
   // 2. bodies: prescribed motion of supports
   move_bodies(m, s);
   if (timing_) times_.integrate += parallel::wall_time_s() - t0;
-  // 3-7. neighbours, contacts, bonds, gather, supports, damping
+  // 3-7. neighbours, contacts, bonds, gather, supports, damping (the neighbour check takes the
+  // displacement the drift measured)
+  ref_d2_max_ = drift.ref_d2_max;
   compute_forces(m.dt_s);
   // 8. integrate: second half-kick, v(t+dt)
   if (timing_) t0 = parallel::wall_time_s();
@@ -150,7 +152,10 @@ void Engine::compute_forces(double dt_hist) {
     t = now;
   };
   // 3. neighbours: rebuild only when the largest displacement exceeds skin/2
-  if (verlet_needs_rebuild(s.particles, s.contacts, m.neighbor_skin_m, s.use_contact_radius)) {
+  const double worst_d2 = ref_d2_max_;
+  ref_d2_max_ = -1;  // measured for this evaluation only
+  if (verlet_needs_rebuild(s.particles, s.contacts, m.neighbor_skin_m, s.use_contact_radius,
+                           worst_d2)) {
     verlet_rebuild(s.particles, ws_.bond_partners, m.neighbor_skin_m, s.use_contact_radius,
                    s.contacts, ws_.outer_contacts);
   }

@@ -64,6 +64,9 @@ class Engine {
   const Model& model_;
   State& state_;
   Workspace ws_;
+  // max |x - ref|^2 [m^2] the step's drift measured for the neighbour check, -1 when none (the
+  // check then reads the particles itself).
+  double ref_d2_max_ = -1;
   bool timing_ = false;
   StageTimes times_;
 };
