@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/blocks.hpp"
+#include "neighbor/verlet_list.hpp"
 
 namespace flexdem {
 
@@ -72,15 +73,8 @@ DriftReport integrate_first_half(const Model& m, State& s) {
     worst[a0 / kWorkBlock] = wmax;
     if (have_ref) {
       // The block's new positions are still in cache: verlet_needs_rebuild's pass, done here.
-      const double *__restrict rx = c.ref_x.data(), *__restrict ry = c.ref_y.data(),
-                   *__restrict rz = c.ref_z.data();
-      double dmax = 0;
-#pragma omp simd reduction(max : dmax)
-      for (std::size_t a = a0; a < a1; ++a) {
-        const double dx = x[a] - rx[a], dy = y[a] - ry[a], dz = z[a] - rz[a];
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        dmax = d2 > dmax ? d2 : dmax;
-      }
+      const double dmax = max_sq_displacement(x, y, z, c.ref_x.data(), c.ref_y.data(),
+                                              c.ref_z.data(), a0, a1);
       ref_worst[a0 / kWorkBlock] = dmax;
     }
   });

@@ -56,18 +56,9 @@ bool verlet_needs_rebuild(const Particles& p, const Contacts& c, double skin,
   const std::size_t nblk = (n + kWorkBlock - 1) / kWorkBlock;
   std::vector<double> block_worst(nblk, 0.0);
   parallel::for_each_block(nblk, [&](std::size_t b) {
-    // Restrict pointers in the loop's own scope, so that the loop vectorises (velocity_verlet.cpp).
-    const double *__restrict x = p.x.data(), *__restrict y = p.y.data(), *__restrict z = p.z.data();
-    const double *__restrict rx = c.ref_x.data(), *__restrict ry = c.ref_y.data(),
-                 *__restrict rz = c.ref_z.data();
     const std::size_t a0 = b * kWorkBlock, a1 = std::min(n, a0 + kWorkBlock);
-    double worst = 0;
-#pragma omp simd reduction(max : worst)
-    for (std::size_t a = a0; a < a1; ++a) {
-      const double dx = x[a] - rx[a], dy = y[a] - ry[a], dz = z[a] - rz[a];
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      worst = d2 > worst ? d2 : worst;
-    }
+    const double worst = max_sq_displacement(p.x.data(), p.y.data(), p.z.data(), c.ref_x.data(),
+                                             c.ref_y.data(), c.ref_z.data(), a0, a1);
     block_worst[b] = worst;
   });
   double worst = 0;

@@ -3,6 +3,7 @@
 // are those with |x_j - x_i| < r_i + r_j + skin, radii chosen by the contact-radius mode; bonded
 // pairs are excluded (their normal Hertz force is evaluated with the bond). The list is rebuilt
 // only when some particle has moved more than skin/2 since the last build.
+#include <cstddef>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -12,6 +13,23 @@
 #include "neighbor/partners.hpp"
 
 namespace flexdem {
+
+/// max |x - ref|^2 over [a0, a1) [m^2]: the displacement measure of the rebuild check, shared by
+/// verlet_needs_rebuild and the integrator's drift (DriftReport::ref_d2_max) so that both give
+/// the same bits. The caller passes restrict-qualified pointers from its own scope.
+inline double max_sq_displacement(const double* __restrict x, const double* __restrict y,
+                                  const double* __restrict z, const double* __restrict rx,
+                                  const double* __restrict ry, const double* __restrict rz,
+                                  std::size_t a0, std::size_t a1) {
+  double worst = 0;
+#pragma omp simd reduction(max : worst)
+  for (std::size_t a = a0; a < a1; ++a) {
+    const double dx = x[a] - rx[a], dy = y[a] - ry[a], dz = z[a] - rz[a];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    worst = d2 > worst ? d2 : worst;
+  }
+  return worst;
+}
 
 /// True when the largest displacement since the last build exceeds skin/2, or no list exists yet,
 /// or the radius mode changed. `worst_d2` >= 0 [m^2] is the largest squared displacement from the
