@@ -19,18 +19,15 @@
 
 namespace flexdem {
 
-/// Generation only: the elastic Hertz repulsion of the physical cores of i and j, d = x_j - x_i
-/// (see Model, core_repulsion_E_star_Pa), added to the pair's force on j.
-/// `dist` = |d|, computed as sqrt(dx dx + dy dy + dz dz).
-inline void core_repulsion(const Model& m, const Particles& p, std::uint32_t i, std::uint32_t j,
-                           double dx, double dy, double dz, double dist, laws::ContactLoad& out) {
-  const double ov = p.radius[i] + p.radius[j] - dist;
-  if (ov > 0) {
-    const double Rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-    const double f =
-        laws::HertzMindlin::elastic_normal_force(m.core_repulsion_E_star_Pa, Rs, ov) / dist;
-    out.fx += f * dx, out.fy += f * dy, out.fz += f * dz;
-  }
+/// Generation only: the elastic Hertz repulsion of physical cores of radii ri, rj [m] at centre
+/// distance dist [m] (see Model, core_repulsion_E_star_Pa). True when they overlap; then the force
+/// on j is f d, d = x_j - x_i. Branch-free (the overlap clamped at 0 where there is none), so that
+/// both contact loops use it, the lean one vectorised.
+inline bool core_repulsion(double E_star, double ri, double rj, double dist, double& f) {
+  const double ov = ri + rj - dist;
+  const double Rs = ri * rj / (ri + rj);
+  f = laws::HertzMindlin::elastic_normal_force(E_star, Rs, std::max(ov, 0.0)) / dist;
+  return ov > 0;
 }
 
 /// Contact law C over the Verlet candidate pairs, by a step of dt (0: loads without advancing
@@ -83,25 +80,17 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
           for (std::size_t k = k0; k < k1; ++k) {
             const std::uint32_t i = ci[k], j = cj[k];
             const double dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
-            double dist, fx, fy, fz;
-            bool touching;
+            double dist, fx, fy, fz;  // f = 0 where the pair does not touch
             if constexpr (one_material)
-              touching =
-                  C::eval_elastic_frictionless(dx, dy, dz, rr[i], rr[j], prm0, dist, fx, fy, fz);
+              C::eval_elastic_frictionless(dx, dy, dz, rr[i], rr[j], prm0, dist, fx, fy, fz);
             else
-              touching = C::eval_elastic_frictionless(dx, dy, dz, rr[i], rr[j],
-                                                      C::params(m.pp(mat[i], mat[j])), dist, fx,
-                                                      fy, fz);
+              C::eval_elastic_frictionless(dx, dy, dz, rr[i], rr[j],
+                                           C::params(m.pp(mat[i], mat[j])), dist, fx, fy, fz);
             // The history of an elastic frictionless pair is zero (eval's too).
             hx[k] = 0.0, hy[k] = 0.0, hz[k] = 0.0;
             if constexpr (cores) {
-              // core_repulsion's operations, selected: the cores lie inside the contact radii,
-              // so only touching pairs can have a core overlap.
-              const double ov = rc[i] + rc[j] - dist;
-              const double Rs = rc[i] * rc[j] / (rc[i] + rc[j]);
-              const double f =
-                  laws::HertzMindlin::elastic_normal_force(Ec, Rs, std::max(ov, 0.0)) / dist;
-              const bool core = touching && ov > 0;
+              double f;
+              const bool core = core_repulsion(Ec, rc[i], rc[j], dist, f);
               fx = core ? fx + f * dx : fx;
               fy = core ? fy + f * dy : fy;
               fz = core ? fz + f * dz : fz;
@@ -134,9 +123,10 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
       laws::ContactLoad out;
       C::eval(g, prm, h, dt, out);
       C::store_history(c, k, h);
-      if (core_on)
-        core_repulsion(m, p, i, j, g.dx, g.dy, g.dz,
-                       std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz), out);
+      double f;
+      if (core_on && core_repulsion(m.core_repulsion_E_star_Pa, p.radius[i], p.radius[j],
+                                    std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz), f))
+        out.fx += f * g.dx, out.fy += f * g.dy, out.fz += f * g.dz;
       double* sl = L.slot(k);
       sl[0] = out.mix, sl[1] = out.miy, sl[2] = out.miz;
       sl[3] = out.fx, sl[4] = out.fy, sl[5] = out.fz;
