@@ -57,6 +57,21 @@ State row_of_three(const Model& m) {
   return s;
 }
 
+/// Hertz–Mindlin's full evaluation of the pair (i, j) over a step of 1e-9 s, with radii r, as
+/// the stage's general loop forms its geometry.
+laws::HertzMindlin::Load full_eval(const Model& m, const Particles& p, const avec<double>& r,
+                                   std::uint32_t i, std::uint32_t j,
+                                   laws::HertzMindlin::History& h) {
+  const laws::HertzMindlin::Geometry g{
+      p.x[j] - p.x[i],   p.y[j] - p.y[i],   p.z[j] - p.z[i],   r[i],    r[j],
+      p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i], p.wy[i],
+      p.wz[i],           p.wx[j],           p.wy[j],           p.wz[j],
+      1.0 / (p.inv_mass[i] + p.inv_mass[j])};
+  laws::HertzMindlin::Load out;
+  laws::HertzMindlin::eval(g, laws::HertzMindlin::params(m.pp(0, 0)), h, 1e-9, out);
+  return out;
+}
+
 TEST(ContactStage, a_second_law_runs_through_the_same_loop_with_its_own_force) {
   const Model m = testing::alumina_model(1e-9);
   State s = row_of_three(m);
@@ -89,14 +104,8 @@ TEST(ContactStage, hertz_mindlin_through_the_stage_is_its_eval_bit_for_bit) {
   const Particles& p = s.particles;
   for (std::size_t k = 0; k < s.contacts.size(); ++k) {
     const std::uint32_t i = s.contacts.i[k], j = s.contacts.j[k];
-    const laws::HertzMindlin::Geometry g{
-        p.x[j] - p.x[i],   p.y[j] - p.y[i],   p.z[j] - p.z[i],   p.radius[i], p.radius[j],
-        p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i],     p.wy[i],
-        p.wz[i],           p.wx[j],           p.wy[j],           p.wz[j],
-        1.0 / (p.inv_mass[i] + p.inv_mass[j])};
     laws::HertzMindlin::History h{0, 0, 0};
-    laws::HertzMindlin::Load out;
-    laws::HertzMindlin::eval(g, laws::HertzMindlin::params(m.pp(0, 0)), h, 1e-9, out);
+    const laws::HertzMindlin::Load out = full_eval(m, p, p.radius, i, j, h);
     ASSERT_FALSE(w.contact_forces_only);
     const double* sl = w.contact_loads.slot(k);
     EXPECT_EQ(sl[3], out.fx) << k;
@@ -137,14 +146,8 @@ TEST(ContactStage, elastic_frictionless_contacts_give_the_full_evaluation_s_load
     std::size_t touching = 0;
     for (std::size_t k = 0; k < nc; ++k) {
       const std::uint32_t i = s.contacts.i[k], j = s.contacts.j[k];
-      const laws::HertzMindlin::Geometry g{
-          p.x[j] - p.x[i],   p.y[j] - p.y[i],   p.z[j] - p.z[i],   r[i],    r[j],
-          p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i], p.wx[i], p.wy[i],
-          p.wz[i],           p.wx[j],           p.wy[j],           p.wz[j],
-          1.0 / (p.inv_mass[i] + p.inv_mass[j])};
       laws::HertzMindlin::History h{0, 0, 0};
-      laws::HertzMindlin::Load out;
-      laws::HertzMindlin::eval(g, laws::HertzMindlin::params(m.pp(0, 0)), h, 1e-9, out);
+      const laws::HertzMindlin::Load out = full_eval(m, p, r, i, j, h);
       double* sl = full.contact_loads.slot(k);
       sl[0] = out.mix, sl[1] = out.miy, sl[2] = out.miz, sl[3] = out.fx, sl[4] = out.fy;
       sl[5] = out.fz, sl[6] = out.mjx, sl[7] = out.mjy, sl[8] = out.mjz;
