@@ -1,9 +1,11 @@
 #pragma once
 // The contact stage (spec §2): one generic loop that drives a contact law over the Verlet
 // candidate pairs (laws/contact_pair.hpp says what the law provides), per pair into per-pair-end
-// slots (step/workspace.hpp, PairLoads) that the gather sums in partner-id order. Work is cut
-// into fixed blocks (kPairBlock) independent of the thread count. The engine's law is
-// Hertz–Mindlin (contact_forces).
+// slots (step/workspace.hpp, PairLoads) that the gather sums in partner-id order; a law that
+// offers a lean elastic frictionless evaluation gets a vectorised loop writing forces only
+// (Workspace::contact_forces) when every pair of the model is so. Work is cut into fixed blocks
+// (kPairBlock) independent of the thread count. The engine's law is Hertz–Mindlin
+// (contact_forces).
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
