@@ -65,6 +65,38 @@ class Base64 {
   std::size_t pending_ = 0;
 };
 
+// The file as it is made: the XML and base64 text go out in pieces of kFlush bytes, so that a
+// snapshot never holds its whole text in memory (the bond file of a 10^6-sphere beam is 1.1 GB,
+// and it was the bending test's memory peak at its first snapshot).
+class Sink {
+ public:
+  explicit Sink(const std::string& path) : file_(path) {}
+  Sink& operator+=(std::string_view s) {
+    buf_ += s;
+    flush_if_full();
+    return *this;
+  }
+  std::string& buffer() { return buf_; }
+  void flush_if_full() {
+    if (buf_.size() >= kFlush) flush();
+  }
+  /// Writes what is left and renames the file into place (no fsync: snapshots are rewritten
+  /// often and are not needed for a restart).
+  void commit() {
+    flush();
+    file_.commit(/*durable=*/false);
+  }
+
+ private:
+  static constexpr std::size_t kFlush = std::size_t{4} << 20;
+  void flush() {
+    file_.write(buf_);
+    buf_.clear();
+  }
+  std::string buf_;
+  AtomicFile file_;
+};
+
 template <class T>
 constexpr std::string_view vtk_type() {
   if constexpr (std::is_same_v<T, double>) return "Float64";
@@ -101,22 +133,28 @@ std::string xml_escape(std::string_view s) {
 
 // Appends one <DataArray> with `components` values per tuple, base64 inline binary.
 template <class T>
-void data_array(std::string& xml, std::string_view name, int components, std::span<const T> v) {
+void data_array(Sink& xml, std::string_view name, int components, std::span<const T> v) {
   xml += fmt::format(
       "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"binary\">\n"
       "          ",
       vtk_type<T>(), xml_escape(name), components);
   const std::uint64_t bytes = v.size() * sizeof(T);
-  xml.reserve(xml.size() + (bytes + 8) / 3 * 4 + 64);
-  Base64 b64(xml);
+  Base64 b64(xml.buffer());
   b64.feed(&bytes, sizeof bytes);
-  b64.feed(v.data(), bytes);
+  // In pieces, each flushed: the text stays one base64 stream (Base64 carries the bytes of an
+  // incomplete triple over to the next piece).
+  constexpr std::size_t kPiece = std::size_t{3} << 20;
+  const auto* data = reinterpret_cast<const unsigned char*>(v.data());
+  for (std::size_t at = 0; at < bytes; at += kPiece) {
+    b64.feed(data + at, std::min<std::size_t>(kPiece, bytes - at));
+    xml.flush_if_full();
+  }
   b64.finish();
   xml += "\n        </DataArray>\n";
 }
 
 template <class A>
-void data_array(std::string& xml, std::string_view name, const A& v) {
+void data_array(Sink& xml, std::string_view name, const A& v) {
   data_array(xml, name, 1, std::span<const typename A::value_type>(v.data(), v.size()));
 }
 
@@ -132,7 +170,7 @@ std::vector<double> interleave(const A& a, const A& b, const A& c) {
   return out;
 }
 
-void vector_array(std::string& xml, std::string_view name, const std::vector<double>& v) {
+void vector_array(Sink& xml, std::string_view name, const std::vector<double>& v) {
   data_array(xml, name, 3, std::span<const double>(v));
 }
 
@@ -156,26 +194,26 @@ void check_extra(const std::string& path, const std::vector<Field>& extra, std::
   }
 }
 
-void extra_arrays(std::string& xml, const std::vector<Field>& extra) {
+void extra_arrays(Sink& xml, const std::vector<Field>& extra) {
   for (const Field& f : extra)
     data_array(xml, f.name, f.components, std::span<const double>(f.values));
 }
 
-void file_head(std::string& xml, std::string_view type) {
+void file_head(Sink& xml, std::string_view type) {
   xml += fmt::format(
       "<?xml version=\"1.0\"?>\n"
       "<VTKFile type=\"{}\" version=\"1.0\" byte_order=\"{}\" header_type=\"UInt64\">\n",
       type, kByteOrder);
 }
 
-void points(std::string& xml, const Particles& p) {
+void points(Sink& xml, const Particles& p) {
   xml += "      <Points>\n";
   vector_array(xml, "Points", interleave(p.x, p.y, p.z));
   xml += "      </Points>\n";
 }
 
 // A cell block (Verts or Lines) with `per_cell` consecutive point indices per cell.
-void cells(std::string& xml, std::string_view tag, const std::vector<std::int64_t>& connectivity,
+void cells(Sink& xml, std::string_view tag, const std::vector<std::int64_t>& connectivity,
            std::size_t per_cell) {
   std::vector<std::int64_t> offsets(per_cell == 0 ? 0 : connectivity.size() / per_cell);
   for (std::size_t k = 0; k < offsets.size(); ++k)
@@ -186,6 +224,7 @@ void cells(std::string& xml, std::string_view tag, const std::vector<std::int64_
   xml += fmt::format("      </{}>\n", tag);
 }
 
+// A small file in one piece (the .pvd collections).
 void write_file(const std::string& path, std::string_view content) {
   AtomicFile file(path);
   file.write(content);
@@ -201,7 +240,7 @@ void write_particles_vtp(const std::string& path, const Particles& p,
   check_extra(path, extra, n, "particle",
               {"id", "radius", "velocity", "angular_velocity", "force"});
 
-  std::string xml;
+  Sink xml(path);
   file_head(xml, "PolyData");
   xml += fmt::format(
       "  <PolyData>\n"
@@ -221,7 +260,7 @@ void write_particles_vtp(const std::string& path, const Particles& p,
   for (std::size_t k = 0; k < n; ++k) verts[k] = static_cast<std::int64_t>(k);
   cells(xml, "Verts", verts, 1);
   xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
-  write_file(path, xml);
+  xml.commit();
 }
 
 namespace {
@@ -293,7 +332,7 @@ void write_bonds_vtp(const std::string& path, const Particles& p, const BondSet&
     row0 += mb;
   });
 
-  std::string xml;
+  Sink xml(path);
   file_head(xml, "PolyData");
   xml += fmt::format(
       "  <PolyData>\n"
@@ -315,7 +354,7 @@ void write_bonds_vtp(const std::string& path, const Particles& p, const BondSet&
   points(xml, p);
   cells(xml, "Lines", lines, 2);
   xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
-  write_file(path, xml);
+  xml.commit();
 }
 
 void write_pvd(const std::string& path, const std::vector<PvdEntry>& entries) {

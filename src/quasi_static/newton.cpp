@@ -308,6 +308,10 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       LinearStats ls = solver.solve(ev.load, dq);
       res.factorizations += ls.refactored;
       res.linear_iterations += ls.iterations;
+      if (debug)
+        fmt::print(stderr, "newton {}: linear {} iterations{}, set-up {:.3f} s, solve {:.3f} s\n",
+                   res.iterations + 1, ls.iterations, ls.refactored ? " (fresh)" : "",
+                   ls.seconds_setup, ls.seconds_solve);
     }
     if (opt.remove_drift && direct) {
       // The step of the constrained problem (the KKT system [K C; C^T 0]) by its range-space

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -171,6 +172,56 @@ TEST_F(VtkTest, files_use_inline_base64_with_uint64_headers) {
   EXPECT_NE(xml.find("format=\"binary\""), std::string::npos);
   EXPECT_EQ(xml.find("format=\"ascii\""), std::string::npos);
   EXPECT_NE(xml.find("type=\"Int64\" Name=\"id\""), std::string::npos);
+}
+
+// Decodes the base64 text of the <DataArray Name="name"> of a file: its UInt64 byte count, then
+// the values (doubles).
+std::vector<double> read_double_array(const std::string& xml, const std::string& name) {
+  const std::size_t at = xml.find("Name=\"" + name + "\"");
+  if (at == std::string::npos) return {};
+  const std::size_t begin = xml.find_first_not_of(" \n", xml.find('>', at) + 1);
+  const std::size_t end = xml.find('\n', begin);
+  static const std::string alphabet =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::vector<unsigned char> bytes;
+  unsigned acc = 0;
+  int bits = 0;
+  for (std::size_t k = begin; k < end && xml[k] != '='; ++k) {
+    acc = (acc << 6) | static_cast<unsigned>(alphabet.find(xml[k]));
+    bits += 6;
+    if (bits >= 8) bits -= 8, bytes.push_back(static_cast<unsigned char>((acc >> bits) & 0xff));
+  }
+  std::uint64_t count = 0;
+  std::memcpy(&count, bytes.data(), sizeof count);
+  std::vector<double> v(count / sizeof(double));
+  if (bytes.size() < sizeof count + count) return {};
+  std::memcpy(v.data(), bytes.data() + sizeof count, count);
+  return v;
+}
+
+// The writer sends its text out in pieces (a 10^6-sphere bond file is 1.1 GB): arrays several
+// pieces long must still be one base64 stream whose values read back exactly.
+TEST_F(VtkTest, arrays_longer_than_a_written_piece_read_back_exactly) {
+  Particles p;
+  const std::size_t n = 200'000;  // a force array of 4.8 MB: two pieces of 3 MiB, two flushes
+  for (std::size_t k = 0; k < n; ++k) {
+    const double s = static_cast<double>(k);
+    const std::size_t i = p.add(static_cast<std::int64_t>(k), {1e-6 * s, 0.5, -s}, 1e-5, 1e-5, 2500);
+    p.fx[i] = 1.0 / (s + 3), p.fy[i] = -s, p.fz[i] = 1e-300 * s;
+  }
+  write_particles_vtp(path("big.vtp"), p);
+  std::ifstream in(path("big.vtp"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::vector<double> force = read_double_array(ss.str(), "force");
+  ASSERT_EQ(force.size(), 3 * n);
+  std::size_t wrong = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    wrong += force[3 * k] != p.fx[k] || force[3 * k + 1] != p.fy[k] || force[3 * k + 2] != p.fz[k];
+  EXPECT_EQ(wrong, 0u);
+  const std::vector<double> points = read_double_array(ss.str(), "Points");
+  ASSERT_EQ(points.size(), 3 * n);
+  EXPECT_EQ(points[3 * (n - 1) + 2], p.z[n - 1]);
 }
 
 TEST_F(VtkTest, writes_leave_no_temporary_files) {
