@@ -232,6 +232,9 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   ss.max_iterations = static_cast<int>(c.integer("test.max_iterations"));
   ss.linear_solver = c.string("test.linear_solver");
   ss.petsc_options = c.string("test.petsc_options");
+  // SIGINT / SIGTERM: the static solve stops before its next Newton iteration (it keeps no
+  // checkpoint; the explicit run stops at its next step with one).
+  ss.stop_requested = [] { return interrupt_signal() != 0; };
   if (is_static && strength.failure())
     throw InputError(fmt::format("{}: test.solver = \"static\" does not model bond failure yet: "
                                  "leave out [strength] (or set strength.distribution = \"none\"), "
@@ -499,7 +502,20 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   };
   bending::StaticStats sst;
   if (is_static) {
-    sst = bending::run_static(spec, ss, m, s, progress, on_record);
+    try {
+      sst = bending::run_static(spec, ss, m, s, progress, on_record);
+    } catch (const bending::StaticStopped& e) {
+      if (tty) fmt::print("\n");
+      csv.close();
+      std::fclose(net);
+      if (brk) std::fclose(brk);
+      throw Interrupted(
+          interrupt_signal(), dir, e.increment,
+          fmt::format("in increment {} of {} of the static solve; the static solver keeps no "
+                      "checkpoint: the increments before it are in {}/force_displacement.csv, "
+                      "and no result.json was written. Run the command again to solve it anew",
+                      e.increment, e.total, dir));
+    }
   } else {
     bending::run(spec, m, s, *engine, every, on_record, progress, after_step, [&] {
       if (!failure) return false;

@@ -33,16 +33,27 @@ void install_interrupt_handlers() {
 
 int interrupt_signal() { return g_signal; }
 
+namespace {
+std::string signal_name(int sig) {
+  return sig == SIGINT    ? "interrupted (SIGINT)"
+         : sig == SIGTERM ? "terminated (SIGTERM)"
+         : sig > 0        ? fmt::format("stopped by signal {}", sig)
+                          : std::string("stopped as the config asked (checkpoint.stop_at_step / "
+                                        "checkpoint.stop_after_wall)");
+}
+}  // namespace
+
 Interrupted::Interrupted(int sig, std::string d, std::int64_t st)
     : std::runtime_error(fmt::format(
           "{} at step {}; a checkpoint and everything recorded so far are in {}/. Continue with: "
           "flexdem resume {}",
-          sig == SIGINT ? "interrupted (SIGINT)"
-          : sig == SIGTERM ? "terminated (SIGTERM)"
-          : sig > 0 ? fmt::format("stopped by signal {}", sig)
-                    : std::string("stopped as the config asked (checkpoint.stop_at_step / "
-                                  "checkpoint.stop_after_wall)"),
-          st, d, d)),
+          signal_name(sig), st, d, d)),
+      signal(sig),
+      dir(std::move(d)),
+      step(st) {}
+
+Interrupted::Interrupted(int sig, std::string d, std::int64_t st, const std::string& where)
+    : std::runtime_error(fmt::format("{} {}", signal_name(sig), where)),
       signal(sig),
       dir(std::move(d)),
       step(st) {}

@@ -18,6 +18,8 @@ int interrupt_signal();
 /// asked it to (checkpoint.stop_at_step / stop_after_wall; signal = -1).
 struct Interrupted : std::runtime_error {
   Interrupted(int sig, std::string dir, std::int64_t step);
+  /// A run without a checkpoint to continue from: "interrupted (SIGINT) " + `where`.
+  Interrupted(int sig, std::string dir, std::int64_t step, const std::string& where);
   int signal;
   std::string dir;
   std::int64_t step;

@@ -1,5 +1,6 @@
 #include "io/vtk.hpp"
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <charconv>
@@ -153,25 +154,50 @@ void data_array(Sink& xml, std::string_view name, int components, std::span<cons
   xml += "\n        </DataArray>\n";
 }
 
+// As data_array, for an array of `items` items of `per_item` values each, made piece by piece:
+// fill(first, count, out) writes the values of items [first, first + count) to out. The text is
+// the same as data_array's over the whole array (one base64 stream), without the whole array in
+// memory. An item is a tuple (per_item = components) or, for the bond connectivity, a cell.
+template <class T, class Fill>
+void data_array_made(Sink& xml, std::string_view name, int components, std::size_t items,
+                     std::size_t per_item, Fill&& fill) {
+  xml += fmt::format(
+      "        <DataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\" format=\"binary\">\n"
+      "          ",
+      vtk_type<T>(), xml_escape(name), components);
+  const std::uint64_t bytes = items * per_item * sizeof(T);
+  Base64 b64(xml.buffer());
+  b64.feed(&bytes, sizeof bytes);
+  const std::size_t piece_items =
+      std::max<std::size_t>(1, (std::size_t{3} << 20) / (per_item * sizeof(T)));
+  std::vector<T> piece(std::min(items, piece_items) * per_item);
+  for (std::size_t first = 0; first < items; first += piece_items) {
+    const std::size_t count = std::min(piece_items, items - first);
+    fill(first, count, piece.data());
+    b64.feed(piece.data(), count * per_item * sizeof(T));
+    xml.flush_if_full();
+  }
+  b64.finish();
+  xml += "\n        </DataArray>\n";
+}
+
 template <class A>
 void data_array(Sink& xml, std::string_view name, const A& v) {
   data_array(xml, name, 1, std::span<const typename A::value_type>(v.data(), v.size()));
 }
 
-// Interleaves struct-of-arrays components into the tuple-major layout VTK stores.
+// A vector array from struct-of-arrays components, interleaved piece by piece into the
+// tuple-major layout VTK stores.
 template <class A>
-std::vector<double> interleave(const A& a, const A& b, const A& c) {
-  std::vector<double> out(3 * a.size());
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    out[3 * k] = a[k];
-    out[3 * k + 1] = b[k];
-    out[3 * k + 2] = c[k];
-  }
-  return out;
-}
-
-void vector_array(Sink& xml, std::string_view name, const std::vector<double>& v) {
-  data_array(xml, name, 3, std::span<const double>(v));
+void vector_array(Sink& xml, std::string_view name, const A& a, const A& b, const A& c) {
+  data_array_made<double>(xml, name, 3, a.size(), 3,
+                          [&](std::size_t first, std::size_t count, double* out) {
+                            for (std::size_t k = 0; k < count; ++k) {
+                              out[3 * k] = a[first + k];
+                              out[3 * k + 1] = b[first + k];
+                              out[3 * k + 2] = c[first + k];
+                            }
+                          });
 }
 
 // Checks extra fields up front, so a bad field never leaves a half-built file and the message
@@ -208,20 +234,8 @@ void file_head(Sink& xml, std::string_view type) {
 
 void points(Sink& xml, const Particles& p) {
   xml += "      <Points>\n";
-  vector_array(xml, "Points", interleave(p.x, p.y, p.z));
+  vector_array(xml, "Points", p.x, p.y, p.z);
   xml += "      </Points>\n";
-}
-
-// A cell block (Verts or Lines) with `per_cell` consecutive point indices per cell.
-void cells(Sink& xml, std::string_view tag, const std::vector<std::int64_t>& connectivity,
-           std::size_t per_cell) {
-  std::vector<std::int64_t> offsets(per_cell == 0 ? 0 : connectivity.size() / per_cell);
-  for (std::size_t k = 0; k < offsets.size(); ++k)
-    offsets[k] = static_cast<std::int64_t>((k + 1) * per_cell);
-  xml += fmt::format("      <{}>\n", tag);
-  data_array(xml, "connectivity", connectivity);
-  data_array(xml, "offsets", offsets);
-  xml += fmt::format("      </{}>\n", tag);
 }
 
 // A small file in one piece (the .pvd collections).
@@ -250,27 +264,76 @@ void write_particles_vtp(const std::string& path, const Particles& p,
       n);
   data_array(xml, "id", p.id);
   data_array(xml, "radius", p.radius);
-  vector_array(xml, "velocity", interleave(p.vx, p.vy, p.vz));
-  vector_array(xml, "angular_velocity", interleave(p.wx, p.wy, p.wz));
-  vector_array(xml, "force", interleave(p.fx, p.fy, p.fz));
+  vector_array(xml, "velocity", p.vx, p.vy, p.vz);
+  vector_array(xml, "angular_velocity", p.wx, p.wy, p.wz);
+  vector_array(xml, "force", p.fx, p.fy, p.fz);
   extra_arrays(xml, extra);
   xml += "      </PointData>\n";
   points(xml, p);
-  std::vector<std::int64_t> verts(n);
-  for (std::size_t k = 0; k < n; ++k) verts[k] = static_cast<std::int64_t>(k);
-  cells(xml, "Verts", verts, 1);
+  // One vertex cell per particle: connectivity k, offset k + 1.
+  xml += "      <Verts>\n";
+  data_array_made<std::int64_t>(xml, "connectivity", 1, n, 1,
+                                [](std::size_t first, std::size_t count, std::int64_t* out) {
+                                  for (std::size_t k = 0; k < count; ++k)
+                                    out[k] = static_cast<std::int64_t>(first + k);
+                                });
+  data_array_made<std::int64_t>(xml, "offsets", 1, n, 1,
+                                [](std::size_t first, std::size_t count, std::int64_t* out) {
+                                  for (std::size_t k = 0; k < count; ++k)
+                                    out[k] = static_cast<std::int64_t>(first + k + 1);
+                                });
+  xml += "      </Verts>\n";
   xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
   xml.commit();
 }
 
 namespace {
-/// One cell array of the bond file: `components` values per bond, over the bonds of every
-/// table (NaN for the bonds of a law that lacks it).
-struct BondArray {
-  std::string name;
+/// One cell array of a law's bond table that the bond file shows: VTK name, components per
+/// bond, the first of its `components` consecutive columns, and whether the values are negated
+/// (the compressive-positive normal force, -T, shown next to the tension).
+struct BondColumn {
+  std::string_view name;
   int components;
-  std::vector<double> v;
+  std::size_t column;
+  bool negate;
 };
+
+// The law's columns that have a VTK name, in field order; three consecutive fields with the
+// same name form one vector array, and "tension" is followed by its negation "normal_force_N".
+template <class L>
+std::vector<BondColumn> bond_columns() {
+  std::vector<BondColumn> out;
+  const auto& fields = L::fields;
+  for (std::size_t c = 0; c < fields.size();) {
+    const std::string_view name = fields[c].vtk;
+    if (name.empty()) {
+      ++c;
+      continue;
+    }
+    if (c + 2 < fields.size() && fields[c + 1].vtk == name && fields[c + 2].vtk == name) {
+      out.push_back({name, 3, c, false});
+      c += 3;
+    } else {
+      out.push_back({name, 1, c, false});
+      ++c;
+    }
+    if (name == "tension") out.push_back({"normal_force_N", 1, c - 1, true});
+  }
+  return out;
+}
+
+/// Calls fn(table, k_begin, k_end, at) for each law table that holds rows of [r0, r1) of the
+/// bond file (the tables' rows one after the other, in for_each order); `at` is the place of
+/// row k_begin counted from r0.
+template <class Fn>
+void for_bond_rows(const BondSet& set, std::size_t r0, std::size_t r1, Fn&& fn) {
+  std::size_t base = 0;
+  set.for_each([&](const auto& b) {
+    const std::size_t lo = std::max(r0, base), hi = std::min(r1, base + b.size());
+    if (lo < hi) fn(b, lo - base, hi - base, lo - r0);
+    base += b.size();
+  });
+}
 }  // namespace
 
 void write_bonds_vtp(const std::string& path, const Particles& p, const BondSet& set,
@@ -279,57 +342,23 @@ void write_bonds_vtp(const std::string& path, const Particles& p, const BondSet&
   check_extra(path, extra, m, "bond",
               {"id_i", "id_j", "law", "tension", "normal_force_N", "shear_force",
                "twisting_moment", "bending_moment", "bond_radius", "intact"});
-  std::vector<std::int64_t> id_i, id_j, lines;
-  std::vector<std::uint8_t> law, intact;
-  id_i.reserve(m), id_j.reserve(m), law.reserve(m), intact.reserve(m), lines.reserve(2 * m);
-  std::vector<BondArray> arrays;
-  std::size_t tables_used = 0, row0 = 0;
+  // The file is written while its arrays are made, piece by piece (data_array_made), so no
+  // bond-sized copy is held: at 10^6 spheres those copies were 383 MB at the bending test's
+  // first snapshot. Everything that can fail is checked first.
+  std::size_t tables_used = 0;
+  std::vector<std::pair<std::string_view, int>> arrays;  // (name, components), first use order
   set.for_each([&](const auto& b) {
     using L = typename std::decay_t<decltype(b)>::Law;
-    const std::size_t mb = b.size();
-    tables_used += mb > 0;
-    for (std::size_t k = 0; k < mb; ++k) {
+    tables_used += b.size() > 0;
+    for (std::size_t k = 0; k < b.size(); ++k)
       if (b.i[k] >= n || b.j[k] >= n)
         throw std::invalid_argument(
             fmt::format("{}: bond ({}, {}) has storage index beyond the {} particles", path,
                         b.id_i[k], b.id_j[k], n));
-      id_i.push_back(b.id_i[k]), id_j.push_back(b.id_j[k]), intact.push_back(b.intact[k]);
-      law.push_back(static_cast<std::uint8_t>(BondSet::index_of<L>()));
-      lines.push_back(b.i[k]), lines.push_back(b.j[k]);
-    }
-    auto array = [&](std::string_view name, int comps) -> BondArray& {
-      for (BondArray& a : arrays)
-        if (a.name == name && a.components == comps) return a;
-      arrays.push_back({std::string(name), comps,
-                        std::vector<double>(static_cast<std::size_t>(comps) * m,
-                                            std::numeric_limits<double>::quiet_NaN())});
-      return arrays.back();
-    };
-    // The law's columns that have a VTK name, in field order; three consecutive fields with the
-    // same name form one vector array.
-    const auto& fields = L::fields;
-    for (std::size_t c = 0; c < fields.size();) {
-      const std::string_view name = fields[c].vtk;
-      if (name.empty()) {
-        ++c;
-        continue;
-      }
-      if (c + 2 < fields.size() && fields[c + 1].vtk == name && fields[c + 2].vtk == name) {
-        BondArray& a = array(name, 3);
-        for (std::size_t k = 0; k < mb; ++k)
-          for (std::size_t q = 0; q < 3; ++q) a.v[3 * (row0 + k) + q] = b.col[c + q][k];
-        c += 3;
-      } else {
-        BondArray& a = array(name, 1);
-        for (std::size_t k = 0; k < mb; ++k) a.v[row0 + k] = b.col[c][k];
-        ++c;
-      }
-      if (name == "tension") {  // and the compressive-positive normal force, -T, right after it
-        BondArray& f = array("normal_force_N", 1);
-        for (std::size_t k = 0; k < mb; ++k) f.v[row0 + k] = -b.col[c - 1][k];
-      }
-    }
-    row0 += mb;
+    for (const BondColumn& c : bond_columns<L>())
+      if (std::find(arrays.begin(), arrays.end(), std::pair{c.name, c.components}) ==
+          arrays.end())
+        arrays.emplace_back(c.name, c.components);
   });
 
   Sink xml(path);
@@ -342,17 +371,71 @@ void write_bonds_vtp(const std::string& path, const Particles& p, const BondSet&
       n, m);
   data_array(xml, "id", p.id);
   xml += "      </PointData>\n      <CellData Scalars=\"normal_force_N\">\n";
-  data_array(xml, "id_i", id_i);
-  data_array(xml, "id_j", id_j);
+  // Per-bond values of one table column, over rows [r0, r0 + count).
+  auto per_bond = [&](auto get) {
+    return [&set, get](std::size_t r0, std::size_t count, auto* out) {
+      for_bond_rows(set, r0, r0 + count, [&](const auto& b, std::size_t k0, std::size_t k1,
+                                             std::size_t at) {
+        for (std::size_t k = k0; k < k1; ++k) out[at + k - k0] = get(b, k);
+      });
+    };
+  };
+  data_array_made<std::int64_t>(xml, "id_i", 1, m, 1,
+                                per_bond([](const auto& b, std::size_t k) { return b.id_i[k]; }));
+  data_array_made<std::int64_t>(xml, "id_j", 1, m, 1,
+                                per_bond([](const auto& b, std::size_t k) { return b.id_j[k]; }));
   // With bonds of several laws, which law (its place in core/bond_laws.hpp: 0 = parallel).
-  if (tables_used > 1) data_array(xml, "law", law);
-  for (const BondArray& a : arrays)
-    data_array(xml, a.name, a.components, std::span<const double>(a.v));
-  data_array(xml, "intact", intact);
+  if (tables_used > 1)
+    data_array_made<std::uint8_t>(xml, "law", 1, m, 1, per_bond([](const auto& b, std::size_t) {
+                                    using L = typename std::decay_t<decltype(b)>::Law;
+                                    return static_cast<std::uint8_t>(BondSet::index_of<L>());
+                                  }));
+  for (const auto& [name, comps] : arrays)
+    data_array_made<double>(
+        xml, name, comps, m, static_cast<std::size_t>(comps), [&](std::size_t r0, std::size_t count, double* out) {
+          for_bond_rows(set, r0, r0 + count, [&](const auto& b, std::size_t k0, std::size_t k1,
+                                                 std::size_t at) {
+            using L = typename std::decay_t<decltype(b)>::Law;
+            double* o = out + static_cast<std::size_t>(comps) * at;
+            const std::size_t rows = k1 - k0, vals = static_cast<std::size_t>(comps) * rows;
+            const auto cols = bond_columns<L>();
+            const auto c = std::find_if(cols.begin(), cols.end(), [&](const BondColumn& x) {
+              return x.name == name && x.components == comps;
+            });
+            if (c == cols.end()) {  // a law that lacks the array: NaN for its bonds
+              std::fill(o, o + vals, std::numeric_limits<double>::quiet_NaN());
+              return;
+            }
+            for (std::size_t k = 0; k < rows; ++k)
+              for (int q = 0; q < comps; ++q)
+                o[static_cast<std::size_t>(comps) * k + static_cast<std::size_t>(q)] =
+                    c->negate ? -b.col[c->column][k0 + k]
+                              : b.col[c->column + static_cast<std::size_t>(q)][k0 + k];
+          });
+        });
+  data_array_made<std::uint8_t>(
+      xml, "intact", 1, m, 1, per_bond([](const auto& b, std::size_t k) { return b.intact[k]; }));
   extra_arrays(xml, extra);
   xml += "      </CellData>\n";
   points(xml, p);
-  cells(xml, "Lines", lines, 2);
+  xml += "      <Lines>\n";
+  // Two point indices per line; filled per bond.
+  data_array_made<std::int64_t>(
+      xml, "connectivity", 1, m, 2, [&](std::size_t r0, std::size_t count, std::int64_t* out) {
+        for_bond_rows(set, r0, r0 + count, [&](const auto& b, std::size_t k0, std::size_t k1,
+                                               std::size_t at) {
+          for (std::size_t k = k0; k < k1; ++k) {
+            out[2 * (at + k - k0)] = static_cast<std::int64_t>(b.i[k]);
+            out[2 * (at + k - k0) + 1] = static_cast<std::int64_t>(b.j[k]);
+          }
+        });
+      });
+  data_array_made<std::int64_t>(xml, "offsets", 1, m, 1,
+                                [](std::size_t r0, std::size_t count, std::int64_t* out) {
+                                  for (std::size_t k = 0; k < count; ++k)
+                                    out[k] = static_cast<std::int64_t>(2 * (r0 + k + 1));
+                                });
+  xml += "      </Lines>\n";
   xml += "    </Piece>\n  </PolyData>\n</VTKFile>\n";
   xml.commit();
 }

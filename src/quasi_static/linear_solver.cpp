@@ -20,6 +20,8 @@
 
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
+#include "quasi_static/dense_columns.hpp"
+#include "quasi_static/threaded_operator.hpp"
 #include "quasi_static/threaded_prolongator.hpp"
 
 namespace flexdem::quasi_static {
@@ -265,8 +267,9 @@ struct LinearSolver::Impl {
     std::uint32_t i;    // particle
     double n[3];        // the contact's normal when first seen
     double k_ref;       // its stiffness in P (0: not touching at the set-up)
-    Vec w = nullptr;    // M^-1 u_c, made when first needed
+    std::ptrdiff_t w = -1;  // its column of wcols, M^-1 u_c, made when first needed
   };
+  DenseColumns wcols;  // the columns of W over this rank's unknowns
   std::vector<MgSpring> mg;
   std::unordered_map<std::uint64_t, std::size_t> mg_of;  // (particle, body) -> column
   std::vector<std::size_t> mg_active;                    // columns with d_c != 0
@@ -278,20 +281,26 @@ struct LinearSolver::Impl {
 
   std::string method;  // cg-gamg or cg-hypre: the preconditioner renew_P makes anew
   int threaded_levels = 0;  // prolongators of the last set-up applied on the thread team
+  int threaded_operators = 0;  // coarse-level operators of the last set-up on the thread team
   explicit Impl(const Layout& l) : layout(l) {}
 
   /// u_c^T v for a vector in PETSc's unknowns (the translations are not scaled), over the ranks.
   void mg_dots(const std::vector<std::size_t>& which, Vec v, std::vector<double>& out) const {
     const PetscScalar* a;
     FLEXDEM_PETSC(VecGetArrayRead(v, &a));
+    mg_dots(which, [a](std::size_t row) { return a[row]; }, out);
+    FLEXDEM_PETSC(VecRestoreArrayRead(v, &a));
+  }
+  /// The same for the local rows `at(row)` of a vector (a column of W).
+  template <class At>
+  void mg_dots(const std::vector<std::size_t>& which, At at, std::vector<double>& out) const {
     out.assign(which.size(), 0.0);
     for (std::size_t r = 0; r < which.size(); ++r) {
       const MgSpring& c = mg[which[r]];
       if (!layout.owned[c.i]) continue;
-      const PetscScalar* t = a + 6 * (layout.global[c.i] - layout.row_begin);
-      out[r] = c.n[0] * t[0] + c.n[1] * t[1] + c.n[2] * t[2];
+      const std::size_t t = 6 * std::size_t{layout.global[c.i] - layout.row_begin};
+      out[r] = c.n[0] * at(t) + c.n[1] * at(t + 1) + c.n[2] * at(t + 2);
     }
-    FLEXDEM_PETSC(VecRestoreArrayRead(v, &a));
     if (!out.empty())
       MPI_Allreduce(MPI_IN_PLACE, out.data(), static_cast<int>(out.size()), MPI_DOUBLE, MPI_SUM,
                     PETSC_COMM_WORLD);
@@ -304,12 +313,15 @@ struct LinearSolver::Impl {
     mg_dots(mg_active, y, g);
     for (std::size_t r = 0; r < m; ++r) g[r] *= -mg_d[r];
     mg_cap.solve(g);
-    std::vector<Vec> w(m);
-    for (std::size_t r = 0; r < m; ++r) w[r] = mg[mg_active[r]].w;
-    FLEXDEM_PETSC(VecMAXPY(y, static_cast<PetscInt>(m), g.data(), w.data()));
+    std::vector<double> gc(wcols.columns(), 0.0);
+    for (std::size_t r = 0; r < m; ++r) gc[static_cast<std::size_t>(mg[mg_active[r]].w)] = g[r];
+    PetscScalar* a;
+    FLEXDEM_PETSC(VecGetArray(y, &a));
+    wcols.add_product(gc, a);
+    FLEXDEM_PETSC(VecRestoreArray(y, &a));
   }
   void mg_clear() {
-    for (MgSpring& c : mg) FLEXDEM_PETSC(VecDestroy(&c.w));
+    wcols.clear();
     mg.clear(), mg_of.clear(), mg_active.clear(), mg_d.clear();
   }
   /// At a set-up: the touching contacts' stiffness is in P.
@@ -318,20 +330,23 @@ struct LinearSolver::Impl {
     for (const SupportSpring& sp : springs_now) {
       if (sp.k <= 0) continue;
       mg_of[(std::uint64_t{sp.i} << 32) | sp.body] = mg.size();
-      mg.push_back(MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, sp.k, nullptr});
+      mg.push_back(MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, sp.k, -1});
     }
   }
   /// Before a solve with a kept hierarchy: d_c from the last assemble's contacts, their columns
   /// of W, the capacitance matrix, and Z and C^T Z of the updated preconditioner.
   void mg_update() {
     const std::vector<double> dc = support_changes(mg, mg_of, springs_now, [](const SupportSpring& sp) {
-      return MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, nullptr};
+      return MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, -1};
     });
     mg_active.clear(), mg_d.clear();
     for (std::size_t c = 0; c < mg.size(); ++c) {
       if (dc[c] == 0.0) continue;
       MgSpring& col = mg[c];
-      if (!col.w) {
+      if (col.w < 0) {
+        PetscInt nloc = 0;
+        FLEXDEM_PETSC(VecGetLocalSize(b, &nloc));
+        if (wcols.columns() == 0) wcols = DenseColumns(static_cast<std::size_t>(nloc));
         Vec u;
         FLEXDEM_PETSC(VecDuplicate(b, &u));
         FLEXDEM_PETSC(VecSet(u, 0.0));
@@ -341,8 +356,14 @@ struct LinearSolver::Impl {
           for (int k = 0; k < 3; ++k) a[6 * (layout.global[col.i] - layout.row_begin) + k] = col.n[k];
           FLEXDEM_PETSC(VecRestoreArray(u, &a));
         }
-        FLEXDEM_PETSC(VecDuplicate(b, &col.w));
-        FLEXDEM_PETSC(PCApply(inner, u, col.w));
+        Vec w;
+        FLEXDEM_PETSC(VecDuplicate(b, &w));
+        FLEXDEM_PETSC(PCApply(inner, u, w));
+        const PetscScalar* wa;
+        FLEXDEM_PETSC(VecGetArrayRead(w, &wa));
+        col.w = static_cast<std::ptrdiff_t>(wcols.add(wa));
+        FLEXDEM_PETSC(VecRestoreArrayRead(w, &wa));
+        FLEXDEM_PETSC(VecDestroy(&w));
         FLEXDEM_PETSC(VecDestroy(&u));
       }
       mg_active.push_back(c);
@@ -352,7 +373,8 @@ struct LinearSolver::Impl {
     if (m > 0) {
       std::vector<double> C(m * m, 0.0), col;
       for (std::size_t c = 0; c < m; ++c) {
-        mg_dots(mg_active, mg[mg_active[c]].w, col);
+        const auto w = static_cast<std::size_t>(mg[mg_active[c]].w);
+        mg_dots(mg_active, [&](std::size_t row) { return wcols.at(w, row); }, col);
         for (std::size_t r = 0; r < m; ++r) C[r * m + c] = (r == c ? 1.0 : 0.0) + mg_d[r] * col[r];
       }
       mg_cap.factor(std::move(C), m);
@@ -479,6 +501,8 @@ struct LinearSolver::Impl {
   /// into the rows this rank owns. Each row's sum runs over its pairs in their fixed order, so
   /// it has the same bits on any number of ranks.
   void tangent_product(Vec xv, Vec yv) {
+    if (!pairs_now || !diag_now)
+      throw std::logic_error("LinearSolver: no tangent since release_operator(): assemble first");
     pair_product(*pairs_now, *diag_now, *slots_now, xv, yv);
   }
   /// The same product with the tangent of the last set-up of the hierarchy (its finest level).
@@ -872,12 +896,17 @@ PetscErrorCode constrained_setup(PC pc) {
   // (PCSetUseAmat in the constructor).
   // (GAMG's own AIJ prolongators back first: a set-up may reuse them in its Galerkin products.)
   if (d->threaded_levels > 0) unthread_prolongators(d->inner), d->threaded_levels = 0;
+  if (d->threaded_operators > 0) unthread_level_operators(d->inner), d->threaded_operators = 0;
   PetscCall(PCSetOperators(d->inner, d->S0, P));
   PetscCall(PCSetUp(d->inner));
   // GAMG's grid transfers on the thread team (threaded_prolongator.hpp): on one process always,
   // whatever the thread count, so that the bits do not depend on it.
-  if (d->method == "cg-gamg" && mpi_size() == 1)
+  // The same for the operators of the levels between the finest and the coarsest
+  // (threaded_operator.hpp).
+  if (d->method == "cg-gamg" && mpi_size() == 1) {
     d->threaded_levels = thread_prolongators(d->inner, kThreadedProlongatorRows);
+    d->threaded_operators = thread_level_operators(d->inner, kThreadedProlongatorRows);
+  }
   d->mg_reset();  // the touching contacts are in P now
   const std::size_t m = d->cvec.size();
   for (Vec& z : d->zvec) PetscCall(VecDestroy(&z));
@@ -1143,12 +1172,16 @@ void LinearSolver::set_constraints(const std::vector<std::vector<double>>& C) {
   }
 }
 
+void LinearSolver::release_operator() {
+  impl_->pairs_now.reset();
+  impl_->diag_now.reset();
+}
+
 LinearSolver::~LinearSolver() {
   Impl& d = *impl_;
   for (Vec& v : d.cvec) VecDestroy(&v);
   for (Vec& v : d.zvec) VecDestroy(&v);
   for (Vec& v : d.zbase) VecDestroy(&v);
-  for (auto& c : d.mg) VecDestroy(&c.w);
   if (d.inner) PCDestroy(&d.inner);
   if (d.work) VecDestroy(&d.work);
   if (d.P) MatDestroy(&d.P);

@@ -82,6 +82,13 @@ class LinearSolver {
   /// The same, taking over the evaluation's pair tangents instead of copying them (the iterative
   /// methods keep them as their operator); ev.pairs is left empty, the rest of ev as it was.
   void assemble_taking_pairs(Evaluation& ev, const std::vector<double>& ground);
+  /// Iterative methods: lets go of the last assembled tangent's pair tangents and diagonal
+  /// blocks (CG's operator) until the next assemble; those of the hierarchy's set-up stay.
+  /// Newton calls it after each solve: its next tangent is evaluated while the line search
+  /// runs, and with this one still held a third array of pair tangents was alive at that
+  /// moment (80 bytes a pair, 0.56 GB at 10^6 spheres). multiply() and solve() need an
+  /// assemble after it.
+  void release_operator();
   /// y = K x ([6 n] each, replicated, SI) with the last assembled tangent: the SBAIJ matrix of
   /// the factor's method, the matrix-free product of the iterative ones.
   void multiply(const std::vector<double>& x, std::vector<double>& y);

@@ -250,6 +250,9 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     res.residual_N = inf;
     res.residual_rel = inf / ref;
     if (inf <= opt.tolerance * ref) break;
+    // (Every rank asks, and all stop if one was asked: a signal need not reach them all.)
+    if (opt.stop_requested && mpi_max(opt.stop_requested() ? 1.0 : 0.0) > 0)
+      throw Stopped(res.iterations);
     if (res.iterations >= opt.max_iterations)
       throw NumericalError(fmt::format(
           "the static solve did not converge: after {} Newton iterations the largest residual "
@@ -306,6 +309,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
                                  opt.linear_rtol, 1e-2));
       t0 = std::chrono::steady_clock::now();
       LinearStats ls = solver.solve(ev.load, dq);
+      solver.release_operator();  // the next tangent comes with the line search's full step
       res.factorizations += ls.refactored;
       res.linear_iterations += ls.iterations;
       if (debug)

@@ -28,6 +28,7 @@
 // Convergence: max over particles of max(|F|, |M| / r_mean) below `tolerance` times the
 // reference force (the test's support force), else the solve stops with a message.
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,16 @@ struct NewtonOptions {
   // (With it above linear_rtol, linear_rtol no longer binds the iterative methods.)
   double forcing = 1e-3;
   double max_approach_m = 0;   // a step grows no support overlap by more than this (0: no limit)
+  // Asked before each iteration (with MPI: stops when it says so on any rank); the solve then
+  // throws Stopped. For a run's SIGINT / SIGTERM flag (app/interrupt.hpp).
+  std::function<bool()> stop_requested;
+};
+
+/// Thrown by equilibrate when NewtonOptions::stop_requested asked it to stop.
+struct Stopped : std::runtime_error {
+  explicit Stopped(int done)
+      : std::runtime_error("the static solve was asked to stop"), iteration(done) {}
+  int iteration;  // Newton iterations done in this solve
 };
 
 struct NewtonResult {

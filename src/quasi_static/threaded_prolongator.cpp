@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/parallel.hpp"
+#include "quasi_static/seqaij_access.hpp"
 
 namespace flexdem::quasi_static {
 
@@ -29,49 +30,8 @@ struct Prolongator {
   std::vector<PetscScalar> part;         // the blocks' coarse vectors, each over [lo, hi)
 };
 
-/// The AIJ's rows (its own arrays, not copies): row r's entries are [ia[r], ia[r + 1]).
-struct Rows {
-  Mat a;
-  PetscInt n = 0;
-  const PetscInt *ia = nullptr, *ja = nullptr;
-  const PetscScalar* va = nullptr;
-  explicit Rows(Mat m) : a(m) {
-    PetscBool done = PETSC_FALSE;
-    if (MatGetRowIJ(a, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done) != 0 || !done)
-      throw std::logic_error("threaded prolongator: MatGetRowIJ failed");
-    if (MatSeqAIJGetArrayRead(a, &va) != 0)
-      throw std::logic_error("threaded prolongator: MatSeqAIJGetArrayRead failed");
-  }
-  ~Rows() {
-    PetscBool done;
-    MatSeqAIJRestoreArrayRead(a, &va);
-    MatRestoreRowIJ(a, 0, PETSC_FALSE, PETSC_FALSE, &n, &ia, &ja, &done);
-  }
-  Rows(const Rows&) = delete;
-  Rows& operator=(const Rows&) = delete;
-};
-
-/// The arrays of one product y = (w ? w : 0) + op(x), w possibly y itself: x and w read, y written.
-struct Arrays {
-  Vec x, w, y;
-  const PetscScalar* xa = nullptr;
-  const PetscScalar* wa = nullptr;
-  PetscScalar* ya = nullptr;
-  const PetscScalar* base = nullptr;  // w's entries (y's own where w is y), or none
-  Arrays(Vec x_, Vec w_, Vec y_) : x(x_), w(w_), y(y_) {
-    if (VecGetArrayRead(x, &xa) != 0 || (w && w != y && VecGetArrayRead(w, &wa) != 0) ||
-        VecGetArray(y, &ya) != 0)
-      throw std::logic_error("threaded prolongator: a vector's array could not be had");
-    base = w == y ? ya : wa;
-  }
-  ~Arrays() {
-    VecRestoreArray(y, &ya);
-    if (w && w != y) VecRestoreArrayRead(w, &wa);
-    VecRestoreArrayRead(x, &xa);
-  }
-  Arrays(const Arrays&) = delete;
-  Arrays& operator=(const Arrays&) = delete;
-};
+using detail::Arrays;
+using detail::Rows;
 
 Prolongator* context(Mat S) {
   void* ctx = nullptr;

@@ -21,6 +21,11 @@ namespace {
 constexpr std::size_t kFirstUpper = 2;  // add_supports: lower left, lower right, then the upper
 }
 
+StaticStopped::StaticStopped(int k, int n)
+    : std::runtime_error(fmt::format("the static solve was asked to stop in increment {} of {}", k, n)),
+      increment(k),
+      total(n) {}
+
 int static_increments(const StaticSpec& ss) {
   const double h = (ss.fit_window[1] - ss.fit_window[0]) / ss.increments;
   return static_cast<int>(std::ceil(1.0 / h - 1e-9));
@@ -69,6 +74,7 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
   no.remove_drift = spec.remove_drift;
   no.linear_rtol = ss.linear_rtol;
   no.max_approach_m = h;
+  no.stop_requested = ss.stop_requested;
   // The residual is measured against the force the supports carry (the mean of the lower and
   // upper totals), and never against less than the force one bond of mean stiffness carries when
   // an increment stretches it (the specimen's own equilibrium at dz = 0, before any support
@@ -164,6 +170,8 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
     } catch (const NumericalError& e) {
       throw NumericalError(fmt::format("increment {} of {} (dz = {:.4g} um): {}", k, total,
                                        dz * 1e6, e.what()));
+    } catch (const qs::Stopped&) {
+      throw StaticStopped(k, total);
     }
     const auto T3 = std::chrono::steady_clock::now();
     sys.commit(q, s);

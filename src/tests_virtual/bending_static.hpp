@@ -14,6 +14,7 @@
 // (the linear predictor).
 #include <cstdint>
 #include <functional>
+#include <stdexcept>
 #include <string>
 
 #include "core/model.hpp"
@@ -31,6 +32,16 @@ struct StaticSpec {
   double linear_rtol = 1e-6;        // relative residual of an iterative linear solve
   std::size_t direct_max_particles = 2000;  // "auto": direct Cholesky up to this size (docs/static-solver.md)
   std::string petsc_options;        // extra PETSc options ("-ksp_monitor ...")
+  // Asked before each Newton iteration (a run's SIGINT / SIGTERM flag); run_static then throws
+  // StaticStopped.
+  std::function<bool()> stop_requested;
+};
+
+/// Thrown by run_static when StaticSpec::stop_requested asked it to stop, in increment
+/// `increment` of `total` (the increments before it are recorded).
+struct StaticStopped : std::runtime_error {
+  StaticStopped(int increment, int total);
+  int increment, total;
 };
 
 struct StaticStats {

@@ -14,6 +14,7 @@
 #include "core/parallel.hpp"
 #include "quasi_static/linear_solver.hpp"
 #include "quasi_static/threaded_prolongator.hpp"
+#include "support/petsc_fixtures.hpp"
 
 namespace flexdem {
 namespace {
@@ -27,7 +28,6 @@ Mat prolongator_like(std::mt19937_64& rng) {
   const PetscInt nrow = 20000, ncol = 1500;
   Mat A;
   EXPECT_EQ(MatCreateSeqAIJ(PETSC_COMM_SELF, nrow, ncol, 12, nullptr, &A), 0);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
   std::uniform_int_distribution<PetscInt> far(0, ncol - 1);
   for (PetscInt i = 0; i < nrow; ++i) {
     std::vector<PetscInt> cols;
@@ -35,39 +35,14 @@ Mat prolongator_like(std::mt19937_64& rng) {
     for (PetscInt d = -4; d <= 4; ++d)
       if (c0 + d >= 0 && c0 + d < ncol) cols.push_back(c0 + d);
     if (i % 3 == 0) cols.push_back(far(rng));
-    std::sort(cols.begin(), cols.end());
-    cols.erase(std::unique(cols.begin(), cols.end()), cols.end());
-    std::vector<PetscScalar> v(cols.size());
-    for (PetscScalar& x : v) x = u(rng);
-    EXPECT_EQ(MatSetValues(A, 1, &i, static_cast<PetscInt>(cols.size()), cols.data(), v.data(),
-                           INSERT_VALUES),
-              0);
+    test::set_random_row(A, i, std::move(cols), rng);
   }
-  EXPECT_EQ(MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY), 0);
-  EXPECT_EQ(MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY), 0);
+  test::assemble(A);
   return A;
 }
 
-Vec random_vec(PetscInt n, std::mt19937_64& rng) {
-  Vec v;
-  EXPECT_EQ(VecCreateSeq(PETSC_COMM_SELF, n, &v), 0);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  PetscScalar* a;
-  EXPECT_EQ(VecGetArray(v, &a), 0);
-  for (PetscInt k = 0; k < n; ++k) a[k] = u(rng);
-  EXPECT_EQ(VecRestoreArray(v, &a), 0);
-  return v;
-}
-
-std::vector<double> values(Vec v) {
-  PetscInt n;
-  VecGetLocalSize(v, &n);
-  const PetscScalar* a;
-  VecGetArrayRead(v, &a);
-  std::vector<double> out(a, a + n);
-  VecRestoreArrayRead(v, &a);
-  return out;
-}
+using test::random_vec;
+using test::values;
 
 // The four products of `M` at (xf on the fine rows, xc on the coarse columns, wf and wc added).
 std::vector<std::vector<double>> products(Mat M, Vec xf, Vec xc, Vec wf, Vec wc) {
@@ -114,16 +89,7 @@ TEST(QuasiStaticThreadedProlongator, applies_the_aij_and_its_transpose_as_petsc_
   qs::petsc_init();
   if (qs::mpi_size() != 1) GTEST_SKIP() << "a SeqAIJ test: one process";
   Transfers t(3);
-  const auto ref = t.of(t.A), got = t.of(t.S);
-  ASSERT_EQ(ref.size(), got.size());
-  for (std::size_t p = 0; p < ref.size(); ++p) {
-    double scale = 0;
-    for (double v : ref[p]) scale = std::max(scale, std::fabs(v));
-    ASSERT_GT(scale, 0.0);
-    ASSERT_EQ(got[p].size(), ref[p].size());
-    for (std::size_t k = 0; k < ref[p].size(); ++k)
-      ASSERT_NEAR(got[p][k], ref[p][k], 1e-14 * scale) << "product " << p << " entry " << k;
-  }
+  test::expect_close(t.of(t.S), t.of(t.A), 1e-14);
   // The shell holds its own reference to the AIJ, and lets it go with itself.
   PetscInt refs = 0;
   PetscObjectGetReference(reinterpret_cast<PetscObject>(t.A), &refs);
@@ -153,8 +119,7 @@ TEST(QuasiStaticThreadedProlongator, refuses_a_matrix_that_is_not_seqaij) {
   qs::petsc_init();
   Mat D;
   ASSERT_EQ(MatCreateDense(PETSC_COMM_SELF, 4, 2, 4, 2, nullptr, &D), 0);
-  ASSERT_EQ(MatAssemblyBegin(D, MAT_FINAL_ASSEMBLY), 0);
-  ASSERT_EQ(MatAssemblyEnd(D, MAT_FINAL_ASSEMBLY), 0);
+  test::assemble(D);
   EXPECT_THROW(qs::make_threaded_prolongator(D), std::logic_error);
   MatDestroy(&D);
 }

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -207,6 +208,32 @@ TEST(BendInterrupt, sigint_writes_a_checkpoint_exits_130_and_the_resumed_run_mat
   const auto resumed = run_flexdem("resume " + out + " --threads 1");
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   expect_same_outputs(d / "straight", out);
+}
+
+// The static solver keeps no checkpoint: SIGINT stops it before its next Newton iteration, with
+// the increments done in the CSV, no result.json, and a message that says so (exit 130).
+TEST(BendInterrupt, sigint_stops_a_static_bend_before_its_next_newton_iteration_and_exits_130) {
+  const fs::path d = setup("sigint-static");
+  const std::string out = (d / "static").string(), log = (d / "static.log").string();
+  // 20,000 increments: about 100 s uninterrupted, so the signal finds it running.
+  const pid_t pid = spawn_flexdem({"bend", (d / "bend.toml").string(), "-o", out, "--threads",
+                                   "1", "--set", "test.solver=static", "--set",
+                                   "test.increments=20000"},
+                                  log);
+  ASSERT_GT(pid, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int st = sigint_once_exists(pid, fs::path(out) / "force_displacement.csv", 300000);
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(WIFEXITED(st)) << slurp(log);
+  EXPECT_EQ(WEXITSTATUS(st), 130) << slurp(log);
+  EXPECT_LT(waited, 30.0) << "the static solve did not stop soon after SIGINT";
+  const std::string text = slurp(log);
+  EXPECT_NE(text.find("interrupted (SIGINT) in increment"), std::string::npos) << text;
+  EXPECT_NE(text.find("keeps no checkpoint"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(fs::path(out) / "result.json"));
+  EXPECT_FALSE(fs::exists(fs::path(out) / "checkpoint.bin"));
+  // The CSV holds the header and the increments before the one stopped in.
+  EXPECT_GE(lines_of(fs::path(out) / "force_displacement.csv"), 2u);
 }
 
 // Runs the bend config of `d` straight, then again killed `kills` times with SIGKILL at moments

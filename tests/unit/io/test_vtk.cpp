@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -175,8 +176,9 @@ TEST_F(VtkTest, files_use_inline_base64_with_uint64_headers) {
 }
 
 // Decodes the base64 text of the <DataArray Name="name"> of a file: its UInt64 byte count, then
-// the values (doubles).
-std::vector<double> read_double_array(const std::string& xml, const std::string& name) {
+// the values (of type T).
+template <class T = double>
+std::vector<T> read_array(const std::string& xml, const std::string& name) {
   const std::size_t at = xml.find("Name=\"" + name + "\"");
   if (at == std::string::npos) return {};
   const std::size_t begin = xml.find_first_not_of(" \n", xml.find('>', at) + 1);
@@ -193,7 +195,7 @@ std::vector<double> read_double_array(const std::string& xml, const std::string&
   }
   std::uint64_t count = 0;
   std::memcpy(&count, bytes.data(), sizeof count);
-  std::vector<double> v(count / sizeof(double));
+  std::vector<T> v(count / sizeof(T));
   if (bytes.size() < sizeof count + count) return {};
   std::memcpy(v.data(), bytes.data() + sizeof count, count);
   return v;
@@ -213,15 +215,68 @@ TEST_F(VtkTest, arrays_longer_than_a_written_piece_read_back_exactly) {
   std::ifstream in(path("big.vtp"));
   std::stringstream ss;
   ss << in.rdbuf();
-  const std::vector<double> force = read_double_array(ss.str(), "force");
+  const std::vector<double> force = read_array(ss.str(), "force");
   ASSERT_EQ(force.size(), 3 * n);
   std::size_t wrong = 0;
   for (std::size_t k = 0; k < n; ++k)
     wrong += force[3 * k] != p.fx[k] || force[3 * k + 1] != p.fy[k] || force[3 * k + 2] != p.fz[k];
   EXPECT_EQ(wrong, 0u);
-  const std::vector<double> points = read_double_array(ss.str(), "Points");
+  const std::vector<double> points = read_array(ss.str(), "Points");
   ASSERT_EQ(points.size(), 3 * n);
   EXPECT_EQ(points[3 * (n - 1) + 2], p.z[n - 1]);
+}
+
+// The bond file is made piece by piece from the law tables, one after the other: arrays that
+// cross both a piece and a table boundary must read back exactly, with NaN where a law lacks
+// the array and the law of each bond.
+TEST_F(VtkTest, bond_arrays_across_pieces_and_law_tables_read_back_exactly) {
+  Particles p;
+  for (int k = 0; k < 1000; ++k) p.add(k, {1e-5 * k, 0, 0}, 1e-5, 1e-5, 2500);
+  BondSet set;
+  // 150,000 bonds per law: a 3-component array is 3.6 MB per table, longer than a piece.
+  const std::uint32_t rows = 150'000;
+  Bonds& par = set.parallel();
+  using S = laws::LinearSpring;
+  BondTable<S>& spr = set.of<S>();
+  for (std::uint32_t r = 0; r < rows; ++r) {
+    const std::uint32_t a = r % 990, b = a + 1 + r % 3, c = b + 1 + r % 5;
+    par.add(a, b, a, b, 1e9, 4e8, 4e-4, 1e3, 1, 0, 0);
+    par.col[Bonds::Law::col_tension].back() = 1.0 / (r + 3);
+    par.col[Bonds::Law::col_fsx].back() = r, par.col[Bonds::Law::col_fsy].back() = -1.0 * r;
+    par.col[Bonds::Law::col_fsz].back() = 0.5;
+    spr.add_row(b, c, b, c, {1e6, 1e-5, 1.0, -2.0 * r});
+  }
+  write_bonds_vtp(path("mixed.vtp"), p, set);
+  std::ifstream in(path("mixed.vtp"));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string xml = ss.str();
+  const auto tension = read_array(xml, "tension");
+  const auto normal = read_array(xml, "normal_force_N");
+  const auto shear = read_array(xml, "shear_force");
+  const auto law = read_array<std::uint8_t>(xml, "law");
+  const auto lines = read_array<std::int64_t>(xml, "connectivity");
+  const auto id_j = read_array<std::int64_t>(xml, "id_j");
+  ASSERT_EQ(tension.size(), 2u * rows);
+  ASSERT_EQ(normal.size(), 2u * rows);
+  ASSERT_EQ(shear.size(), 6u * rows);
+  ASSERT_EQ(law.size(), 2u * rows);
+  ASSERT_EQ(lines.size(), 4u * rows);
+  ASSERT_EQ(id_j.size(), 2u * rows);
+  std::size_t wrong = 0;
+  for (std::size_t r = 0; r < rows; ++r) {
+    const std::size_t s = rows + r;  // the spring rows follow the parallel bonds
+    wrong += tension[r] != par.col[Bonds::Law::col_tension][r];
+    wrong += tension[s] != spr.col[S::col_tension][r] || normal[s] != -tension[s];
+    wrong += shear[3 * r] != par.col[Bonds::Law::col_fsx][r] ||
+             shear[3 * r + 1] != par.col[Bonds::Law::col_fsy][r] || shear[3 * r + 2] != 0.5;
+    wrong += !std::isnan(shear[3 * s]) || !std::isnan(shear[3 * s + 2]);
+    wrong += law[r] != 0 || law[s] != 1;
+    wrong += lines[2 * r] != par.i[r] || lines[2 * r + 1] != par.j[r];
+    wrong += lines[2 * s] != spr.i[r] || lines[2 * s + 1] != spr.j[r];
+    wrong += id_j[s] != spr.id_j[r];
+  }
+  EXPECT_EQ(wrong, 0u);
 }
 
 TEST_F(VtkTest, writes_leave_no_temporary_files) {

@@ -1,0 +1,44 @@
+#pragma once
+// Dense columns over this rank's unknowns, stored in panels of kLanes columns interleaved by row
+// (panel p, row i, lane l: values[p][kLanes i + l]), for the support update's W = M^-1 U of a
+// kept multigrid hierarchy (linear_solver.cpp, Impl::mg_correct): y += W g then reads W once,
+// kLanes values at a time, and y once, on the thread team. Stored as separate PETSc vectors and
+// applied with VecMAXPY, the 64 columns of the 10^6-sphere beam's supports read y 16 times and
+// took one thread: about 0.2 s per preconditioner application, at every CG iteration.
+#include <cstddef>
+#include <vector>
+
+#include "core/aligned.hpp"
+
+namespace flexdem::quasi_static {
+
+class DenseColumns {
+ public:
+  static constexpr std::size_t kLanes = 4;
+
+  /// Columns of `rows` values each (rows: this rank's unknowns); none yet.
+  explicit DenseColumns(std::size_t rows = 0) : rows_(rows) {}
+
+  std::size_t rows() const { return rows_; }
+  std::size_t columns() const { return columns_; }
+  /// Appends a column; returns its index.
+  std::size_t add(const double* values);
+  double at(std::size_t column, std::size_t row) const {
+    return panels_[column / kLanes][kLanes * row + column % kLanes];
+  }
+  /// y[i] += sum_c W[i][c] g[c] over the columns c with g[c] != 0 (g: [columns()]). Each row's
+  /// sum runs over the panels in order, each panel's lanes in order, so the bits do not depend
+  /// on the thread count; a panel whose g are all zero is skipped.
+  void add_product(const std::vector<double>& g, double* y) const;
+  /// Frees every column.
+  void clear() {
+    panels_.clear();
+    columns_ = 0;
+  }
+
+ private:
+  std::size_t rows_ = 0, columns_ = 0;
+  std::vector<avec<double>> panels_;  // [panels] of [rows * kLanes]
+};
+
+}  // namespace flexdem::quasi_static
