@@ -48,17 +48,36 @@ double Fire::iterate() {
   const std::size_t nb = (n + kReduceBlock - 1) / kReduceBlock;
   std::vector<std::array<double, 4>> partial(nb);
   parallel::for_each_block(nb, [&](std::size_t b) {
-    std::array<double, 3> acc{};
-    double m = 0;
-    for (std::size_t a = b * kReduceBlock, e = std::min(n, (b + 1) * kReduceBlock); a < e; ++a) {
-      if (p.motion[a] != Motion::free) continue;
-      const double f2 = p.fx[a] * p.fx[a] + p.fy[a] * p.fy[a] + p.fz[a] * p.fz[a];
-      acc[0] += p.fx[a] * p.vx[a] + p.fy[a] * p.vy[a] + p.fz[a] * p.vz[a];
-      acc[1] += p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
-      acc[2] += f2;
-      m = std::max(m, f2);
+    const std::size_t a0 = b * kReduceBlock, a1 = std::min(n, (b + 1) * kReduceBlock);
+    // Each particle's three terms first, in a vector loop (0 for a particle that is not free),
+    // then their sums in index order. Adding +0 leaves a sum as it was (it is never -0: it
+    // starts at +0, and round-to-nearest gives -0 only for two -0s), and max(m, 0) is m, so
+    // these are the bits of skipping those particles; the vector loop alone was half of
+    // FIRE's time in this pass, the rest the three chains of additions.
+    alignas(64) double tp[kReduceBlock], tv[kReduceBlock], tf[kReduceBlock];
+    const double* __restrict fx = p.fx.data();
+    const double* __restrict fy = p.fy.data();
+    const double* __restrict fz = p.fz.data();
+    const double* __restrict vx = p.vx.data();
+    const double* __restrict vy = p.vy.data();
+    const double* __restrict vz = p.vz.data();
+    const Motion* __restrict mo = p.motion.data();
+    alignas(64) double free_[kReduceBlock];  // staged as doubles, as in the integrator
+    for (std::size_t a = a0; a < a1; ++a) free_[a - a0] = mo[a] == Motion::free ? 1.0 : 0.0;
+#pragma omp simd
+    for (std::size_t a = a0; a < a1; ++a) {
+      const bool on = free_[a - a0] != 0.0;
+      const double f2 = fx[a] * fx[a] + fy[a] * fy[a] + fz[a] * fz[a];
+      tp[a - a0] = on ? fx[a] * vx[a] + fy[a] * vy[a] + fz[a] * vz[a] : 0.0;
+      tv[a - a0] = on ? vx[a] * vx[a] + vy[a] * vy[a] + vz[a] * vz[a] : 0.0;
+      tf[a - a0] = on ? f2 : 0.0;
     }
-    partial[b] = {acc[0], acc[1], acc[2], m};
+    double s0 = 0, s1 = 0, s2 = 0, m = 0;
+    for (std::size_t k = 0; k < a1 - a0; ++k) {
+      s0 += tp[k], s1 += tv[k], s2 += tf[k];
+      m = std::max(m, tf[k]);
+    }
+    partial[b] = {s0, s1, s2, m};
   });
   std::array<double, 3> r{};
   double fmax2 = 0;
@@ -73,19 +92,32 @@ double Fire::iterate() {
     const double dt_next = ++n_pos_ > prm_.n_min
                                ? std::min(model_.dt_s * prm_.f_inc, prm_.dt_max_factor * dt0_)
                                : model_.dt_s;
+    const double frac = prm_.max_move_frac;
     for_blocks(n, [&](std::size_t a0, std::size_t a1) {
+      // A vector loop with the branches as selects: an unmixed or uncapped velocity is kept
+      // as it is (times exactly 1), so the bits are those of the branches.
+      double* __restrict vx = p.vx.data();
+      double* __restrict vy = p.vy.data();
+      double* __restrict vz = p.vz.data();
+      const double* __restrict fx = p.fx.data();
+      const double* __restrict fy = p.fy.data();
+      const double* __restrict fz = p.fz.data();
+      const double* __restrict rad = p.radius.data();
+      const Motion* __restrict mo = p.motion.data();
+      const double kp = keep, mx = mix, fr = frac, dtn = dt_next;  // (copies: not via the capture)
+      alignas(64) double mixes[kWorkBlock];  // 1 where the particle's velocity is mixed
+      for (std::size_t a = a0; a < a1; ++a)
+        mixes[a - a0] = mix_in && mo[a] == Motion::free ? 1.0 : 0.0;
+#pragma omp simd
       for (std::size_t a = a0; a < a1; ++a) {
-        if (mix_in && p.motion[a] == Motion::free) {
-          p.vx[a] = keep * p.vx[a] + mix * p.fx[a];
-          p.vy[a] = keep * p.vy[a] + mix * p.fy[a];
-          p.vz[a] = keep * p.vz[a] + mix * p.fz[a];
-        }
-        const double v2 = p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a];
-        const double vmax = prm_.max_move_frac * p.radius[a] / dt_next;
-        if (v2 > vmax * vmax) {
-          const double f = vmax / std::sqrt(v2);
-          p.vx[a] *= f, p.vy[a] *= f, p.vz[a] *= f;
-        }
+        const double on = mixes[a - a0];
+        const double ux = on != 0.0 ? kp * vx[a] + mx * fx[a] : vx[a];
+        const double uy = on != 0.0 ? kp * vy[a] + mx * fy[a] : vy[a];
+        const double uz = on != 0.0 ? kp * vz[a] + mx * fz[a] : vz[a];
+        const double v2 = ux * ux + uy * uy + uz * uz;
+        const double vmax = fr * rad[a] / dtn;
+        const double f = v2 > vmax * vmax ? vmax / std::sqrt(v2) : 1.0;
+        vx[a] = ux * f, vy[a] = uy * f, vz[a] = uz * f;
       }
     });
     if (n_pos_ > prm_.n_min) {
