@@ -52,8 +52,8 @@ double Fire::iterate() {
     // Each particle's three terms first, in a vector loop (0 for a particle that is not free),
     // then their sums in index order. Adding +0 leaves a sum as it was (it is never -0: it
     // starts at +0, and round-to-nearest gives -0 only for two -0s), and max(m, 0) is m, so
-    // these are the bits of skipping those particles; the vector loop alone was half of
-    // FIRE's time in this pass, the rest the three chains of additions.
+    // these are the bits of skipping those particles. (The sums stay three serial chains: their
+    // order is what the bits depend on.)
     alignas(64) double tp[kReduceBlock], tv[kReduceBlock], tf[kReduceBlock];
     const double* __restrict fx = p.fx.data();
     const double* __restrict fy = p.fy.data();

@@ -1470,6 +1470,9 @@ int LinearSolver::substitutions() const { return impl_->substitutions; }
 LinearStats LinearSolver::solve(const std::vector<double>& rhs, std::vector<double>& dq) {
   Impl& d = *impl_;
   LinearStats st;
+  // (A retry inside the solve refills P from the operator's pair tangents.)
+  if (!d.symmetric && (!d.pairs_now || !d.diag_now))
+    throw std::logic_error("LinearSolver::solve: no tangent since release_operator(): assemble first");
   {
     PetscScalar* v;
     FLEXDEM_PETSC(VecGetArray(d.b, &v));
