@@ -18,6 +18,7 @@
 #include "app/compress_command.hpp"
 #include "app/demo_command.hpp"
 #include "app/generate_command.hpp"
+#include "app/huge_pages.hpp"
 #include "app/interrupt.hpp"
 #include "app/resume_command.hpp"
 #include "app/run_command.hpp"
@@ -43,6 +44,7 @@ std::string joined(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   using namespace flexdem;
+  app::restart_with_huge_pages(argv);  // returns unless it restarts (app/huge_pages.hpp)
   CLI::App app{"flexdem: discrete element method for bonded particle composites and virtual "
                "micromechanical tests"};
   app.set_version_flag("--version", fmt::format("flexdem {} (commit {})", version(), git_commit()));

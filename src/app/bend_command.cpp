@@ -1,4 +1,5 @@
 #include "app/bend_command.hpp"
+#include "app/huge_pages.hpp"
 
 #include "core/parallel.hpp"
 
@@ -551,10 +552,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
         "  \"linear_solver\": \"{}\",\n  \"linear_iterations\": {},\n  \"factorizations\": {},\n"
         "  \"residual_rel\": {},\n  \"solve_wall_time_s\": {:.3f},\n  \"solve_seconds\": "
         "{{\"evaluation\": {:.3f}, \"assembly\": {:.3f}, \"linear\": {:.3f}}},\n  \"processes\": "
-        "{},\n  \"state_hash\": \"{:016x}\"",
+        "{},\n  \"huge_pages\": {},\n  \"state_hash\": \"{:016x}\"",
         sst.increments - 1, sst.newton_iterations, sst.linear_solver, sst.linear_iterations,
         sst.factorizations, bending::json_number(sst.residual_rel, 4), sst.solve_wall_time_s,
-        sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.ranks, io::state_bits_hash(s));
+        sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.ranks, huge_pages_advised(),
+        io::state_bits_hash(s));
   } else {
     st = engine->stage_times();
     other = std::max(0.0, wall_steps - st.total());
@@ -564,10 +566,10 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
         st.integrate, st.neighbors, st.contacts, st.bonds, st.gather, st.supports, other);
     extra = fmt::format(",\n  \"solver\": \"explicit\",\n  \"state_hash\": \"{:016x}\",\n  "
                         "\"steps_wall_time_s\": {:.3f},\n  \"steps_per_s\": {:.1f},\n  "
-                        "\"threads\": {},\n  \"stage_seconds\": {}",
+                        "\"threads\": {},\n  \"huge_pages\": {},\n  \"stage_seconds\": {}",
                         io::state_bits_hash(s), wall_steps,
                         static_cast<double>(steps_here) / wall_steps, parallel::threads(),
-                        stage_json);
+                        huge_pages_advised(), stage_json);
   }
   const double per_step_us = 1e6 * wall_steps / static_cast<double>(steps_here);
   // The result record (tests_virtual/bend_run.hpp), with where the time went (approach and

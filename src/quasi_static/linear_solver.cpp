@@ -11,6 +11,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <unordered_map>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -34,6 +35,8 @@ void check(PetscErrorCode rc, const char* what) {
 #define FLEXDEM_PETSC(call) check((call), #call)
 
 bool g_initialised = false;
+// -log_view's line for CG's and the finest level's matrix-free product (Impl::pair_product).
+PetscLogEvent g_pair_product_event = 0;
 
 // OpenMPI keeps (and never frees) what MPI_Init and MPI_Finalize allocate; under
 // AddressSanitizer those allocations are left out of the leak report, ours are not.
@@ -54,6 +57,22 @@ void finalize_at_exit() {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
+
+/// The tangent's diagonal blocks besides the pairs' own, in PETSc's units: the ground stiffness,
+/// a diagonal on every row, and the supports' contacts, a 6 x 6 block on the few rows they
+/// touch. 48 bytes a row where a dense block on every row took 288 (0.29 GB at 10^6 particles,
+/// read at every product of CG's operator and the finest level's).
+struct DiagonalBlocks {
+  std::vector<double> ground;       // [6 rows]
+  std::vector<std::uint32_t> rows;  // the rows with a support block, ascending
+  std::vector<double> blocks;       // [36 per entry of rows]: support blocks, ground on their diagonal
+  /// The block of row r if it has one, else nullptr (r's diagonal is then ground[6 r ..]).
+  const double* block(std::size_t r) const {
+    const auto it = std::lower_bound(rows.begin(), rows.end(), r);
+    return it != rows.end() && *it == r ? &blocks[36 * static_cast<std::size_t>(it - rows.begin())] : nullptr;
+  }
+  double* block(std::size_t r) { return const_cast<double*>(std::as_const(*this).block(r)); }
+};
 
 /// LU factors with partial pivoting of a small dense matrix (the Woodbury capacitance: one row
 /// per support contact), row-major.
@@ -143,7 +162,11 @@ std::vector<double> support_changes(std::vector<Column>& cols,
       dc.push_back(0.0);
     }
     const Column& c = cols[it->second];
-    const double cs = c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
+    // The same normal as the column's gives cs = 1 exactly: its dot product with itself can
+    // round to 1 - 1e-16, and the d_c of 1e-16 k that made asked for M^-1 u_c (a V-cycle, about
+    // 0.7 s at 10^6 particles) for every contact at the first solve after a set-up.
+    const bool same = c.n[0] == sp.n[0] && c.n[1] == sp.n[1] && c.n[2] == sp.n[2];
+    const double cs = same ? 1.0 : c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
     dc[it->second] += sp.k * cs * cs;
   }
   return dc;
@@ -159,6 +182,7 @@ void petsc_init(const std::string& options) {
       FLEXDEM_PETSC(PetscInitializeNoArguments());
     }
     std::atexit(finalize_at_exit);
+    FLEXDEM_PETSC(PetscLogEventRegister("FlexPairProduct", MAT_CLASSID, &g_pair_product_event));
     g_initialised = true;
   }
   if (!options.empty()) FLEXDEM_PETSC(PetscOptionsInsertString(nullptr, options.c_str()));
@@ -270,6 +294,7 @@ struct LinearSolver::Impl {
     std::ptrdiff_t w = -1;  // its column of wcols, M^-1 u_c, made when first needed
   };
   DenseColumns wcols;  // the columns of W over this rank's unknowns
+  Vec col_u = nullptr, col_w = nullptr;  // a column's u and its M^-1 u (mg_update)
   std::vector<MgSpring> mg;
   std::unordered_map<std::uint64_t, std::size_t> mg_of;  // (particle, body) -> column
   std::vector<std::size_t> mg_active;                    // columns with d_c != 0
@@ -340,35 +365,39 @@ struct LinearSolver::Impl {
       return MgSpring{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, -1};
     });
     mg_active.clear(), mg_d.clear();
+    const auto t0 = std::chrono::steady_clock::now();
+    std::size_t made = 0;
     for (std::size_t c = 0; c < mg.size(); ++c) {
       if (dc[c] == 0.0) continue;
       MgSpring& col = mg[c];
       if (col.w < 0) {
+        ++made;
         PetscInt nloc = 0;
         FLEXDEM_PETSC(VecGetLocalSize(b, &nloc));
         if (wcols.columns() == 0) wcols = DenseColumns(static_cast<std::size_t>(nloc));
-        Vec u;
-        FLEXDEM_PETSC(VecDuplicate(b, &u));
-        FLEXDEM_PETSC(VecSet(u, 0.0));
+        // u and w kept from column to column: two new vectors per column were 96 MB of fresh
+        // pages each at 10^6 particles, and on this VM a first touch costs about 2.6 s per GB.
+        if (!col_u) FLEXDEM_PETSC(VecDuplicate(b, &col_u));
+        if (!col_w) FLEXDEM_PETSC(VecDuplicate(b, &col_w));
+        FLEXDEM_PETSC(VecSet(col_u, 0.0));
         if (layout.owned[col.i]) {
           PetscScalar* a;
-          FLEXDEM_PETSC(VecGetArray(u, &a));
+          FLEXDEM_PETSC(VecGetArray(col_u, &a));
           for (int k = 0; k < 3; ++k) a[6 * (layout.global[col.i] - layout.row_begin) + k] = col.n[k];
-          FLEXDEM_PETSC(VecRestoreArray(u, &a));
+          FLEXDEM_PETSC(VecRestoreArray(col_u, &a));
         }
-        Vec w;
-        FLEXDEM_PETSC(VecDuplicate(b, &w));
-        FLEXDEM_PETSC(PCApply(inner, u, w));
+        FLEXDEM_PETSC(PCApply(inner, col_u, col_w));
         const PetscScalar* wa;
-        FLEXDEM_PETSC(VecGetArrayRead(w, &wa));
+        FLEXDEM_PETSC(VecGetArrayRead(col_w, &wa));
         col.w = static_cast<std::ptrdiff_t>(wcols.add(wa));
-        FLEXDEM_PETSC(VecRestoreArrayRead(w, &wa));
-        FLEXDEM_PETSC(VecDestroy(&w));
-        FLEXDEM_PETSC(VecDestroy(&u));
+        FLEXDEM_PETSC(VecRestoreArrayRead(col_w, &wa));
       }
       mg_active.push_back(c);
       mg_d.push_back(dc[c]);
     }
+    if (made > 0 && std::getenv("FLEXDEM_NEWTON_DEBUG"))
+      fmt::print(stderr, "linear solver: support update: {} new columns of W in {:.3f} s, {} in use\n",
+                 made, seconds_since(t0), mg_active.size());
     const std::size_t m = mg_active.size();
     if (m > 0) {
       std::vector<double> C(m * m, 0.0), col;
@@ -459,17 +488,41 @@ struct LinearSolver::Impl {
   }
 
   /// P's values from the pairs (in the order index_P_rows saw them) and this rank's diagonal
-  /// blocks `diag` [36 rows], in PETSc's units.
-  void fill_P_rows(const std::vector<PairTangent>& pairs, const std::vector<double>& diag) {
+  /// blocks, in PETSc's units. The values of kRows block rows at a time are made on the thread
+  /// team (each row's sums in the same order on any number of threads), then inserted row by
+  /// row: made on one thread, they took 16.3 s of a 10^6-particle run's first fill.
+  void fill_P_rows(const std::vector<PairTangent>& pairs, const DiagonalBlocks& diag) {
+    constexpr std::size_t kRows = 4096, kTask = 256;
+    const std::size_t nrow = prow.size() - 1;
     std::vector<PetscScalar> vals;
-    for (std::size_t r = 0; r + 1 < prow.size(); ++r) {
+    std::vector<std::size_t> at(kRows + 1);  // row r0 + i's values: vals[at[i] .. at[i + 1])
+    for (std::size_t r0 = 0; r0 < nrow; r0 += kRows) {
+      const std::size_t r1 = std::min(nrow, r0 + kRows);
+      at[0] = 0;
+      for (std::size_t r = r0; r < r1; ++r) at[r - r0 + 1] = at[r - r0] + 36 * (prow[r + 1] - prow[r]);
+      vals.resize(at[r1 - r0]);
+      parallel::for_each_block((r1 - r0 + kTask - 1) / kTask, [&](std::size_t t) {
+        for (std::size_t r = r0 + t * kTask; r < std::min(r1, r0 + (t + 1) * kTask); ++r)
+          make_P_row(pairs, diag, r, vals.data() + at[r - r0]);
+      });
+      for (std::size_t r = r0; r < r1; ++r) {
+        const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
+        FLEXDEM_PETSC(MatSetValuesBlocked(P, 1, &row, static_cast<PetscInt>(prow[r + 1] - prow[r]),
+                                          &prow_cols[prow[r]], vals.data() + at[r - r0], INSERT_VALUES));
+      }
+    }
+  }
+  /// Block row r of P into vals [6 rows of 6 nc values, nc: its block columns].
+  void make_P_row(const std::vector<PairTangent>& pairs, const DiagonalBlocks& diag,
+                  std::size_t r, PetscScalar* vals) const {
+    {
       const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
       const std::size_t nc = prow[r + 1] - prow[r];
       const std::size_t ld = 6 * nc;  // row-major: 6 rows of 6 nc values
-      vals.assign(36 * nc, 0.0);
+      std::fill(vals, vals + 36 * nc, 0.0);
       for (std::size_t c = 0; c < nc; ++c) {
         const std::size_t k = prow[r] + c;
-        PetscScalar* v = vals.data() + 6 * c;
+        PetscScalar* v = vals + 6 * c;
         for (std::size_t q = pref_start[k]; q < pref_start[k + 1]; ++q) {
           const std::uint32_t ref = pref[q];
           double K[6][6];
@@ -477,12 +530,14 @@ struct LinearSolver::Impl {
           for (int i = 0; i < 6; ++i)
             for (int j = 0; j < 6; ++j) v[ld * i + j] += scale[i] * K[i][j] * scale[j];
         }
-        if (prow_cols[k] == row)
-          for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j) v[ld * i + j] += diag[36 * r + 6 * i + j];
+        if (prow_cols[k] == row) {
+          if (const double* D = diag.block(r))
+            for (int i = 0; i < 6; ++i)
+              for (int j = 0; j < 6; ++j) v[ld * i + j] += D[6 * i + j];
+          else
+            for (int i = 0; i < 6; ++i) v[ld * i + i] += diag.ground[6 * r + i];
+        }
       }
-      FLEXDEM_PETSC(MatSetValuesBlocked(P, 1, &row, static_cast<PetscInt>(nc), &prow_cols[prow[r]],
-                                        vals.data(), INSERT_VALUES));
     }
   }
 
@@ -494,7 +549,7 @@ struct LinearSolver::Impl {
   // Shared with pairs_setup / diag_setup: at a set-up both name the same arrays, and the set-up's
   // stay alive on their own only once the next assemble replaces these.
   std::shared_ptr<const std::vector<PairTangent>> pairs_now;
-  std::shared_ptr<const std::vector<double>> diag_now;
+  std::shared_ptr<const DiagonalBlocks> diag_now;
   /// y = S K S x from the pair points and diagonal blocks of the last assemble (in PETSc's
   /// unknowns: u and theta / scale[3]): for each pair the springs' response to the relative
   /// motion of its point (laws/pair_stiffness.hpp), K q = B^T K_u B q + C^T K_theta C q, added
@@ -614,7 +669,7 @@ struct LinearSolver::Impl {
                  np ? 100.0 * static_cast<double>(block_pairs.size() - np) / static_cast<double>(np) : 0.0);
   }
 
-  void pair_product(const std::vector<PairTangent>& pairs, const std::vector<double>& diag,
+  void pair_product(const std::vector<PairTangent>& pairs, const DiagonalBlocks& diag,
                     const Slots& sl, Vec xv, Vec yv) {
     const std::vector<std::uint32_t>& pair_slots = sl.slot;
     const std::vector<std::uint32_t>& block_start = sl.block_start;
@@ -622,6 +677,7 @@ struct LinearSolver::Impl {
     Vec xg = sl.xg;
     if (2 * pairs.size() != pair_slots.size())
       throw std::logic_error("LinearSolver: the pair points are not of the matrix's pattern");
+    FLEXDEM_PETSC(PetscLogEventBegin(g_pair_product_event, 0, 0, 0, 0));
     const bool many = mpi_size() > 1;
     const PetscScalar* xl;  // x_l: the owned rows, then the ghosts
     if (many) {
@@ -639,12 +695,18 @@ struct LinearSolver::Impl {
     parallel::for_each_block(nb, [&](std::size_t blk) {
       const std::size_t r0 = blk * sl.rows_per_block, r1 = std::min(nrow, r0 + sl.rows_per_block);
       for (std::size_t r = r0; r < r1; ++r) {
-        const double* D = &diag[36 * r];
-        const PetscScalar* xr = xl + 6 * r;
+        const std::size_t e = 6 * r;
+        for (int a = 0; a < 6; ++a) y[e + a] = diag.ground[e + a] * xl[e + a];
+      }
+      // The support blocks whole (the ground on their diagonal): the same sum as a dense row.
+      for (auto it = std::lower_bound(diag.rows.begin(), diag.rows.end(), r0);
+           it != diag.rows.end() && *it < r1; ++it) {
+        const double* D = &diag.blocks[36 * static_cast<std::size_t>(it - diag.rows.begin())];
+        const PetscScalar* xr = xl + 6 * std::size_t{*it};
         for (int a = 0; a < 6; ++a) {
           double v = 0;
-          for (int e = 0; e < 6; ++e) v += D[6 * a + e] * xr[e];
-          y[6 * r + a] = v;
+          for (int c = 0; c < 6; ++c) v += D[6 * a + c] * xr[c];
+          y[6 * std::size_t{*it} + a] = v;
         }
       }
       for (std::size_t q = block_start[blk]; q < block_start[blk + 1]; ++q) {
@@ -655,46 +717,53 @@ struct LinearSolver::Impl {
         const PetscScalar* qj = xl + 6 * std::size_t{sj};
         const laws::PairPoint& t = pairs[k].point;
         const double* n = t.n;
-        const double ti[3] = {sr * qi[3], sr * qi[4], sr * qi[5]};
-        const double tj[3] = {sr * qj[3], sr * qj[4], sr * qj[5]};
-        // du = u_j - u_i + l_i n x theta_i + l_j n x theta_j; dtheta = theta_j - theta_i.
-        double du[3], dt[3];
+        // With theta = sr q_rot: du = u_j - u_i + l_i n x theta_i + l_j n x theta_j
+        // = u_j - u_i + n x s, s = li q_rot,i + lj q_rot,j (li = sr l_i); dtheta = theta_j - theta_i.
+        // (The cross product taken once for both arms: 100 operations a pair instead of 130;
+        // this loop is bound by its arithmetic, see docs/static-solver.md.)
+        const double li = sr * t.li, lj = sr * t.lj;
+        double s[3], du[3], dt[3];
+        for (int a = 0; a < 3; ++a) {
+          s[a] = li * qi[3 + a] + lj * qj[3 + a];
+          dt[a] = sr * (qj[3 + a] - qi[3 + a]);
+        }
         for (int a = 0; a < 3; ++a) {
           const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
-          du[a] = qj[a] - qi[a] + t.li * (n[a1] * ti[a2] - n[a2] * ti[a1]) +
-                  t.lj * (n[a1] * tj[a2] - n[a2] * tj[a1]);
-          dt[a] = tj[a] - ti[a];
+          du[a] = (qj[a] - qi[a]) + (n[a1] * s[a2] - n[a2] * s[a1]);
         }
-        const double un = n[0] * du[0] + n[1] * du[1] + n[2] * du[2];
-        const double tn = n[0] * dt[0] + n[1] * dt[1] + n[2] * dt[2];
-        double Fu[3], M[3], Fxn[3];  // K_u du, K_theta dtheta, Fu x n
+        // K_u du = k_s du + (k_n - k_s)(n . du) n, K_theta dtheta alike with k_b and k_t.
+        const double cu = (t.k.normal - t.k.shear) * (n[0] * du[0] + n[1] * du[1] + n[2] * du[2]);
+        const double ct = (t.k.twist - t.k.bend) * (n[0] * dt[0] + n[1] * dt[1] + n[2] * dt[2]);
+        double Fu[3], M[3], Fxn[3];  // K_u du, sr K_theta dtheta, Fu x n
         for (int a = 0; a < 3; ++a) {
-          Fu[a] = t.k.normal * un * n[a] + t.k.shear * (du[a] - un * n[a]);
-          M[a] = t.k.twist * tn * n[a] + t.k.bend * (dt[a] - tn * n[a]);
+          Fu[a] = t.k.shear * du[a] + cu * n[a];
+          M[a] = sr * (t.k.bend * dt[a] + ct * n[a]);
         }
         for (int a = 0; a < 3; ++a) {
           const int a1 = (a + 1) % 3, a2 = (a + 2) % 3;
           Fxn[a] = Fu[a1] * n[a2] - Fu[a2] * n[a1];
         }
-        // K q = B^T F + C^T M: (-F, l_i F x n - M) on i, (F, l_j F x n + M) on j.
+        // K q = B^T F + C^T M: (-F, l_i F x n - M) on i, (F, l_j F x n + M) on j (moment rows
+        // times sr).
         if (own_i) {
           PetscScalar* yi = y + 6 * std::size_t{si};
           for (int a = 0; a < 3; ++a) {
             yi[a] -= Fu[a];
-            yi[3 + a] += sr * (t.li * Fxn[a] - M[a]);
+            yi[3 + a] += li * Fxn[a] - M[a];
           }
         }
         if (own_j) {
           PetscScalar* yj = y + 6 * std::size_t{sj};
           for (int a = 0; a < 3; ++a) {
             yj[a] += Fu[a];
-            yj[3 + a] += sr * (t.lj * Fxn[a] + M[a]);
+            yj[3 + a] += lj * Fxn[a] + M[a];
           }
         }
       }
     });
     FLEXDEM_PETSC(VecRestoreArray(yv, &y));
     FLEXDEM_PETSC(VecRestoreArrayRead(many ? xg : xv, &xl));
+    FLEXDEM_PETSC(PetscLogEventEnd(g_pair_product_event, 0, 0, 0, 0));
   }
 
   // The finest level's operator of the hierarchy (smoother and residual): the tangent of the
@@ -703,7 +772,7 @@ struct LinearSolver::Impl {
   // 144 values a pair: on the 3·10^4 bench beam 4.9 ms against 14.7 ms per product. P stays
   // for the set-up and for the Jacobi smoother's diagonal.
   std::shared_ptr<const std::vector<PairTangent>> pairs_setup;
-  std::shared_ptr<const std::vector<double>> diag_setup;
+  std::shared_ptr<const DiagonalBlocks> diag_setup;
   Mat S0 = nullptr;
 
   /// A matrix with 6 x 6 blocks of the pattern of `pairs` plus the diagonal blocks, on this
@@ -753,10 +822,16 @@ struct LinearSolver::Impl {
   /// specimen where a frozen one took 544 (docs/static-solver.md).
   void create_P(const std::vector<PairTangent>& pairs) {
     create_blocked(P, MATAIJ, pairs);
+    // fill_P_rows gives each row whole, sorted, in one call, into a perfect preallocation:
+    // PETSc then copies a row instead of searching each value's place (on one process; the
+    // option is SeqAIJ's).
+    if (mpi_size() == 1) FLEXDEM_PETSC(MatSetOption(P, MAT_SORTED_FULL, PETSC_TRUE));
     if (near_null) FLEXDEM_PETSC(MatSetNearNullSpace(P, near_null));
     P_stale = false;
+    P_fresh = true;
   }
   bool P_stale = false;  // P has the pattern of the set-up's pairs, not of the current ones
+  bool P_fresh = false;  // P is new: its values' memory not yet touched
 
   /// P and the hierarchy anew for the current pattern (a set-up after a new pattern). Lets go
   /// of the old matrix and hierarchy before the new ones are made: the Krylov method and the
@@ -766,13 +841,38 @@ struct LinearSolver::Impl {
   void renew_P();
 
   void refill_P() {
+    const auto t0 = std::chrono::steady_clock::now();
     if (P_stale) renew_P();
-    FLEXDEM_PETSC(MatZeroEntries(P));
+    // Every value of P's pattern is written below (INSERT_VALUES on whole rows), so there is
+    // nothing to zero. A new P's values (4.3 GB at 10^6 particles) are first touched here on
+    // the thread team: MatZeroEntries did it on one thread, and its page faults took 16.8 s.
+    if (P_fresh) {
+      if (mpi_size() == 1) {
+        MatInfo info;
+        FLEXDEM_PETSC(MatGetInfo(P, MAT_LOCAL, &info));
+        const auto nz = static_cast<std::size_t>(info.nz_allocated);
+        PetscScalar* a;
+        FLEXDEM_PETSC(MatSeqAIJGetArray(P, &a));
+        constexpr std::size_t kPiece = std::size_t{1} << 21;  // values (16 MiB)
+        parallel::for_each_block((nz + kPiece - 1) / kPiece, [&](std::size_t piece) {
+          std::fill(a + piece * kPiece, a + std::min(nz, (piece + 1) * kPiece), 0.0);
+        });
+        FLEXDEM_PETSC(MatSeqAIJRestoreArray(P, &a));
+      }
+      P_fresh = false;
+    }
+    const double s_zero = seconds_since(t0);
     index_P_rows(*pairs_now);
+    const double s_index = seconds_since(t0) - s_zero;
     fill_P_rows(*pairs_now, *diag_now);
     free_P_index();
+    const double s_fill = seconds_since(t0) - s_zero - s_index;
     FLEXDEM_PETSC(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
     FLEXDEM_PETSC(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+    if (std::getenv("FLEXDEM_NEWTON_DEBUG"))
+      fmt::print(stderr, "linear solver: P filled in {:.3f} s: new and zeroed {:.3f}, rows indexed "
+                 "{:.3f}, values {:.3f}, assembled {:.3f}\n", seconds_since(t0), s_zero, s_index,
+                 s_fill, seconds_since(t0) - s_zero - s_index - s_fill);
     pairs_setup = pairs_now;  // shared, not copied
     diag_setup = diag_now;
     slots_setup = slots_now;
@@ -898,7 +998,9 @@ PetscErrorCode constrained_setup(PC pc) {
   if (d->threaded_levels > 0) unthread_prolongators(d->inner), d->threaded_levels = 0;
   if (d->threaded_operators > 0) unthread_level_operators(d->inner), d->threaded_operators = 0;
   PetscCall(PCSetOperators(d->inner, d->S0, P));
+  const auto t_setup = std::chrono::steady_clock::now();
   PetscCall(PCSetUp(d->inner));
+  const double s_multigrid = seconds_since(t_setup);
   // GAMG's grid transfers on the thread team (threaded_prolongator.hpp): on one process always,
   // whatever the thread count, so that the bits do not depend on it.
   // The same for the operators of the levels between the finest and the coarsest
@@ -906,6 +1008,27 @@ PetscErrorCode constrained_setup(PC pc) {
   if (d->method == "cg-gamg" && mpi_size() == 1) {
     d->threaded_levels = thread_prolongators(d->inner, kThreadedProlongatorRows);
     d->threaded_operators = thread_level_operators(d->inner, kThreadedProlongatorRows);
+  }
+  const double s_threading = seconds_since(t_setup) - s_multigrid;
+  const bool debug = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
+  if (debug && d->method == "cg-gamg") {
+    // The hierarchy, finest level first: what each level's products cost.
+    PetscInt nlev = 0;
+    PetscCall(PCMGGetLevels(d->inner, &nlev));
+    std::string line;
+    for (PetscInt lev = nlev - 1; lev >= 0; --lev) {
+      KSP smoother;
+      PetscCall(PCMGGetSmoother(d->inner, lev, &smoother));
+      Mat Al, Pl;
+      PetscCall(KSPGetOperators(smoother, &Al, &Pl));
+      PetscInt rows = 0, cols = 0;
+      PetscCall(MatGetSize(Pl, &rows, &cols));
+      MatInfo info;
+      PetscCall(MatGetInfo(Pl, MAT_GLOBAL_SUM, &info));
+      line += fmt::format(" {}: {} rows, {:.3g} nonzeros ({:.0f} a row);", nlev - 1 - lev, rows,
+                          info.nz_used, rows ? info.nz_used / static_cast<double>(rows) : 0.0);
+    }
+    fmt::print(stderr, "linear solver: hierarchy of {} levels:{}\n", nlev, line);
   }
   d->mg_reset();  // the touching contacts are in P now
   const std::size_t m = d->cvec.size();
@@ -927,6 +1050,10 @@ PetscErrorCode constrained_setup(PC pc) {
       G[r * m + c] = v;
     }
   if (m > 0) d->gram.factor(std::move(G), m);
+  if (debug)
+    fmt::print(stderr, "linear solver: set-up {:.3f} s: multigrid {:.3f}, its levels on the thread "
+               "team {:.3f}, M^-1 of the {} constraints {:.3f}\n", seconds_since(t_setup),
+               s_multigrid, s_threading, m, seconds_since(t_setup) - s_multigrid - s_threading);
   return 0;
 }
 
@@ -1184,6 +1311,8 @@ LinearSolver::~LinearSolver() {
   for (Vec& v : d.zbase) VecDestroy(&v);
   if (d.inner) PCDestroy(&d.inner);
   if (d.work) VecDestroy(&d.work);
+  if (d.col_u) VecDestroy(&d.col_u);
+  if (d.col_w) VecDestroy(&d.col_w);
   if (d.P) MatDestroy(&d.P);
   if (d.S0) MatDestroy(&d.S0);
   if (d.near_null) MatNullSpaceDestroy(&d.near_null);
@@ -1301,21 +1430,40 @@ void LinearSolver::assemble_impl(const Evaluation& ev, const std::vector<double>
       }
     }
   }
-  // Diagonal blocks: the supports' contacts and the ground stiffness.
-  std::vector<double> diag(36 * nrow, 0.0);
+  // Diagonal blocks: the supports' contacts (the evaluation's selves, summed in their order),
+  // then the ground stiffness on the diagonal.
+  DiagonalBlocks diag;
+  for (const SelfBlock& sb : ev.selves)
+    if (l.owned[sb.i]) diag.rows.push_back(l.global[sb.i] - l.row_begin);
+  std::sort(diag.rows.begin(), diag.rows.end());
+  diag.rows.erase(std::unique(diag.rows.begin(), diag.rows.end()), diag.rows.end());
+  diag.blocks.assign(36 * diag.rows.size(), 0.0);
   for (const SelfBlock& sb : ev.selves) {
     if (!l.owned[sb.i]) continue;
-    double* b = &diag[36 * (l.global[sb.i] - l.row_begin)];
+    double* b = diag.block(l.global[sb.i] - l.row_begin);
     for (int r = 0; r < 6; ++r)
       for (int c = 0; c < 6; ++c) b[6 * r + c] += d.scale[r] * sb.K[r][c] * d.scale[c];
   }
+  diag.ground.resize(6 * nrow);
   for (std::size_t r = 0; r < nrow; ++r) {
     const std::uint32_t a = l.local[r];
-    double* b = &diag[36 * r];
     for (int c = 0; c < 6; ++c)
-      b[7 * c] += d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
-    const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
-    if (!iterative) FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, b, ADD_VALUES));
+      diag.ground[6 * r + c] = d.scale[c] * ground[6 * std::size_t{a} + c] * d.scale[c];
+  }
+  for (std::size_t q = 0; q < diag.rows.size(); ++q)
+    for (int c = 0; c < 6; ++c) diag.blocks[36 * q + 7 * c] += diag.ground[6 * diag.rows[q] + c];
+  if (!iterative) {
+    double b[36];
+    for (std::size_t r = 0; r < nrow; ++r) {
+      if (const double* D = diag.block(r)) {
+        std::copy(D, D + 36, b);
+      } else {
+        std::fill(b, b + 36, 0.0);
+        for (int c = 0; c < 6; ++c) b[7 * c] = diag.ground[6 * r + c];
+      }
+      const PetscInt row = static_cast<PetscInt>(l.row_begin + r);
+      FLEXDEM_PETSC(MatSetValuesBlocked(d.A, 1, &row, 1, &row, b, ADD_VALUES));
+    }
   }
   // (For the shell: a new state, so that the Krylov method sees a new operator.)
   FLEXDEM_PETSC(MatAssemblyBegin(d.A, MAT_FINAL_ASSEMBLY));
@@ -1325,7 +1473,7 @@ void LinearSolver::assemble_impl(const Evaluation& ev, const std::vector<double>
     // the set-up's pairs and the evaluation's own was a third 80 bytes a pair at the peak.
     d.pairs_now = take ? std::make_shared<const std::vector<PairTangent>>(std::move(*take))
                        : std::make_shared<const std::vector<PairTangent>>(ev.pairs);
-    d.diag_now = std::make_shared<const std::vector<double>>(std::move(diag));
+    d.diag_now = std::make_shared<const DiagonalBlocks>(std::move(diag));
     if (fill_P) d.refill_P();
   }
   if (!iterative) {

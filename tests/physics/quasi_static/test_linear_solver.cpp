@@ -192,10 +192,23 @@ struct LatticeScene {
 // The product runs over the thread team in blocks of rows (Impl::pair_product); each row must
 // get its terms in the pairs' order whatever the team size, so that a run has the same bits on
 // any number of threads. The lattice scene has pairs across the face of its two row blocks.
+// Support blocks (the product keeps them apart from the ground's diagonal) on particles spread
+// over both blocks, two of them on one particle, the first and the last particle included.
 TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_number_of_threads) {
   const LatticeScene sc;
   const std::size_t n = sc.s.particles.size();
-  const qs::Evaluation& ev = sc.ev;
+  qs::Evaluation ev = sc.ev;
+  {
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (std::uint32_t a : {std::uint32_t{0}, std::uint32_t(n / 3), std::uint32_t(n / 3),
+                            std::uint32_t(n / 2 + 7), std::uint32_t(n - 1)}) {
+      qs::SelfBlock b{a, {}};
+      for (int r = 0; r < 6; ++r)
+        for (int c = 0; c < 6; ++c) b.K[r][c] = (r < 3 && c < 3 ? 1e6 : 1e-6) * u(rng);
+      ev.selves.push_back(b);
+    }
+  }
   const std::vector<double>&ground = sc.ground, &x = sc.x;
   qs::LinearSolver ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
   ls.assemble(ev, ground);
@@ -213,6 +226,9 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_numbe
     for (int r = 0; r < 12; ++r)
       for (int c = 0; c < 12; ++c) ref[at[r / 6] + r % 6] += K[r][c] * x[at[c / 6] + c % 6];
   }
+  for (const qs::SelfBlock& b : ev.selves)
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) ref[6 * b.i + r] += b.K[r][c] * x[6 * b.i + c];
   for (std::size_t k = 0; k < ref.size(); ++k) ref[k] += ground[k] * x[k];
   double fmax = 0, mmax = 0;
   for (std::size_t k = 0; k < ref.size(); ++k)
