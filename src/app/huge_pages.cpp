@@ -12,7 +12,7 @@ namespace flexdem::app {
 namespace {
 // The kernel's THP mode, the bracketed word of /sys/kernel/mm/transparent_hugepage/enabled
 // ("always [madvise] never"), or "" when it cannot be read.
-std::string thp_mode() {
+[[maybe_unused]] std::string thp_mode() {  // (unused under AddressSanitizer)
   std::ifstream in("/sys/kernel/mm/transparent_hugepage/enabled");
   std::string line;
   if (!std::getline(in, line)) return "";

@@ -630,6 +630,8 @@ struct LinearSolver::Impl {
   // kMinRowsPerBlock rows each (FLEXDEM_NEWTON_DEBUG prints the share): 2,048 rows of the 10^6
   // bench beam are 38 um of its length, about a diameter.
   static constexpr std::size_t kMinRowsPerBlock = 2048;
+  static constexpr std::size_t kPrefetch = 16;  // pairs ahead (pair_product)
+  static constexpr std::size_t kPrefetchRows = 400000;  // rows from which it prefetches
 
   static void make_row_blocks(std::size_t nrow, Slots& sl) {
     const std::vector<std::uint32_t>& pair_slots = sl.slot;
@@ -692,6 +694,9 @@ struct LinearSolver::Impl {
     const std::size_t nrow = layout.row_end - layout.row_begin;
     const double sr = scale[3];  // theta = sr * (the unknown), moment rows times sr
     const std::size_t nb = block_start.size() - 1;
+    // Where x and y (48 bytes a row each) outgrow the caches: on the 10^5 beam (4.8 MB each)
+    // the prefetches cost 12 % of the product's time, on the 10^6 beam they save (below).
+    const bool prefetch = nrow >= kPrefetchRows;
     parallel::for_each_block(nb, [&](std::size_t blk) {
       const std::size_t r0 = blk * sl.rows_per_block, r1 = std::min(nrow, r0 + sl.rows_per_block);
       for (std::size_t r = r0; r < r1; ++r) {
@@ -709,7 +714,18 @@ struct LinearSolver::Impl {
           y[6 * std::size_t{*it} + a] = v;
         }
       }
-      for (std::size_t q = block_start[blk]; q < block_start[blk + 1]; ++q) {
+      const std::size_t q_end = block_start[blk + 1];
+      for (std::size_t q = block_start[blk]; q < q_end; ++q) {
+        // The pair kPrefetch ahead and its second end's rows asked for now: that end lies
+        // within a few thousand rows of the first, beyond L2 at 10^6 particles, and without it
+        // the loop waited on those reads (docs/static-solver.md: 0.110 s a product there).
+        if (prefetch && q + kPrefetch < q_end) {
+          const std::size_t kp = block_pairs[q + kPrefetch];
+          __builtin_prefetch(&pairs[kp].point);
+          const std::size_t sp = std::size_t{pair_slots[2 * kp + 1]};
+          __builtin_prefetch(xl + 6 * sp);
+          __builtin_prefetch(y + 6 * sp, 1);
+        }
         const std::size_t k = block_pairs[q];
         const std::uint32_t si = pair_slots[2 * k], sj = pair_slots[2 * k + 1];
         const bool own_i = si >= r0 && si < r1, own_j = sj >= r0 && sj < r1;

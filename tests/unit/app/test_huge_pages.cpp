@@ -17,7 +17,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string thp_mode() {
+[[maybe_unused]] std::string thp_mode() {  // (unused under AddressSanitizer)
   std::ifstream in("/sys/kernel/mm/transparent_hugepage/enabled");
   std::string line;
   if (!std::getline(in, line)) return "";
