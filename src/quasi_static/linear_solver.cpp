@@ -490,7 +490,9 @@ struct LinearSolver::Impl {
   /// P's values from the pairs (in the order index_P_rows saw them) and this rank's diagonal
   /// blocks, in PETSc's units. The values of kRows block rows at a time are made on the thread
   /// team (each row's sums in the same order on any number of threads), then inserted row by
-  /// row: made on one thread, they took 16.3 s of a 10^6-particle run's first fill.
+  /// row. Most of this phase is PETSc's insertion: at 10^6 particles it took 16.3 s, 10.8 s with
+  /// MAT_SORTED_FULL (create_P) and the team, 5.7 s with huge pages too; the team alone gained
+  /// little (10^5: 0.99 s against 1.02 s).
   void fill_P_rows(const std::vector<PairTangent>& pairs, const DiagonalBlocks& diag) {
     constexpr std::size_t kRows = 4096, kTask = 256;
     const std::size_t nrow = prow.size() - 1;
