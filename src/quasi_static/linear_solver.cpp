@@ -517,28 +517,26 @@ struct LinearSolver::Impl {
   /// Block row r of P into vals [6 rows of 6 nc values, nc: its block columns].
   void make_P_row(const std::vector<PairTangent>& pairs, const DiagonalBlocks& diag,
                   std::size_t r, PetscScalar* vals) const {
-    {
-      const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
-      const std::size_t nc = prow[r + 1] - prow[r];
-      const std::size_t ld = 6 * nc;  // row-major: 6 rows of 6 nc values
-      std::fill(vals, vals + 36 * nc, 0.0);
-      for (std::size_t c = 0; c < nc; ++c) {
-        const std::size_t k = prow[r] + c;
-        PetscScalar* v = vals + 6 * c;
-        for (std::size_t q = pref_start[k]; q < pref_start[k + 1]; ++q) {
-          const std::uint32_t ref = pref[q];
-          double K[6][6];
-          pairs[ref >> 2].part((ref >> 1) & 1, ref & 1, K);
+    const PetscInt row = static_cast<PetscInt>(layout.row_begin + r);
+    const std::size_t nc = prow[r + 1] - prow[r];
+    const std::size_t ld = 6 * nc;  // row-major: 6 rows of 6 nc values
+    std::fill(vals, vals + 36 * nc, 0.0);
+    for (std::size_t c = 0; c < nc; ++c) {
+      const std::size_t k = prow[r] + c;
+      PetscScalar* v = vals + 6 * c;
+      for (std::size_t q = pref_start[k]; q < pref_start[k + 1]; ++q) {
+        const std::uint32_t ref = pref[q];
+        double K[6][6];
+        pairs[ref >> 2].part((ref >> 1) & 1, ref & 1, K);
+        for (int i = 0; i < 6; ++i)
+          for (int j = 0; j < 6; ++j) v[ld * i + j] += scale[i] * K[i][j] * scale[j];
+      }
+      if (prow_cols[k] == row) {
+        if (const double* D = diag.block(r))
           for (int i = 0; i < 6; ++i)
-            for (int j = 0; j < 6; ++j) v[ld * i + j] += scale[i] * K[i][j] * scale[j];
-        }
-        if (prow_cols[k] == row) {
-          if (const double* D = diag.block(r))
-            for (int i = 0; i < 6; ++i)
-              for (int j = 0; j < 6; ++j) v[ld * i + j] += D[6 * i + j];
-          else
-            for (int i = 0; i < 6; ++i) v[ld * i + i] += diag.ground[6 * r + i];
-        }
+            for (int j = 0; j < 6; ++j) v[ld * i + j] += D[6 * i + j];
+        else
+          for (int i = 0; i < 6; ++i) v[ld * i + i] += diag.ground[6 * r + i];
       }
     }
   }
@@ -718,9 +716,9 @@ struct LinearSolver::Impl {
       }
       const std::size_t q_end = block_start[blk + 1];
       for (std::size_t q = block_start[blk]; q < q_end; ++q) {
-        // The pair kPrefetch ahead and its second end's rows asked for now: that end lies
-        // within a few thousand rows of the first, beyond L2 at 10^6 particles, and without it
-        // the loop waited on those reads (docs/static-solver.md: 0.110 s a product there).
+        // The pair kPrefetch ahead and its second end's rows asked for now: at 10^6 particles
+        // that end lies 888 rows from the first on average (at most 4,096), beyond the caches,
+        // and without it the loop waited on those reads (0.110 s a product there, 0.074 s with).
         if (prefetch && q + kPrefetch < q_end) {
           const std::size_t kp = block_pairs[q + kPrefetch];
           __builtin_prefetch(&pairs[kp].point);
@@ -737,8 +735,8 @@ struct LinearSolver::Impl {
         const double* n = t.n;
         // With theta = sr q_rot: du = u_j - u_i + l_i n x theta_i + l_j n x theta_j
         // = u_j - u_i + n x s, s = li q_rot,i + lj q_rot,j (li = sr l_i); dtheta = theta_j - theta_i.
-        // (The cross product taken once for both arms: 100 operations a pair instead of 130;
-        // this loop is bound by its arithmetic, see docs/static-solver.md.)
+        // (The cross product taken once for both arms: 100 operations a pair instead of 130,
+        // 17 % off the product at 10^5; docs/static-solver.md, "Session 19".)
         const double li = sr * t.li, lj = sr * t.lj;
         double s[3], du[3], dt[3];
         for (int a = 0; a < 3; ++a) {
