@@ -40,13 +40,20 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
     for (std::size_t a = blk * kReduceBlock; a < a1; ++a) {
       if ((a - blk * kReduceBlock) % kGroup == 0 && nbody <= 64) {
         const std::size_t g1 = std::min(a1, a + kGroup);
-        double lo[3] = {p.x[a], p.y[a], p.z[a]}, hi[3] = {p.x[a], p.y[a], p.z[a]}, rm = 0;
+        // The group's box as vector reductions. A minimum or maximum does not depend on the
+        // order of its terms (up to the sign of a zero, which no comparison below sees), so the
+        // box decides as the serial loop's did; that loop ran as seven dependent chains.
+        const double *__restrict px = p.x.data(), *__restrict py = p.y.data(),
+                     *__restrict pz = p.z.data(), *__restrict pr = radius.data();
+        double lx = px[a], ly = py[a], lz = pz[a], hx = lx, hy = ly, hz = lz, rm = 0;
+#pragma omp simd reduction(min : lx, ly, lz) reduction(max : hx, hy, hz, rm)
         for (std::size_t b = a; b < g1; ++b) {
-          lo[0] = std::min(lo[0], p.x[b]), hi[0] = std::max(hi[0], p.x[b]);
-          lo[1] = std::min(lo[1], p.y[b]), hi[1] = std::max(hi[1], p.y[b]);
-          lo[2] = std::min(lo[2], p.z[b]), hi[2] = std::max(hi[2], p.z[b]);
-          rm = std::max(rm, radius[b]);
+          lx = px[b] < lx ? px[b] : lx, hx = px[b] > hx ? px[b] : hx;
+          ly = py[b] < ly ? py[b] : ly, hy = py[b] > hy ? py[b] : hy;
+          lz = pz[b] < lz ? pz[b] : lz, hz = pz[b] > hz ? pz[b] : hz;
+          rm = pr[b] > rm ? pr[b] : rm;
         }
+        const double lo[3] = {lx, ly, lz}, hi[3] = {hx, hy, hz};
         near = 0;
         for (std::size_t k = 0; k < nbody; ++k)
           if (body_may_touch_box(m.bodies[k], s.bodies[k], lo, hi, rm))

@@ -7,13 +7,13 @@
 
 #include "core/blocks.hpp"
 #include "core/parallel.hpp"
-#include "core/reduce.hpp"
 
 namespace flexdem {
 
 Fire::Fire(Model& model, Engine& engine, double dt0, FireParams params)
     : model_(model), engine_(engine), dt0_(dt0), prm_(params), alpha_(params.alpha_start) {
   model_.dt_s = dt0_;
+  engine_.enable_power_sums(true);
 }
 
 void Fire::restore(const FireState& f) {
@@ -40,52 +40,11 @@ double Fire::iterate() {
   ++iterations_;
   Particles& p = engine_.state().particles;
   const std::size_t n = p.size();
-  // Power, |v|^2, |F|^2 and max |F|^2 over free particles (translation only: generation is
-  // frictionless, so torques vanish), in one pass: the sums as deterministic_sum forms them
-  // (each block in index order, the blocks in order), the maximum per block. The per-particle
-  // loops run over the thread team: each touches only its own particle, and a maximum does not
-  // depend on the order, so the bits are those of one thread.
-  const std::size_t nb = (n + kReduceBlock - 1) / kReduceBlock;
-  std::vector<std::array<double, 4>> partial(nb);
-  parallel::for_each_block(nb, [&](std::size_t b) {
-    const std::size_t a0 = b * kReduceBlock, a1 = std::min(n, (b + 1) * kReduceBlock);
-    // Each particle's three terms first, in a vector loop (0 for a particle that is not free),
-    // then their sums in index order. Adding +0 leaves a sum as it was (it is never -0: it
-    // starts at +0, and round-to-nearest gives -0 only for two -0s), and max(m, 0) is m, so
-    // these are the bits of skipping those particles. (The sums stay three serial chains: their
-    // order is what the bits depend on.)
-    alignas(64) double tp[kReduceBlock], tv[kReduceBlock], tf[kReduceBlock];
-    const double* __restrict fx = p.fx.data();
-    const double* __restrict fy = p.fy.data();
-    const double* __restrict fz = p.fz.data();
-    const double* __restrict vx = p.vx.data();
-    const double* __restrict vy = p.vy.data();
-    const double* __restrict vz = p.vz.data();
-    const Motion* __restrict mo = p.motion.data();
-    alignas(64) double free_[kReduceBlock];  // staged as doubles, as in the integrator
-    for (std::size_t a = a0; a < a1; ++a) free_[a - a0] = mo[a] == Motion::free ? 1.0 : 0.0;
-#pragma omp simd
-    for (std::size_t a = a0; a < a1; ++a) {
-      const bool on = free_[a - a0] != 0.0;
-      const double f2 = fx[a] * fx[a] + fy[a] * fy[a] + fz[a] * fz[a];
-      tp[a - a0] = on ? fx[a] * vx[a] + fy[a] * vy[a] + fz[a] * vz[a] : 0.0;
-      tv[a - a0] = on ? vx[a] * vx[a] + vy[a] * vy[a] + vz[a] * vz[a] : 0.0;
-      tf[a - a0] = on ? f2 : 0.0;
-    }
-    double s0 = 0, s1 = 0, s2 = 0, m = 0;
-    for (std::size_t k = 0; k < a1 - a0; ++k) {
-      s0 += tp[k], s1 += tv[k], s2 += tf[k];
-      m = std::max(m, tf[k]);
-    }
-    partial[b] = {s0, s1, s2, m};
-  });
-  std::array<double, 3> r{};
-  double fmax2 = 0;
-  for (const auto& q : partial) {
-    for (std::size_t k = 0; k < 3; ++k) r[k] += q[k];
-    fmax2 = std::max(fmax2, q[3]);
-  }
-  const double P = r[0], vnorm = std::sqrt(r[1]), fnorm = std::sqrt(r[2]);
+  // Power, |v|^2, |F|^2 and max |F|^2 over free particles, made by the step's second half-kick
+  // (integrate/power_sums.hpp; the constructor asked the engine for them).
+  const PowerSums& ps = engine_.power_sums();
+  const double fmax2 = ps.f2_max;
+  const double P = ps.power, vnorm = std::sqrt(ps.v2), fnorm = std::sqrt(ps.f2);
   if (P > 0) {
     const bool mix_in = fnorm > 0;
     const double mix = mix_in ? alpha_ * vnorm / fnorm : 0.0, keep = 1 - alpha_;

@@ -33,6 +33,7 @@ struct FireState {
 class Fire {
  public:
   /// `model` must be the Model the engine was built on; Fire changes only its dt between steps.
+  /// It turns on the engine's power sums (Engine::enable_power_sums), which iterate() reads.
   Fire(Model& model, Engine& engine, double dt0, FireParams params = {});
   /// One FIRE iteration (one engine step plus the velocity mixing). Returns max |F| [N] over free
   /// particles after the step.

@@ -6,6 +6,7 @@
 // Particles with Motion::prescribed keep their velocities; their positions still advance.
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "integrate/power_sums.hpp"
 
 namespace flexdem {
 
@@ -19,8 +20,10 @@ struct DriftReport {
   double ref_d2_max = -1;
 };
 DriftReport integrate_first_half(const Model& m, State& s);
-/// Returns false if some velocity, force or torque is not finite (the caller finds which).
-bool integrate_second_half(const Model& m, State& s);
+/// Returns false if some velocity, force or torque is not finite (the caller finds which). With
+/// `sums`, also FIRE's sums of the new velocities and the forces (integrate/power_sums.hpp), to
+/// the bits of power_sums.
+bool integrate_second_half(const Model& m, State& s, PowerSums* sums = nullptr);
 void move_bodies(const Model& m, State& s);
 
 }  // namespace flexdem

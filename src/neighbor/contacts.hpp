@@ -11,6 +11,13 @@ namespace flexdem {
 struct Contacts {
   avec<std::uint32_t> i, j;      // storage indices, id[i] < id[j]
   avec<double> dtx, dty, dtz;    // accumulated tangential displacement d_t [m], spec §2
+  // True only where every dtx, dty, dtz is known to be +0: set by a rebuild that carried no
+  // history and by the contact stage's frictionless pass, cleared by the full pass (which stores
+  // history). The frictionless pass then skips rewriting the zeros (at 10^6 particles 160 MB
+  // written per generation step). Whoever writes the arrays directly must clear it. (A rebuild
+  // still looks at the old values themselves for history to carry, so a stale flag cannot lose
+  // a history.)
+  bool history_zero = false;
   // Verlet bookkeeping: positions at the last build [n_particles], and the build's skin.
   avec<double> ref_x, ref_y, ref_z;
   bool built_with_contact_radius = false;

@@ -202,6 +202,7 @@ void install(const Particles& p, bool use_contact_radius, Contacts& fresh, Conta
   fresh.ref_y.assign(p.y.begin(), p.y.end());
   fresh.ref_z.assign(p.z.begin(), p.z.end());
   fresh.built_with_contact_radius = use_contact_radius;
+  fresh.history_zero = !history;  // nothing carried: the zeros assigned above
   fresh.builds = c.builds + 1;
   c = std::move(fresh);
 }

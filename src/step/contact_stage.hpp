@@ -61,6 +61,17 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
     w.contact_forces_only = lean;
     if (lean) {
       w.contact_forces.resize(3 * nc);
+      // The history of an elastic frictionless pair is zero (eval's too): written once, and
+      // skipped while the list is known to hold only zeros (Contacts::history_zero).
+      if (!c.history_zero) {
+        parallel::for_each_block(nblocks, [&](std::size_t blk) {
+          const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
+          std::fill(c.dtx.begin() + k0, c.dtx.begin() + k1, 0.0);
+          std::fill(c.dty.begin() + k0, c.dty.begin() + k1, 0.0);
+          std::fill(c.dtz.begin() + k0, c.dtz.begin() + k1, 0.0);
+        });
+        c.history_zero = true;
+      }
       // One material (every compaction): its parameters once, and the loop vectorises.
       const bool one = m.materials.size() == 1;
       const typename C::Params prm0 = C::params(m.pp(0, 0));
@@ -72,8 +83,6 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
           // Restrict pointers in the loop's own scope, so that the loop vectorises.
           double* __restrict F = w.contact_forces.data();
           const std::uint32_t *__restrict ci = c.i.data(), *__restrict cj = c.j.data();
-          double *__restrict hx = c.dtx.data(), *__restrict hy = c.dty.data(),
-                 *__restrict hz = c.dtz.data();
           const double *__restrict x = p.x.data(), *__restrict y = p.y.data(),
                        *__restrict z = p.z.data(), *__restrict rr = r.data(),
                        *__restrict rc = p.radius.data();
@@ -88,8 +97,6 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
             else
               C::eval_elastic_frictionless(dx, dy, dz, rr[i], rr[j],
                                            C::params(m.pp(mat[i], mat[j])), dist, fx, fy, fz);
-            // The history of an elastic frictionless pair is zero (eval's too).
-            hx[k] = 0.0, hy[k] = 0.0, hz[k] = 0.0;
             if constexpr (cores) {
               double f;
               const bool core = core_repulsion(Ec, rc[i], rc[j], dist, f);
@@ -110,6 +117,7 @@ double contact_stage(const Model& m, State& s, Workspace& w, double dt) {
   }
   w.contact_loads.resize(nc);
   w.contact_dissipated.resize(nc);
+  c.history_zero = false;  // the law stores its history below
   parallel::for_each_block(nblocks, [&](std::size_t blk) {
     const std::size_t k0 = blk * kPairBlock, k1 = std::min(nc, k0 + kPairBlock);
     for (std::size_t k = k0; k < k1; ++k) {

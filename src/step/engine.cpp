@@ -114,9 +114,9 @@ void Engine::step() {
   // displacement the drift measured)
   ref_d2_max_ = drift.ref_d2_max;
   compute_forces(m.dt_s);
-  // 8. integrate: second half-kick, v(t+dt)
+  // 8. integrate: second half-kick, v(t+dt) (and FIRE's power sums, when asked for)
   if (timing_) t0 = parallel::wall_time_s();
-  const bool finite = integrate_second_half(m, s);
+  const bool finite = integrate_second_half(m, s, power_on_ ? &power_ : nullptr);
   s.step += 1;
   s.time_s += m.dt_s;
   // 9. guard: NaN/Inf stops the run naming particle, step and quantity
@@ -138,7 +138,10 @@ void Engine::step() {
     // next half-kick does not apply a load that no longer exists: the run continues as velocity
     // Verlet of the new system, and the energy balance closes (half a kick of the broken bonds'
     // force would not). compute_forces times its own stages.
-    if (broken > 0) compute_forces(0.0);
+    if (broken > 0) {
+      compute_forces(0.0);
+      if (power_on_) power_ = flexdem::power_sums(s.particles);  // of the new forces
+    }
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "integrate/power_sums.hpp"
 #include "step/workspace.hpp"
 
 namespace flexdem {
@@ -48,6 +49,10 @@ class Engine {
   const Workspace& workspace() const { return ws_; }
   /// Bonds broken at the end of the last step, in bond order (empty without failure).
   const std::vector<BondBreak>& last_breaks() const { return ws_.breaks; }
+  /// FIRE's sums over the state at the end of each step (integrate/power_sums.hpp), made by the
+  /// second half-kick while on (off by default).
+  void enable_power_sums(bool on) { power_on_ = on; }
+  const PowerSums& power_sums() const { return power_; }
   /// Stage timing (off by default; costs a clock read per stage when on).
   void enable_timing(bool on) { timing_ = on; }
   const StageTimes& stage_times() const { return times_; }
@@ -69,6 +74,8 @@ class Engine {
   double ref_d2_max_ = -1;
   bool timing_ = false;
   StageTimes times_;
+  bool power_on_ = false;
+  PowerSums power_;
 };
 
 }  // namespace flexdem

@@ -169,5 +169,42 @@ TEST(ContactStage, elastic_frictionless_contacts_give_the_full_evaluation_s_load
   }
 }
 
+
+TEST(ContactStage, a_frictionless_pass_zeroes_a_frictional_history_once_and_keeps_it_zero) {
+  // The frictionless pass skips rewriting a history known to be zero (Contacts::history_zero).
+  // A frictional pass before it leaves a history and clears the flag: the frictionless pass must
+  // then write the zeros, and after it the flag stands and the forces keep their bits.
+  const Model fric = testing::alumina_model(1e-9, 0.9, 0.3);
+  const Model lean = testing::alumina_model(1e-9, 1.0, 0.0);
+  State s = row_of_three(fric);
+  EXPECT_TRUE(s.contacts.history_zero);  // a fresh list carries nothing
+  s.particles.vx[1] = 0.02, s.particles.wz[2] = 300;
+  Workspace w;
+  w.contact_partners = build_partners(s.particles.size(), s.contacts.i, s.contacts.j,
+                                      s.particles.id);
+  contact_forces(fric, s, w, 1e-9);
+  ASSERT_FALSE(w.contact_forces_only);
+  EXPECT_FALSE(s.contacts.history_zero);
+  std::size_t with_history = 0;
+  for (std::size_t k = 0; k < s.contacts.size(); ++k)
+    with_history += s.contacts.dtx[k] != 0 || s.contacts.dty[k] != 0 || s.contacts.dtz[k] != 0;
+  ASSERT_GT(with_history, 0u);  // the test needs a history to clear
+  contact_forces(lean, s, w, 1e-9);
+  ASSERT_TRUE(w.contact_forces_only);
+  EXPECT_TRUE(s.contacts.history_zero);
+  const avec<double> first = w.contact_forces;
+  for (std::size_t k = 0; k < s.contacts.size(); ++k) {
+    EXPECT_EQ(std::signbit(s.contacts.dtx[k]) || s.contacts.dtx[k] != 0, false) << k;
+    EXPECT_EQ(std::signbit(s.contacts.dty[k]) || s.contacts.dty[k] != 0, false) << k;
+    EXPECT_EQ(std::signbit(s.contacts.dtz[k]) || s.contacts.dtz[k] != 0, false) << k;
+  }
+  contact_forces(lean, s, w, 1e-9);
+  EXPECT_EQ(std::memcmp(first.data(), w.contact_forces.data(), first.size() * sizeof(double)), 0);
+  // A rebuild that carries history clears the flag; one that carries none sets it.
+  contact_forces(fric, s, w, 1e-9);
+  verlet_rebuild(s.particles, Partners{}, fric.neighbor_skin_m, false, s.contacts);
+  EXPECT_FALSE(s.contacts.history_zero);
+}
+
 }  // namespace
 }  // namespace flexdem
