@@ -56,7 +56,8 @@ Interrupted::Interrupted(int sig, std::string d, std::int64_t st, const std::str
     : std::runtime_error(fmt::format("{} {}", signal_name(sig), where)),
       signal(sig),
       dir(std::move(d)),
-      step(st) {}
+      step(st),
+      checkpointed(false) {}
 
 int Interrupted::exit_status() const { return signal > 0 ? 128 + signal : 75; }
 

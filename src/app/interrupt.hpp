@@ -23,6 +23,8 @@ struct Interrupted : std::runtime_error {
   int signal;
   std::string dir;
   std::int64_t step;
+  /// False for a run without a checkpoint (the second constructor): the static solve.
+  bool checkpointed = true;
   /// 130 for SIGINT, 143 for SIGTERM, 128 + n for another signal n, 75 (EX_TEMPFAIL) for a
   /// requested stop.
   int exit_status() const;

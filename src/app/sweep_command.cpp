@@ -443,8 +443,17 @@ int sweep_command(const SweepOptions& opt) {
       }
       rows[i].status = "ok";
     } catch (const Interrupted& e) {
-      // The case wrote its checkpoint; the sweep as a whole resumes from its own directory.
+      // The sweep as a whole resumes from its own directory: an explicit case from its
+      // checkpoint, a static one (which keeps none) anew.
       write_tables(out, spec, opt.config_path, rows);
+      if (!e.checkpointed)
+        throw Interrupted(
+            e.signal, out, e.step,
+            fmt::format("in case {} of {} ({}/{}), increment {} of its static solve. The static "
+                        "solver keeps no checkpoint, so resuming solves this case anew; the "
+                        "cases finished before it are in {}/sweep.csv. Continue with: flexdem "
+                        "resume {}",
+                        i + 1, rows.size(), out, rows[i].dir, e.step, out, out));
       throw Interrupted(e.signal, out, e.step);
     } catch (const NumericalError& e) {
       // A blow-up ends this case, not the sweep: the other cases are still worth having.

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>  // environ
+
 #include "support/cli.hpp"
 #include "support/temp_dir.hpp"
 #include "tests_virtual/bend_run.hpp"
@@ -40,6 +42,23 @@ plots = false
 )";
 
 bool have_mpirun() { return std::system("command -v mpirun > /dev/null 2>&1") == 0; }
+
+// `env -u NAME ...` for every Open MPI and PMIx variable of this process. Tests before this one
+// in the same process may have started MPI (PETSc's initialisation), which leaves such variables
+// behind; an mpirun that inherits them takes itself for part of that job and fails.
+std::string without_mpi_environment() {
+  std::string cmd = "env";
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string kv(*e);
+    const std::string name = kv.substr(0, kv.find('='));
+    for (const char* prefix : {"OMPI_", "PMIX_", "OPAL_", "PRTE_"})
+      if (name.rfind(prefix, 0) == 0) {
+        cmd += " -u " + name;
+        break;
+      }
+  }
+  return cmd + " ";
+}
 
 // Column `name` of a CSV file with a header row.
 std::vector<double> csv_column(const fs::path& f, const std::string& name) {
@@ -80,7 +99,8 @@ TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write
   const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string());
   ASSERT_EQ(r1.status, 0) << r1.output;
   // --oversubscribe: a machine with fewer than two cores (or slots) still runs both ranks.
-  const std::string mpi = "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+  const std::string mpi = without_mpi_environment() +
+                          "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
                           "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -n 2 " +
                           std::string(FLEXDEM_BINARY) + " bend " + cfg.string() + " -o " +
                           two.string() + " 2>&1";

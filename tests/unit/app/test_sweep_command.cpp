@@ -5,7 +5,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <chrono>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "support/temp_dir.hpp"
@@ -198,6 +200,56 @@ values = [5e14, 1e15]
   ASSERT_EQ(third.status, 0) << third.output;
   EXPECT_NE(third.output.find("finished before"), std::string::npos) << third.output;
   EXPECT_EQ(without_wall_time(d / "straight" / "sweep.csv"), without_wall_time(fs::path(out) / "sweep.csv"));
+}
+
+// A static case keeps no checkpoint: a sweep interrupted in one says so, names the case, keeps
+// the cases before it in sweep.csv, and its resume solves that case anew.
+TEST(SweepCommand, a_sweep_interrupted_in_a_static_case_says_that_resuming_solves_it_anew) {
+  const fs::path d = make_dir("static-sigint");
+  // Case 1 is solved in 5 increments; case 2's 20,000 (about 100 s) are still running when the
+  // signal comes.
+  const std::string f = write_sweep(d, R"(
+base = "base.toml"
+set = ["output.plots=false", "test.solver=static"]
+[[param]]
+key = "test.increments"
+values = [5, 20000]
+)");
+  const std::string out = (d / "out").string(), log = (d / "out.log").string();
+  const pid_t pid =
+      flexdem::testing::spawn_flexdem({"sweep", f, "-o", out, "--threads", "1"}, log);
+  ASSERT_GT(pid, 0);
+  auto slurp = [&] {
+    std::ifstream in(log);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  // The second case's directory is the one written second; its CSV means it is solving.
+  fs::path second;
+  for (int k = 0; k < 6000 && second.empty(); ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (!fs::exists(out)) continue;
+    for (const auto& e : fs::directory_iterator(out))
+      if (e.is_directory() && fs::exists(e.path() / "result.json")) {
+        for (const auto& o : fs::directory_iterator(out))
+          if (o.is_directory() && o.path() != e.path() &&
+              o.path().filename().string().rfind("specimen", 0) != 0)
+            second = o.path();
+      }
+  }
+  ASSERT_FALSE(second.empty()) << slurp();
+  const int st = flexdem::testing::sigint_once_exists(pid, second / "force_displacement.csv", 300000);
+  ASSERT_TRUE(WIFEXITED(st)) << slurp();
+  EXPECT_EQ(WEXITSTATUS(st), 130) << slurp();
+  const std::string text = slurp();
+  EXPECT_NE(text.find("interrupted (SIGINT) in case 2 of 2"), std::string::npos) << text;
+  EXPECT_NE(text.find("resuming solves this case anew"), std::string::npos) << text;
+  EXPECT_NE(text.find("flexdem resume " + out), std::string::npos) << text;
+  EXPECT_EQ(text.find("a checkpoint and everything recorded so far"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(second / "result.json"));
+  const auto rows = flexdem::testing::read_sweep_csv((fs::path(out) / "sweep.csv").string());
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].at("status"), "ok");
+  EXPECT_NE(rows[1].at("status"), "ok");
 }
 
 // Fracture statistics (docs/failure.md): a sweep over the bend config's `seed` regenerates the
