@@ -103,9 +103,11 @@ int run_static_bench(const StaticBenchOptions& opt) {
       dz.push_back(r.dz_m), f.push_back(r.f_upper_N);
     });
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    const bending::Fit fit = bending::fit_line(dz, f);
-    run.E_Pa = bending::modulus_from_slope(spec, fit.slope, y1 - y0, z1 - z0);
-    run.r2 = fit.r2;
+    if (root) {  // (only rank 0 records, bending_static.hpp)
+      const bending::Fit fit = bending::fit_line(dz, f);
+      run.E_Pa = bending::modulus_from_slope(spec, fit.slope, y1 - y0, z1 - z0);
+      run.r2 = fit.r2;
+    }
     run.peak_mib = quasi_static::mpi_max(peak_rss_mib());
     const bending::StaticStats& st = run.stats;
     say(fmt::format(

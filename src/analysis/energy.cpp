@@ -12,9 +12,12 @@
 
 namespace flexdem {
 
-void update_energy(const Model& m, State& s) {
+namespace {
+void energies(const Model& m, State& s, const std::vector<std::uint8_t>* owned) {
   const Particles& p = s.particles;
+  auto own = [&](std::size_t a) { return !owned || (*owned)[a] != 0; };
   const auto k = deterministic_sum<2>(p.size(), [&](std::size_t a, std::array<double, 2>& acc) {
+    if (!own(a)) return;
     acc[0] += 0.5 / p.inv_mass[a] * (p.vx[a] * p.vx[a] + p.vy[a] * p.vy[a] + p.vz[a] * p.vz[a]);
     acc[1] += 0.5 / p.inv_inertia[a] * (p.wx[a] * p.wx[a] + p.wy[a] * p.wy[a] + p.wz[a] * p.wz[a]);
   });
@@ -25,7 +28,7 @@ void update_energy(const Model& m, State& s) {
     using L = typename std::decay_t<decltype(b)>::Law;
     const typename L::Context x = L::context(m, L::cache(b));
     const auto eb = deterministic_sum<1>(b.size(), [&](std::size_t q, std::array<double, 1>& acc) {
-      if (!b.intact[q]) return;
+      if (!b.intact[q] || !own(b.i[q])) return;
       acc[0] += L::spring_energy_at(b.col, q);
       const std::uint32_t i = b.i[q], j = b.j[q];
       const double dist = std::sqrt(std::pow(p.x[j] - p.x[i], 2) + std::pow(p.y[j] - p.y[i], 2) +
@@ -39,6 +42,7 @@ void update_energy(const Model& m, State& s) {
   const avec<double>& r = s.use_contact_radius ? p.contact_radius : p.radius;
   const auto ec = deterministic_sum<1>(c.size(), [&](std::size_t q, std::array<double, 1>& acc) {
     const std::uint32_t i = c.i[q], j = c.j[q];
+    if (!own(i)) return;
     const PairParams& pp = m.pp(p.material[i], p.material[j]);
     const laws::HertzMindlin::Params prm{pp.E_star_Pa, pp.G_star_Pa, pp.beta, pp.friction};
     const laws::HertzMindlin::Geometry g{p.x[j] - p.x[i], p.y[j] - p.y[i], p.z[j] - p.z[i], r[i],
@@ -47,8 +51,15 @@ void update_energy(const Model& m, State& s) {
   });
   s.energy.contact_elastic = ec[0];
   // Body contacts store elastic energy too (8/15 E* sqrt(R_e) d^(5/2)); it counts as contact.
-  const double ebody = body_elastic_energy(m, s);
+  const double ebody = body_elastic_energy(m, s, owned);
   s.energy.contact_elastic += ebody;
+}
+}  // namespace
+
+void update_energy(const Model& m, State& s) { energies(m, s, nullptr); }
+
+void update_energy(const Model& m, State& s, const std::vector<std::uint8_t>& owned) {
+  energies(m, s, &owned);
 }
 
 namespace {

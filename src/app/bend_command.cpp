@@ -503,6 +503,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   };
   bending::StaticStats sst;
   if (is_static) {
+    // A distributed static run gathers the whole state onto rank 0 for the records that take a
+    // snapshot (tests_virtual/bending_static.hpp).
+    ss.wants_state = [&](double dz) {
+      return run.next_snap < snaps.size() && dz >= snaps[run.next_snap] * spec.dz_max_m * (1 - 1e-9);
+    };
     try {
       sst = bending::run_static(spec, ss, m, s, progress, on_record);
     } catch (const bending::StaticStopped& e) {
@@ -516,6 +521,13 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                       "checkpoint: the increments before it are in {}/force_displacement.csv, "
                       "and no result.json was written. Run the command again to solve it anew",
                       e.increment, e.total, dir));
+    }
+    if (quasi_static::mpi_rank() != 0) {
+      // Rank 0 records and writes; here `s` may hold no particles (a distributed run).
+      csv.close();
+      std::fclose(net);
+      if (brk) std::fclose(brk);
+      return BendResult{};
     }
   } else {
     bending::run(spec, m, s, *engine, every, on_record, progress, after_step, [&] {
@@ -552,11 +564,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
         "  \"linear_solver\": \"{}\",\n  \"linear_iterations\": {},\n  \"factorizations\": {},\n"
         "  \"residual_rel\": {},\n  \"solve_wall_time_s\": {:.3f},\n  \"solve_seconds\": "
         "{{\"evaluation\": {:.3f}, \"assembly\": {:.3f}, \"linear\": {:.3f}}},\n  \"processes\": "
-        "{},\n  \"huge_pages\": {},\n  \"state_hash\": \"{:016x}\"",
+        "{},\n  \"particles_held_max\": {},\n  \"huge_pages\": {},\n  \"state_hash\": \"{:016x}\"",
         sst.increments - 1, sst.newton_iterations, sst.linear_solver, sst.linear_iterations,
         sst.factorizations, bending::json_number(sst.residual_rel, 4), sst.solve_wall_time_s,
-        sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.ranks, huge_pages_advised(),
-        io::state_bits_hash(s));
+        sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.ranks, sst.particles_held_max,
+        huge_pages_advised(), io::state_bits_hash(s));
   } else {
     st = engine->stage_times();
     other = std::max(0.0, wall_steps - st.total());
@@ -635,10 +647,11 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
 int bend_command(const BendOptions& opt) {
   cfg::Config c = load_bend_config(opt);
   install_interrupt_handlers();
-  // `mpirun -n N flexdem bend ... test.solver = "static"`: every rank runs the whole test, since
-  // the solver keeps the particle state replicated (quasi_static/linear_solver.hpp) and each
-  // rank needs it; only rank 0 writes DIR and prints. The other ranks write into a private
-  // scratch directory, removed when they are done, and print nothing but errors.
+  // `mpirun -n N flexdem bend ... test.solver = "static"`: every rank reads or makes the
+  // specimen and runs the test up to its static solve, which then goes on each rank's slab
+  // (tests_virtual/bending_static.hpp, quasi_static/slab.hpp); only rank 0 records, writes DIR
+  // and prints. The other ranks write what comes before the solve into a private scratch
+  // directory, removed when they are done, return after the solve, and print nothing but errors.
   if (c.string("test.solver") == "static" && quasi_static::mpi_size() > 1 &&
       quasi_static::mpi_rank() != 0) {
     std::error_code ec;

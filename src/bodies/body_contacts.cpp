@@ -105,10 +105,11 @@ BodyStepEnergy body_contacts(const Model& m, State& s) {
   return e;
 }
 
-double body_elastic_energy(const Model& m, const State& s) {
+double body_elastic_energy(const Model& m, const State& s, const std::vector<std::uint8_t>* owned) {
   const Particles& p = s.particles;
   const avec<double>& radius = body_contact_radii(m, s);
   const auto r = deterministic_sum<1>(p.size(), [&](std::size_t a, std::array<double, 1>& acc) {
+    if (owned && !(*owned)[a]) return;
     for (std::size_t k = 0; k < m.bodies.size(); ++k) {
       double dn, Re;
       Vec3 nrm;

@@ -86,7 +86,9 @@ inline bool body_may_touch_box(const BodyShape& sh, const BodyState& bs, const d
 double body_overlap(const BodyShape& sh, const BodyState& bs, double x, double y, double z,
                     double r);
 
-/// Elastic energy stored in particle–body contacts [J] (deterministic).
-double body_elastic_energy(const Model& m, const State& s);
+/// Elastic energy stored in particle–body contacts [J] (deterministic); with `owned`, that of the
+/// particles with owned[a] != 0 only.
+double body_elastic_energy(const Model& m, const State& s,
+                           const std::vector<std::uint8_t>* owned = nullptr);
 
 }  // namespace flexdem

@@ -6,9 +6,7 @@
 namespace flexdem {
 
 void Particles::reserve(std::size_t n) {
-  for (auto* a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
-                  &contact_radius, &inv_mass, &inv_inertia, &qw, &qx, &qy, &qz})
-    a->reserve(n);
+  for (auto* a : double_arrays()) a->reserve(n);
   id.reserve(n);
   material.reserve(n);
   motion.reserve(n);

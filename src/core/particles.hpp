@@ -1,6 +1,7 @@
 #pragma once
 // Particle store: struct of arrays, every array has shape [n] in storage order. Storage order
 // may differ from id order; persistent history elsewhere is keyed by `id`, never by index.
+#include <array>
 #include <cstdint>
 #include <numbers>
 #include <vector>
@@ -34,6 +35,17 @@ struct Particles {
 
   std::size_t size() const { return id.size(); }
   void reserve(std::size_t n);
+  /// Every per-particle array of doubles, in the order declared above: for code that copies
+  /// particles whole (a distributed run's slabs, quasi_static/slab.hpp).
+  static constexpr std::size_t n_double_arrays = 23;
+  std::array<avec<double>*, n_double_arrays> double_arrays() {
+    return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
+            &contact_radius, &inv_mass, &inv_inertia, &qw, &qx, &qy, &qz};
+  }
+  std::array<const avec<double>*, n_double_arrays> double_arrays() const {
+    return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
+            &contact_radius, &inv_mass, &inv_inertia, &qw, &qx, &qy, &qz};
+  }
   /// Appends a particle at rest with identity orientation. Mass and inertia follow from the
   /// density: m = rho 4/3 pi r^3, I = 2/5 m r^2 (spec §1).
   std::size_t add(std::int64_t pid, const Vec3& pos, double r, double r_contact, double density,

@@ -109,19 +109,25 @@ struct DenseLU {
   }
 };
 
-/// Every rank's support springs (each rank evaluates those of the particles it owns), in the
-/// order of (particle, support) on every rank.
-std::vector<SupportSpring> all_springs(const std::vector<SupportSpring>& mine) {
+/// Every rank's support springs (each rank evaluates those of the particles it owns) with their
+/// particle as its global block row (SupportSpring::i), in the same order on every rank: on one
+/// process the evaluation's own (particle, support) order, with MPI that of (row, support). (The
+/// order sets that of the support update's columns, hence the bits; one process keeps those it
+/// always had.) A row names a particle on every rank, where a storage index names one only on a
+/// rank that holds it (a distributed run's slab, quasi_static/slab.hpp).
+std::vector<SupportSpring> all_springs(const std::vector<SupportSpring>& mine, const Layout& layout) {
   std::vector<SupportSpring> all;
   int size = 1;
   MPI_Comm_size(PETSC_COMM_WORLD, &size);
   if (size == 1) {
     all = mine;
+    for (SupportSpring& sp : all) sp.i = layout.global[sp.i];
+    return all;
   } else {
-    constexpr int kDoubles = 6;  // i, body, k, n
+    constexpr int kDoubles = 6;  // row, body, k, n
     std::vector<double> send;
     for (const SupportSpring& sp : mine)
-      send.insert(send.end(), {static_cast<double>(sp.i), static_cast<double>(sp.body), sp.k,
+      send.insert(send.end(), {static_cast<double>(layout.global[sp.i]), static_cast<double>(sp.body), sp.k,
                                sp.n[0], sp.n[1], sp.n[2]});
     const int count = static_cast<int>(send.size());
     std::vector<int> counts(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size), 0);
@@ -221,9 +227,10 @@ const std::vector<std::string>& linear_methods() {
   return m;
 }
 
-Layout slab_layout(const std::vector<double>& x) {
+Layout slab_layout(const std::vector<double>& x) { return slab_layout(x, mpi_rank(), mpi_size()); }
+
+Layout slab_layout(const std::vector<double>& x, int rank, int ranks) {
   const std::size_t n = x.size();
-  const int ranks = mpi_size(), rank = mpi_rank();
   Layout l;
   std::vector<std::uint32_t> order(n);
   std::iota(order.begin(), order.end(), 0u);
@@ -258,10 +265,10 @@ struct LinearSolver::Impl {
   // The factored tangent with low-rank support updates (LinearSolver::factor).
   Mat F = nullptr;  // the factor K_f (owned by the preconditioner)
   struct Column {
-    std::uint32_t i;        // particle
+    std::uint32_t i;        // particle (global block row)
     double n[3];            // u_c: the contact's normal when first seen
     double k_ref;           // its stiffness in K_f (0: not touching then)
-    std::vector<double> w;  // K_f^-1 u_c [6 n], replicated; empty until first needed
+    std::vector<double> w;  // K_f^-1 u_c [6 n], every particle; empty until first needed
   };
   std::vector<Column> cols;
   std::unordered_map<std::uint64_t, std::size_t> col_of;  // (particle, body) -> column
@@ -288,7 +295,7 @@ struct LinearSolver::Impl {
   // u_c a touching support contact's normal on its particle's translations and d_c its
   // stiffness now less at the set-up, by the Woodbury identity with W = M^-1 U.
   struct MgSpring {
-    std::uint32_t i;    // particle
+    std::uint32_t i;    // particle (global block row)
     double n[3];        // the contact's normal when first seen
     double k_ref;       // its stiffness in P (0: not touching at the set-up)
     std::ptrdiff_t w = -1;  // its column of wcols, M^-1 u_c, made when first needed
@@ -307,7 +314,22 @@ struct LinearSolver::Impl {
   std::string method;  // cg-gamg or cg-hypre: the preconditioner renew_P makes anew
   int threaded_levels = 0;  // prolongators of the last set-up applied on the thread team
   int threaded_operators = 0;  // coarse-level operators of the last set-up on the thread team
-  explicit Impl(const Layout& l) : layout(l) {}
+  // [rows] the storage index of each global block row, where this rank holds every particle
+  // (the factor's support update reads its columns at any contact's particle); else empty.
+  std::vector<std::uint32_t> row_local;
+  explicit Impl(const Layout& l) : layout(l) {
+    if (l.global.size() == l.rank_begin.back()) {
+      row_local.resize(l.global.size());
+      for (std::size_t a = 0; a < l.global.size(); ++a) row_local[l.global[a]] = static_cast<std::uint32_t>(a);
+    }
+  }
+  bool owns_row(std::uint32_t g) const { return g >= layout.row_begin && g < layout.row_end; }
+  /// The storage index of global row g (a layout of every particle only).
+  std::size_t local_of(std::uint32_t g) const {
+    if (row_local.empty())
+      throw std::logic_error("LinearSolver: the factor's support update needs every particle on each rank");
+    return row_local[g];
+  }
 
   /// u_c^T v for a vector in PETSc's unknowns (the translations are not scaled), over the ranks.
   void mg_dots(const std::vector<std::size_t>& which, Vec v, std::vector<double>& out) const {
@@ -322,8 +344,8 @@ struct LinearSolver::Impl {
     out.assign(which.size(), 0.0);
     for (std::size_t r = 0; r < which.size(); ++r) {
       const MgSpring& c = mg[which[r]];
-      if (!layout.owned[c.i]) continue;
-      const std::size_t t = 6 * std::size_t{layout.global[c.i] - layout.row_begin};
+      if (!owns_row(c.i)) continue;
+      const std::size_t t = 6 * std::size_t{c.i - layout.row_begin};
       out[r] = c.n[0] * at(t) + c.n[1] * at(t + 1) + c.n[2] * at(t + 2);
     }
     if (!out.empty())
@@ -380,10 +402,10 @@ struct LinearSolver::Impl {
         if (!col_u) FLEXDEM_PETSC(VecDuplicate(b, &col_u));
         if (!col_w) FLEXDEM_PETSC(VecDuplicate(b, &col_w));
         FLEXDEM_PETSC(VecSet(col_u, 0.0));
-        if (layout.owned[col.i]) {
+        if (owns_row(col.i)) {
           PetscScalar* a;
           FLEXDEM_PETSC(VecGetArray(col_u, &a));
-          for (int k = 0; k < 3; ++k) a[6 * (layout.global[col.i] - layout.row_begin) + k] = col.n[k];
+          for (int k = 0; k < 3; ++k) a[6 * (col.i - layout.row_begin) + k] = col.n[k];
           FLEXDEM_PETSC(VecRestoreArray(col_u, &a));
         }
         FLEXDEM_PETSC(PCApply(inner, col_u, col_w));
@@ -592,7 +614,7 @@ struct LinearSolver::Impl {
     std::vector<std::uint32_t>& pair_slots = out->slot;
     const std::uint32_t rb = layout.row_begin, re = layout.row_end;
     constexpr std::uint32_t none = ~std::uint32_t{0};
-    std::vector<std::uint32_t> ghost_of(layout.global.size(), none);
+    std::vector<std::uint32_t> ghost_of(layout.rank_begin.back(), none);  // by global row
     std::vector<PetscInt> rows;  // owned block rows, then the ghosts in order of first use
     for (std::uint32_t r = rb; r < re; ++r) rows.push_back(static_cast<PetscInt>(r));
     pair_slots.resize(2 * pairs.size());
@@ -902,7 +924,7 @@ struct LinearSolver::Impl {
     for (std::size_t r = 0; r < layout.local.size(); ++r)
       for (int c = 0; c < 6; ++c) dst[6 * r + c] = scale[c] * src[6 * std::size_t{layout.local[r]} + c];
   }
-  /// out = K_f^-1 rhs ([6 n], replicated).
+  /// out = K_f^-1 rhs ([6 n], every particle).
   void substitute(const std::vector<double>& rhs, std::vector<double>& out) {
     PetscScalar* v;
     FLEXDEM_PETSC(VecGetArray(b, &v));
@@ -944,16 +966,15 @@ struct LinearSolver::Impl {
     FLEXDEM_PETSC(MatDestroy(&B));
     FLEXDEM_PETSC(MatDestroy(&X));
   }
-  /// The distributed solution x, replicated in storage order and in SI units (S x).
+  /// The distributed solution x at every particle this rank holds (its owned ones and its
+  /// ghosts, in storage order), in SI units (S x).
   void gather(std::vector<double>& out) {
     FLEXDEM_PETSC(VecScatterBegin(toall, x, xall, INSERT_VALUES, SCATTER_FORWARD));
     FLEXDEM_PETSC(VecScatterEnd(toall, x, xall, INSERT_VALUES, SCATTER_FORWARD));
     const PetscScalar* all;
     FLEXDEM_PETSC(VecGetArrayRead(xall, &all));
     out.resize(6 * layout.global.size());
-    for (std::size_t a = 0; a < layout.global.size(); ++a)
-      for (int c = 0; c < 6; ++c)
-        out[6 * a + c] = scale[c] * all[6 * std::size_t{layout.global[a]} + c];
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = scale[k % 6] * all[k];
     FLEXDEM_PETSC(VecRestoreArrayRead(xall, &all));
   }
   /// y <- y - W (I + D U^T W)^-1 D U^T y: from K_f^-1 rhs to P^-1 rhs.
@@ -963,7 +984,7 @@ struct LinearSolver::Impl {
     std::vector<double> z(m);
     for (std::size_t r = 0; r < m; ++r) {
       const Column& c = cols[active[r]];
-      const double* yi = &y[6 * std::size_t{c.i}];
+      const double* yi = &y[6 * local_of(c.i)];
       z[r] = d[r] * (c.n[0] * yi[0] + c.n[1] * yi[1] + c.n[2] * yi[2]);
     }
     cap.solve(z);
@@ -1182,7 +1203,16 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
   FLEXDEM_PETSC(VecCreateMPI(PETSC_COMM_WORLD, nloc, PETSC_DETERMINE, &d.b));
   FLEXDEM_PETSC(VecSetBlockSize(d.b, 6));
   FLEXDEM_PETSC(VecDuplicate(d.b, &d.x));
-  FLEXDEM_PETSC(VecScatterCreateToAll(d.x, &d.toall, &d.xall));
+  {
+    // The solution's scatter to the rows of the particles this rank holds, in storage order.
+    std::vector<PetscInt> rows(layout.global.begin(), layout.global.end());
+    IS is;
+    FLEXDEM_PETSC(VecCreateSeq(PETSC_COMM_SELF, 6 * static_cast<PetscInt>(rows.size()), &d.xall));
+    FLEXDEM_PETSC(ISCreateBlock(PETSC_COMM_SELF, 6, static_cast<PetscInt>(rows.size()), rows.data(),
+                                PETSC_COPY_VALUES, &is));
+    FLEXDEM_PETSC(VecScatterCreate(d.x, is, d.xall, nullptr, &d.toall));
+    FLEXDEM_PETSC(ISDestroy(&is));
+  }
   FLEXDEM_PETSC(KSPCreate(PETSC_COMM_WORLD, &d.ksp));
   PC pc;
   FLEXDEM_PETSC(KSPGetPC(d.ksp, &pc));
@@ -1207,9 +1237,13 @@ LinearSolver::LinearSolver(const Layout& layout, const std::string& method,
     make_inner(d, method);
     // Near-null space: the six rigid-body modes, three translations and three rotations about
     // the centroid (u = e x (x - c), theta = e), orthonormalised.
+    // The centroid over every particle (each rank sums its own, in storage order): every rank's
+    // rows must turn about the same point.
     double c[3] = {0, 0, 0};
-    const double nn = static_cast<double>(px.size());
-    for (std::size_t a = 0; a < px.size(); ++a) c[0] += px[a] / nn, c[1] += py[a] / nn, c[2] += pz[a] / nn;
+    const double nn = static_cast<double>(layout.rank_begin.back());
+    for (std::size_t a = 0; a < px.size(); ++a)
+      if (layout.owned[a]) c[0] += px[a] / nn, c[1] += py[a] / nn, c[2] += pz[a] / nn;
+    for (double& v : c) v = mpi_sum(v);
     Vec modes[6];
     for (int k = 0; k < 6; ++k) {
       FLEXDEM_PETSC(VecDuplicate(d.b, &modes[k]));
@@ -1420,7 +1454,7 @@ void LinearSolver::assemble_impl(const Evaluation& ev, const std::vector<double>
   bool fill_P = false;
   if (iterative) {
     if (!d.factor_valid) d.rebuild_pc = true;
-    d.springs_now = all_springs(ev.springs);
+    d.springs_now = all_springs(ev.springs, l);
     fill_P = d.rebuild_pc;
   }
   // The factor's matrix A: each rank adds the block rows of the particles it owns, the blocks on
@@ -1551,7 +1585,7 @@ void LinearSolver::factor(const Evaluation& ev, const std::vector<double>& groun
   d.kept.clear();
   d.active.clear();
   d.d.clear();
-  for (const SupportSpring& sp : all_springs(ev.springs)) {
+  for (const SupportSpring& sp : all_springs(ev.springs, d.layout)) {
     const std::uint64_t key = (std::uint64_t{sp.i} << 32) | sp.body;
     d.col_of[key] = d.cols.size();
     d.cols.push_back(Impl::Column{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, sp.k, {}});
@@ -1566,7 +1600,7 @@ void LinearSolver::factor(const Evaluation& ev, const std::vector<double>& groun
   for (Impl::Column& col : d.cols) {
     if (col.k_ref == 0.0) continue;
     std::vector<double>& e = units.emplace_back(6 * d.layout.global.size(), 0.0);
-    for (int k = 0; k < 3; ++k) e[6 * std::size_t{col.i} + k] = col.n[k];
+    for (int k = 0; k < 3; ++k) e[6 * d.local_of(col.i) + k] = col.n[k];
     rhs.push_back(&e);
     out.push_back(&col.w);
   }
@@ -1582,7 +1616,7 @@ bool LinearSolver::has_factor() const { return impl_->F != nullptr && impl_->fac
 void LinearSolver::update_supports(const Evaluation& ev) {
   Impl& d = *impl_;
   const std::vector<double> dc =
-      support_changes(d.cols, d.col_of, all_springs(ev.springs), [](const SupportSpring& sp) {
+      support_changes(d.cols, d.col_of, all_springs(ev.springs, d.layout), [](const SupportSpring& sp) {
         return Impl::Column{sp.i, {sp.n[0], sp.n[1], sp.n[2]}, 0.0, {}};
       });
   d.active.clear();
@@ -1593,7 +1627,7 @@ void LinearSolver::update_supports(const Evaluation& ev) {
     Impl::Column& col = d.cols[c];
     if (col.w.empty()) {
       e.assign(6 * d.layout.global.size(), 0.0);
-      for (int k = 0; k < 3; ++k) e[6 * std::size_t{col.i} + k] = col.n[k];
+      for (int k = 0; k < 3; ++k) e[6 * d.local_of(col.i) + k] = col.n[k];
       d.substitute(e, col.w);
     }
     d.active.push_back(c);
@@ -1606,7 +1640,7 @@ void LinearSolver::update_supports(const Evaluation& ev) {
     const Impl::Column& cr = d.cols[d.active[r]];
     C[r * m + r] = 1.0;
     for (std::size_t c = 0; c < m; ++c) {
-      const double* w = &d.cols[d.active[c]].w[6 * std::size_t{cr.i}];
+      const double* w = &d.cols[d.active[c]].w[6 * d.local_of(cr.i)];
       C[r * m + c] += d.d[r] * (cr.n[0] * w[0] + cr.n[1] * w[1] + cr.n[2] * w[2]);
     }
   }

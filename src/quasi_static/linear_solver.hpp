@@ -5,8 +5,9 @@
 //
 // Rows are distributed over the MPI ranks in slabs along x: the particles sorted by x, cut into
 // contiguous ranges of equal count (Layout). Each rank assembles the block rows of the particles
-// it owns; PETSc does the distributed solve. Vectors outside this file are replicated [6 n]
-// arrays in storage order.
+// it owns; PETSc does the distributed solve. Vectors outside this file are [6 n] arrays in
+// storage order over the particles the rank holds (Layout): every particle, or in a distributed
+// run its slab with the ghosts (quasi_static/slab.hpp); a solution comes back at all of them.
 //
 // Methods (test.linear_solver; docs/static-solver.md has the measurements behind the default):
 //   "cholesky"  sparse Cholesky of the symmetric matrix, kept as its upper triangle (SBAIJ), by
@@ -42,7 +43,9 @@ double mpi_max(double v);
 /// The methods test.linear_solver accepts.
 const std::vector<std::string>& linear_methods();
 
-/// Which rank owns which particle: slabs along x.
+/// Which rank owns which particle: slabs along x. Over the particles a rank holds: every
+/// particle (slab_layout), or with a distributed run its slab's owned particles and ghosts
+/// (quasi_static/slab.hpp), n of them; the rows count every particle (rank_begin.back()).
 struct Layout {
   std::vector<std::uint32_t> global;  // [n] global block row of each particle (storage order)
   std::vector<std::uint32_t> local;   // particles this rank owns, by global row
@@ -50,7 +53,10 @@ struct Layout {
   std::uint32_t row_begin = 0, row_end = 0;  // this rank's global block rows
   std::vector<std::uint32_t> rank_begin;     // [ranks + 1] first global row of each rank
 };
+/// The layout of every particle (centres x [m]) for this rank of the MPI ranks.
 Layout slab_layout(const std::vector<double>& x);
+/// The same for rank `rank` of `ranks` (tests; no MPI needed).
+Layout slab_layout(const std::vector<double>& x, int rank, int ranks);
 
 struct LinearStats {
   int iterations = 0;       // Krylov iterations (1 for a direct solve)
@@ -76,7 +82,7 @@ class LinearSolver {
   LinearSolver(const LinearSolver&) = delete;
   LinearSolver& operator=(const LinearSolver&) = delete;
 
-  /// K = sum of the evaluation's blocks plus diag(ground) ([6 n], replicated). The sparsity
+  /// K = sum of the evaluation's blocks plus diag(ground) ([6 n]). The sparsity
   /// pattern is built on the first call and whenever the pairs change.
   void assemble(const Evaluation& ev, const std::vector<double>& ground);
   /// The same, taking over the evaluation's pair tangents instead of copying them (the iterative
@@ -89,15 +95,15 @@ class LinearSolver {
   /// moment (80 bytes a pair, 0.56 GB at 10^6 spheres). multiply() and solve() need an
   /// assemble after it.
   void release_operator();
-  /// y = K x ([6 n] each, replicated, SI) with the last assembled tangent: the SBAIJ matrix of
+  /// y = K x ([6 n] each, SI) with the last assembled tangent: the SBAIJ matrix of
   /// the factor's method, the matrix-free product of the iterative ones.
   void multiply(const std::vector<double>& x, std::vector<double>& y);
-  /// Solves K dq = rhs ([6 n], replicated); dq comes back replicated on every rank. With
+  /// Solves K dq = rhs ([6 n]); dq comes back at every particle the rank holds. With
   /// constraints (set_constraints), the step of the constrained problem instead.
   LinearStats solve(const std::vector<double>& rhs, std::vector<double>& dq);
   /// Iterative methods: solve() then returns the step of the constrained problem
   ///   K dq = rhs - C lambda,  C^T dq = 0
-  /// (the columns of C [6 n] each, replicated, SI), by conjugate gradients on Pi K Pi, with Pi
+  /// (the columns of C [6 n] each, SI), by conjugate gradients on Pi K Pi, with Pi
   /// the orthogonal projection onto the complement of C (in the unknowns PETSc sees) as the
   /// operator's null space; the multigrid preconditioner is that of K. This costs no more than
   /// an unconstrained solve, where the range-space form needs one solve per constraint.
@@ -132,7 +138,7 @@ class LinearSolver {
   bool has_factor() const;
   /// P for the evaluation's support springs: new contacts get their column of W.
   void update_supports(const Evaluation& ev);
-  /// out = P^-1 rhs ([6 n], replicated).
+  /// out = P^-1 rhs ([6 n]; the factor's method holds every particle on every rank).
   void apply(const std::vector<double>& rhs, std::vector<double>& out);
   /// out = P^-1 rhs where K_f^-1 rhs was solved once for this factor under `key` (the first
   /// call's rhs): for right-hand sides that change little between calls (the constraint

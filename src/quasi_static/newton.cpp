@@ -54,17 +54,22 @@ void solve_small(double (&S)[N][N], double (&g)[N], double (&x)[N]) {
 DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned,
                        const std::vector<double>* q)
     : p_(p), q_(q), owned_(owned) {
-  // Over every particle (the positions are replicated on every rank).
+  // Over every particle: each rank sums the particles it owns (with MPI it may hold ghosts too,
+  // quasi_static/slab.hpp), then the ranks' sums are added.
+  auto own = [&](std::size_t a) { return owned_.empty() || owned_[a] != 0; };
   double M = 0, mx = 0, my = 0, mz = 0;
   for (std::size_t a = 0; a < p.size(); ++a) {
+    if (!own(a)) continue;
     const double mass = p.mass(a);
     M += mass, mx += mass * px(a), my += mass * py(a), mz += mass * pz(a);
   }
+  M = mpi_sum(M), mx = mpi_sum(mx), my = mpi_sum(my), mz = mpi_sum(mz);
   X_ = mx / M, Y_ = my / M, Z_ = mz / M;
   // Gram matrix G = N^T M N of the modes.
   for (int r = 0; r < kModes; ++r)
     for (int c = 0; c < kModes; ++c) G_[r][c] = 0;
   for (std::size_t a = 0; a < p.size(); ++a) {
+    if (!own(a)) continue;
     double n[kModes][6];
     mode(a, n);
     const double w[6] = {p.mass(a), p.mass(a), p.mass(a), p.inertia(a), p.inertia(a), p.inertia(a)};
@@ -72,6 +77,8 @@ DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owne
       for (int c = 0; c < kModes; ++c)
         for (int d = 0; d < 6; ++d) G_[r][c] += n[r][d] * w[d] * n[c][d];
   }
+  for (int r = 0; r < kModes; ++r)
+    for (int c = 0; c < kModes; ++c) G_[r][c] = mpi_sum(G_[r][c]);
 }
 
 void DriftModes::mode(std::size_t a, double (&n)[kModes][6]) const {
@@ -112,13 +119,15 @@ void DriftModes::constraint(int k, std::vector<double>& c) const {
 }
 
 double DriftModes::apply(const std::vector<double>& q, int k) const {
+  auto own = [&](std::size_t a) { return owned_.empty() || owned_[a] != 0; };
   double v = 0;
   for (std::size_t a = 0; a < p_.size(); ++a) {
+    if (!own(a)) continue;
     double n[kModes][6];
     mode(a, n);
     for (int d = 0; d < 6; ++d) v += n[k][d] * (d < 3 ? p_.mass(a) : p_.inertia(a)) * q[6 * a + d];
   }
-  return v;
+  return mpi_sum(v);
 }
 
 void DriftModes::project_load(std::vector<double>& f) const {
@@ -157,9 +166,13 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   const std::size_t n = p.size();
   const std::vector<std::uint8_t> owned = mpi_size() > 1 ? layout.owned : std::vector<std::uint8_t>{};
   const DriftModes drift(p, owned);
-  double r_mean = 0;
-  for (std::size_t a = 0; a < n; ++a) r_mean += p.radius[a] / static_cast<double>(n);
   auto own = [&](std::size_t a) { return owned.empty() || owned[a] != 0; };
+  // Means over every particle: each rank sums those it owns (n_all of them in all).
+  const double n_all = static_cast<double>(layout.rank_begin.back());
+  double r_mean = 0;
+  for (std::size_t a = 0; a < n; ++a)
+    if (own(a)) r_mean += p.radius[a] / n_all;
+  r_mean = mpi_sum(r_mean);
 
   NewtonResult res;
   // Residual measures of a load vector (already projected): the max norm of the convergence test
@@ -205,7 +218,8 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
   kt = mpi_sum(kt), kr = mpi_sum(kr), npair = mpi_sum(npair);
   double mmean = 0, imean = 0;
   for (std::size_t a = 0; a < n; ++a)
-    mmean += p.mass(a) / static_cast<double>(n), imean += p.inertia(a) / static_cast<double>(n);
+    if (own(a)) mmean += p.mass(a) / n_all, imean += p.inertia(a) / n_all;
+  mmean = mpi_sum(mmean), imean = mpi_sum(imean);
   const double kt_mean = npair > 0 ? kt / npair : 1.0, kr_mean = npair > 0 ? kr / npair : 1.0;
   std::vector<double> ground(6 * n);
   for (std::size_t a = 0; a < n; ++a)
@@ -347,7 +361,8 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
     double alpha = 1.0;
     bool clipped = false;
     if (opt.max_approach_m > 0) {
-      const double grow = sys.support_approach(q, dq);
+      // (Over the particles this rank holds; the largest over the ranks.)
+      const double grow = mpi_max(sys.support_approach(q, dq));
       if (grow > opt.max_approach_m) alpha = opt.max_approach_m / grow, clipped = true;
     }
     // The tangent blocks are needed only where a matrix is made (above): trial points go

@@ -78,7 +78,8 @@ struct NewtonResult {
   Evaluation last;             // the evaluation at the converged q (its loads; no pair tangents)
 };
 
-/// Finds q with equilibrium, starting from q (the predictor; [6 n], replicated, updated in place).
+/// Finds q with equilibrium, starting from q (the predictor; [6 n] over the particles this rank
+/// holds, updated in place).
 /// `reference_N(ev)` gives the force the residual is measured against from an evaluation (for
 /// the bending test: the total force on the supports). Throws NumericalError when the residual
 /// does not fall below the tolerance in max_iterations.
@@ -93,7 +94,9 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
 /// the mass-weighted rigid displacement of q in mode k.
 struct DriftModes {
   static constexpr int kModes = 4;
-  /// Modes at the particles' positions, or at the positions moved by q [6 n] when given.
+  /// Modes at the particles' positions, or at the positions moved by q [6 n] when given. The
+  /// centre of mass and the Gram matrix are over every particle: each rank adds those it owns
+  /// (owned empty: every particle; collective with MPI).
   DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned,
              const std::vector<double>* q = nullptr);
   /// Removes from q its rigid part in the mass metric: q <- q - N G^-1 N^T M q.
@@ -101,7 +104,7 @@ struct DriftModes {
   /// Removes from the loads f the constraints' reactions: f <- f - M N G^-1 N^T f.
   void project_load(std::vector<double>& f) const;
   void constraint(int k, std::vector<double>& c) const;
-  /// c_k . q over every particle (q replicated).
+  /// c_k . q over every particle (each rank adds its owned ones; collective with MPI).
   double apply(const std::vector<double>& q, int k) const;
 
  private:

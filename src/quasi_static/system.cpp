@@ -354,14 +354,15 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
   eval_supports(q, tangent, 0, static_cast<std::uint32_t>(n), own, out);
 }
 
-void System::commit(const std::vector<double>& q, State& s) const {
+void System::commit(const std::vector<double>& q, State& s,
+                    const std::vector<std::uint8_t>& owned) const {
   if (&s != &s0_) throw std::logic_error("quasi_static::System::commit: not its committed state");
   Evaluation ev;
   // The bonds' histories advance in place: run() reads each bond's committed row into a copy
   // before it writes that row back, and no other bond reads it (a copy of the whole table took
   // about 1 KiB per particle at every increment).
   Contacts contacts = contacts_;
-  run(q, false, ev, {}, &s.bonds, &contacts);
+  run(q, false, ev, owned, &s.bonds, &contacts);
   s.contacts = std::move(contacts);
   Particles& p = s.particles;
   for (std::size_t a = 0; a < n_; ++a) {

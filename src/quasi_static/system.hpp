@@ -102,12 +102,17 @@ class System {
 
   /// How far the step dq [6 n] from q pushes the particles into the supports: the largest
   /// growth of a particle–support overlap, max over contacts of dn(q + dq) - max(dn(q), 0) [m]
-  /// (0 when no contact closes further). Over every particle.
+  /// (0 when no contact closes further). Over every particle of the state (with MPI the caller
+  /// takes the largest over the ranks).
   double support_approach(const std::vector<double>& q, const std::vector<double>& dq) const;
 
   /// Takes the increment q: positions, orientations and every history advance to it in `s`
   /// (the committed state this System was built from), and the supports' reactions are stored.
-  void commit(const std::vector<double>& q, State& s) const;
+  /// With `owned` (a distributed run's slab): only the pairs with an owned end advance their
+  /// history (the others are left as they were), and the reactions are those of the owned
+  /// particles (the caller adds the ranks').
+  void commit(const std::vector<double>& q, State& s,
+              const std::vector<std::uint8_t>& owned = {}) const;
 
   std::size_t particles() const { return n_; }
   std::size_t candidate_contacts() const { return contacts_.size(); }

@@ -35,6 +35,10 @@ struct StaticSpec {
   // Asked before each Newton iteration (a run's SIGINT / SIGTERM flag); run_static then throws
   // StaticStopped.
   std::function<bool()> stop_requested;
+  // With MPI (a distributed run: each rank holds only its slab, quasi_static/slab.hpp): whether
+  // the record of the increment at the upper support's displacement dz [m] needs the whole
+  // state in `s` on rank 0 (a snapshot of the force network or the VTK files). Empty: never.
+  std::function<bool(double dz_m)> wants_state;
 };
 
 /// Thrown by run_static when StaticSpec::stop_requested asked it to stop, in increment
@@ -54,6 +58,9 @@ struct StaticStats {
   double assembly_s = 0, linear_s = 0, evaluation_s = 0;
   std::string linear_solver;        // the method used ("auto" resolved)
   int ranks = 1;
+  // The most particles any rank held during the solve: its slab's owned particles and ghosts
+  // with MPI and an iterative method, every particle otherwise.
+  std::size_t particles_held_max = 0;
 };
 
 /// Total increments from 0 to dz_max (increment 0 not counted).
@@ -61,6 +68,13 @@ int static_increments(const StaticSpec& ss);
 
 /// Runs the test on (m, s) with the supports already added (add_supports). `record` is called for
 /// every increment, increment 0 included; `step` in the record is the increment number.
+///
+/// On more than one MPI process with an iterative linear method the run is distributed: each
+/// rank takes its slab of `s` (quasi_static/slab.hpp) and `s` is emptied of its particles,
+/// bonds and candidates on every rank; its bodies, step, time and energies stay current. Only
+/// rank 0 records, with the whole state gathered into `s` where StaticSpec::wants_state asks,
+/// and `s` is whole again on rank 0 (only) when run_static returns. The factor's method keeps
+/// every particle on every rank (its support update reads the columns at any contact).
 StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, State& s,
                        Progress& progress, const std::function<void(const Record&)>& record);
 

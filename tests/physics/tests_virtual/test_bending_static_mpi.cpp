@@ -85,6 +85,34 @@ int count(const std::string& text, const std::string& what) {
   return n;
 }
 
+// `flexdem bend CFG -o DIR EXTRA` on two MPI ranks; its output, and its exit status in `status`.
+std::string run_two_ranks(const fs::path& cfg, const fs::path& dir, const std::string& extra,
+                          int& status) {
+  // --oversubscribe: a machine with fewer than two cores (or slots) still runs both ranks.
+  const std::string mpi = without_mpi_environment() +
+                          "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
+                          "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -n 2 " +
+                          std::string(FLEXDEM_BINARY) + " bend " + cfg.string() + " -o " +
+                          dir.string() + " " + extra + " 2>&1";
+  std::FILE* p = popen(mpi.c_str(), "r");
+  if (!p) {
+    status = -1;
+    return "popen failed";
+  }
+  std::string out;
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  status = pclose(p);
+  return out;
+}
+
+// The integer value of `"key": N` in a result.json; -1 where it is missing.
+long long json_integer(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\": ");
+  if (at == std::string::npos) return -1;
+  return std::stoll(json.substr(at + key.size() + 4));
+}
+
 TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write_once) {
   if (!have_mpirun())
     GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
@@ -98,18 +126,9 @@ TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write
 
   const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string());
   ASSERT_EQ(r1.status, 0) << r1.output;
-  // --oversubscribe: a machine with fewer than two cores (or slots) still runs both ranks.
-  const std::string mpi = without_mpi_environment() +
-                          "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
-                          "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -n 2 " +
-                          std::string(FLEXDEM_BINARY) + " bend " + cfg.string() + " -o " +
-                          two.string() + " 2>&1";
-  std::FILE* p = popen(mpi.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string out2;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) out2 += buf;
-  ASSERT_EQ(pclose(p), 0) << out2;
+  int status = 0;
+  const std::string out2 = run_two_ranks(cfg, two, "", status);
+  ASSERT_EQ(status, 0) << out2;
 
   const bending::Result e1 = bending::read_result((one / "result.json").string());
   const bending::Result e2 = bending::read_result((two / "result.json").string());
@@ -130,6 +149,74 @@ TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write
   // Written once: one rank printed the result and the outputs line.
   EXPECT_EQ(count(out2, "E = "), 1) << out2;
   EXPECT_EQ(count(out2, "outputs in"), 1) << out2;
+  fs::remove_all(tmp);
+}
+
+// With an iterative method the run is distributed (quasi_static/slab.hpp): each rank holds only
+// its slab of the beam and the ghosts its pairs reach, and rank 0 gathers the whole state back
+// for the snapshots and the outputs. The modulus, the force-displacement and energy curves, the
+// force network of the gathered state and the VTK files must be those of one process, and each
+// rank must have held fewer particles than the beam has.
+TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_outputs_of_one) {
+  if (!have_mpirun())
+    GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
+                    "installs): the two-process check of the static solver is skipped";
+  const fs::path tmp = test::temp_dir("bend_static_slab");
+  fs::remove_all(tmp);
+  fs::create_directories(tmp);
+  const fs::path cfg = tmp / "beam.toml";
+  std::ofstream(cfg) << kConfig;
+  const fs::path one = tmp / "one", two = tmp / "two";
+  const std::string gamg = "--set test.linear_solver=cg-gamg";
+  const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string() + " " + gamg);
+  ASSERT_EQ(r1.status, 0) << r1.output;
+  int status = 0;
+  const std::string out2 = run_two_ranks(cfg, two, gamg, status);
+  ASSERT_EQ(status, 0) << out2;
+
+  const std::string json1 = testing::slurp(one / "result.json");
+  const std::string json2 = testing::slurp(two / "result.json");
+  constexpr long long kParticles = 61 * 5 * 5;
+  EXPECT_EQ(json_integer(json1, "particles_held_max"), kParticles) << json1;
+  const long long held = json_integer(json2, "particles_held_max");
+  EXPECT_GT(held, kParticles / 2) << json2;  // the owned half and its ghosts
+  EXPECT_LT(held, 3 * kParticles / 4) << json2;
+  const bending::Result e1 = bending::read_result((one / "result.json").string());
+  const bending::Result e2 = bending::read_result((two / "result.json").string());
+  EXPECT_NEAR(e2.E_Pa, e1.E_Pa, 1e-6 * e1.E_Pa);
+
+  for (const char* col : {"F_upper_N", "elastic_J"}) {
+    const std::vector<double> c1 = csv_column(one / "force_displacement.csv", col);
+    const std::vector<double> c2 = csv_column(two / "force_displacement.csv", col);
+    ASSERT_EQ(c1.size(), c2.size()) << col;
+    ASSERT_GE(c1.size(), 4u) << col;
+    const double cmax = std::fabs(c1.back());
+    ASSERT_GT(cmax, 0.0) << col;
+    for (std::size_t k = 0; k < c1.size(); ++k)
+      EXPECT_NEAR(c2[k], c1[k], 1e-6 * cmax) << col << ", increment " << k;
+  }
+  // The force network of the gathered state, at every snapshot.
+  for (const char* col : {"lower_N", "middle_N", "upper_N"}) {
+    const std::vector<double> n1 = csv_column(one / "force_network.csv", col);
+    const std::vector<double> n2 = csv_column(two / "force_network.csv", col);
+    ASSERT_EQ(n1.size(), n2.size()) << col;
+    ASSERT_FALSE(n1.empty()) << col;
+    double nmax = 0;
+    for (double v : n1) nmax = std::max(nmax, std::fabs(v));
+    ASSERT_GT(nmax, 0.0) << col;
+    for (std::size_t k = 0; k < n1.size(); ++k) EXPECT_NEAR(n2[k], n1[k], 1e-6 * nmax) << col << " row " << k;
+  }
+  // The snapshots hold every particle: the same files, of the same size, as one process's.
+  std::size_t snapshots = 0;
+  for (const auto& f : fs::directory_iterator(one)) {
+    const std::string name = f.path().filename().string();
+    if (name.rfind("particles_", 0) != 0 && name.rfind("bonds_", 0) != 0) continue;
+    ++snapshots;
+    ASSERT_TRUE(fs::exists(two / name)) << name;
+    EXPECT_EQ(fs::file_size(two / name), fs::file_size(f.path())) << name;
+  }
+  EXPECT_GE(snapshots, 2u);
+  EXPECT_EQ(count(out2, "E = "), 1) << out2;
   fs::remove_all(tmp);
 }
 
