@@ -20,6 +20,7 @@
 #include "app/generate_command.hpp"
 #include "app/huge_pages.hpp"
 #include "app/interrupt.hpp"
+#include "app/mpi_launch.hpp"
 #include "app/resume_command.hpp"
 #include "app/run_command.hpp"
 #include "app/sweep_command.hpp"
@@ -184,6 +185,13 @@ int main(int argc, char** argv) {
   gen_opt.command_line = run_opt.command_line;
 
   try {
+    // Only the static bending solve is distributed; `bend` checks its solver itself.
+    for (const auto& [sub, name] :
+         {std::pair{run, "flexdem run"}, std::pair{demo, "flexdem demo"},
+          std::pair{gen, "flexdem generate"}, std::pair{compress, "flexdem compress"},
+          std::pair{sweep, "flexdem sweep"}, std::pair{resume, "flexdem resume"},
+          std::pair{bench_engine, "flexdem bench engine"}})
+      if (*sub) app::refuse_mpi_launch(name);
     if (*run) return app::run_command(run_opt);
     if (*demo) {
       if (print_demo) {

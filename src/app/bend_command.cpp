@@ -23,6 +23,7 @@
 #include "app/generate_command.hpp"
 #include "app/checkpoint_policy.hpp"
 #include "app/interrupt.hpp"
+#include "app/mpi_launch.hpp"
 #include "app/resume_command.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
@@ -619,10 +620,13 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   if (is_static)
     fmt::print("static solve: {} increments, {} Newton iterations, largest residual {:.2g} of the "
                "support force; {:.2f} s (evaluation {:.2f} s, assembly {:.2f} s, linear solves "
-               "{:.2f} s: {}, {} iterations, {} factorisation(s)) on {} process(es)\n",
+               "{:.2f} s: {}, {} iterations, {} factorisation(s)) on {} process(es){}\n",
                sst.increments - 1, sst.newton_iterations, sst.residual_rel, sst.solve_wall_time_s,
                sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.linear_solver,
-               sst.linear_iterations, sst.factorizations, sst.ranks);
+               sst.linear_iterations, sst.factorizations, sst.ranks,
+               sst.ranks > 1 ? fmt::format(", each holding at most {} of the {} particles",
+                                           sst.particles_held_max, s.particles.size())
+                             : std::string());
   else
   fmt::print("time per step {:.1f} us on {} thread(s): integrate {:.0f} %, neighbours {:.0f} %, "
              "contacts {:.0f} %, bonds {:.0f} %, gather {:.0f} %, supports and damping {:.0f} %, "
@@ -646,6 +650,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
 
 int bend_command(const BendOptions& opt) {
   cfg::Config c = load_bend_config(opt);
+  if (c.string("test.solver") != "static")
+    refuse_mpi_launch(fmt::format("flexdem bend with test.solver = \"{}\"", c.string("test.solver")));
   install_interrupt_handlers();
   // `mpirun -n N flexdem bend ... test.solver = "static"`: every rank reads or makes the
   // specimen and runs the test up to its static solve, which then goes on each rank's slab
