@@ -363,6 +363,9 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     cols.push_back(q);
   // With failure: the bonds broken so far, and the energy they took with them.
   const bool failure = (engine && engine->workspace().bond_failure) || s.bonds.broken() > 0;
+  // No bond breaks in a static solve, whose distributed form leaves `s` without its bonds
+  // between snapshots (tests_virtual/bending_static.hpp): its count is the specimen's.
+  const std::size_t broken_static = is_static ? s.bonds.broken() : 0;
   run.failure = failure;
   if (failure) cols.push_back("broken_bonds"), cols.push_back("fracture_J");
   std::optional<io::CsvSeries> csv_opt;
@@ -475,7 +478,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     for (double f : r.support_fz_N) row.push_back(f);
     for (double q : {r.f_upper_N, sigma, eps, r.kinetic_J, r.elastic_J}) row.push_back(q);
     if (failure) {
-      row.push_back(static_cast<double>(s.bonds.broken()));
+      row.push_back(static_cast<double>(is_static ? broken_static : s.bonds.broken()));
       row.push_back(s.energy.fracture);
     }
     csv.row(row);
@@ -565,11 +568,12 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
         "  \"linear_solver\": \"{}\",\n  \"linear_iterations\": {},\n  \"factorizations\": {},\n"
         "  \"residual_rel\": {},\n  \"solve_wall_time_s\": {:.3f},\n  \"solve_seconds\": "
         "{{\"evaluation\": {:.3f}, \"assembly\": {:.3f}, \"linear\": {:.3f}}},\n  \"processes\": "
-        "{},\n  \"particles_held_max\": {},\n  \"huge_pages\": {},\n  \"state_hash\": \"{:016x}\"",
+        "{},\n  \"particles_held_max\": {},\n  \"contact_candidates\": {},\n  \"huge_pages\": {},\n  "
+        "\"state_hash\": \"{:016x}\"",
         sst.increments - 1, sst.newton_iterations, sst.linear_solver, sst.linear_iterations,
         sst.factorizations, bending::json_number(sst.residual_rel, 4), sst.solve_wall_time_s,
         sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.ranks, sst.particles_held_max,
-        huge_pages_advised(), io::state_bits_hash(s));
+        sst.contact_candidates, huge_pages_advised(), io::state_bits_hash(s));
   } else {
     st = engine->stage_times();
     other = std::max(0.0, wall_steps - st.total());

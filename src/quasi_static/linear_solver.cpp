@@ -1313,6 +1313,9 @@ void LinearSolver::set_constraints(const std::vector<std::vector<double>>& C) {
   std::size_t same = 0;
   if (kept)
     while (same < C.size() && C[same] == d.c_raw[same]) ++same;
+  // The least over the ranks: each compares the particles it holds, and what follows is
+  // collective (a rank whose share of a turn did not change still makes that column anew).
+  same = static_cast<std::size_t>(-mpi_max(-static_cast<double>(same)));
   for (std::size_t k = same; k < d.cvec.size(); ++k) FLEXDEM_PETSC(VecDestroy(&d.cvec[k]));
   d.cvec.resize(C.size(), nullptr);
   for (std::size_t k = same; k < C.size(); ++k) {

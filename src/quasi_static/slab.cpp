@@ -236,6 +236,23 @@ void unpack_owned(const std::vector<double>& buf, State& w) {
   if (at != buf.size()) throw std::logic_error("unpack_owned: the buffer is longer than its counts");
 }
 
+void end_whole(State& w) {
+  Contacts& c = w.contacts;
+  const Particles& p = w.particles;
+  std::vector<std::size_t> order(c.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    const std::int64_t ia = p.id[c.i[a]], ib = p.id[c.i[b]];
+    return ia != ib ? ia < ib : p.id[c.j[a]] < p.id[c.j[b]];
+  });
+  auto permute = [&](auto& v) {
+    std::decay_t<decltype(v)> out(v.size());
+    for (std::size_t k = 0; k < order.size(); ++k) out[k] = v[order[k]];
+    v.swap(out);
+  };
+  permute(c.i), permute(c.j), permute(c.dtx), permute(c.dty), permute(c.dtz);
+}
+
 State gather_whole(const Slab& sl) {
   const int rank = mpi_rank(), ranks = mpi_size();
   if (rank != 0) {
@@ -262,6 +279,7 @@ State gather_whole(const Slab& sl) {
                MPI_DOUBLE, r, 1, PETSC_COMM_WORLD, MPI_STATUS_IGNORE);
     unpack_owned(buf, w);
   }
+  end_whole(w);
   return w;
 }
 

@@ -54,6 +54,9 @@ std::vector<double> pack_owned(const Slab& slab);
 /// Writes a packed share (of any rank) into `whole`, which has the whole state's particle and
 /// bond counts (sized by begin_whole); the contact candidates are appended.
 void unpack_owned(const std::vector<double>& buf, State& whole);
+/// After the last unpack: the contact candidates in (id_i, id_j) order, as a Verlet list keeps
+/// them (the shares come rank by rank).
+void end_whole(State& whole);
 /// A whole state sized for the unpacks: its particles and bond tables of the whole counts (their
 /// values unset), no contacts, the bodies, step, time and energies of the slab's state.
 State begin_whole(const Slab& slab);

@@ -239,6 +239,13 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
     } else {
       sys.commit(q, w);
     }
+    if (distributed) {  // each candidate counted by the rank of its first end
+      double owned_candidates = 0;
+      for (std::size_t c = 0; c < w.contacts.size(); ++c) owned_candidates += lay.owned[w.contacts.i[c]];
+      st.contact_candidates = static_cast<std::size_t>(qs::mpi_sum(owned_candidates));
+    } else {
+      st.contact_candidates = w.contacts.size();
+    }
     const auto T4 = std::chrono::steady_clock::now();
     q_prev = q;
     dz_prev = dz;

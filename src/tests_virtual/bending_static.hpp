@@ -61,6 +61,9 @@ struct StaticStats {
   // The most particles any rank held during the solve: its slab's owned particles and ghosts
   // with MPI and an iterative method, every particle otherwise.
   std::size_t particles_held_max = 0;
+  // Unbonded pairs within the contact margin of touching (the solver's contact candidates) at
+  // the last increment, over the whole beam: the same on any number of processes.
+  std::size_t contact_candidates = 0;
 };
 
 /// Total increments from 0 to dz_max (increment 0 not counted).

@@ -41,6 +41,27 @@ increments = 6
 plots = false
 )";
 
+// The same beam with a fifth of its neighbours unbonded (bonds only up to a 2.5 um gap) and a
+// load large enough for a contact margin of about 3 um: hundreds of unbonded pairs are contact
+// candidates, which a slab must hold with their partners.
+constexpr const char* kCandidateConfig = R"(
+[specimen]
+source = "lattice"
+[lattice]
+n = [61, 5, 5]
+jitter = 0.02
+[bond]
+lattice_max_gap = "2.5 um"
+[test]
+span = "1.7 mm"
+dz_max = "2.5 um"
+solver = "static"
+increments = 6
+linear_solver = "cg-gamg"
+[output]
+plots = false
+)";
+
 bool have_mpirun() { return std::system("command -v mpirun > /dev/null 2>&1") == 0; }
 
 // `env -u NAME ...` for every Open MPI and PMIx variable of this process. Tests before this one
@@ -155,8 +176,9 @@ TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write
 // With an iterative method the run is distributed (quasi_static/slab.hpp): each rank holds only
 // its slab of the beam and the ghosts its pairs reach, and rank 0 gathers the whole state back
 // for the snapshots and the outputs. The modulus, the force-displacement and energy curves, the
-// force network of the gathered state and the VTK files must be those of one process, and each
-// rank must have held fewer particles than the beam has.
+// force network of the gathered state and the VTK files must be those of one process, every
+// contact candidate must be found as on one process, and each rank must have held fewer
+// particles than the beam has.
 TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_outputs_of_one) {
   if (!have_mpirun())
     GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
@@ -165,13 +187,12 @@ TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_out
   fs::remove_all(tmp);
   fs::create_directories(tmp);
   const fs::path cfg = tmp / "beam.toml";
-  std::ofstream(cfg) << kConfig;
+  std::ofstream(cfg) << kCandidateConfig;
   const fs::path one = tmp / "one", two = tmp / "two";
-  const std::string gamg = "--set test.linear_solver=cg-gamg";
-  const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string() + " " + gamg);
+  const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string());
   ASSERT_EQ(r1.status, 0) << r1.output;
   int status = 0;
-  const std::string out2 = run_two_ranks(cfg, two, gamg, status);
+  const std::string out2 = run_two_ranks(cfg, two, "", status);
   ASSERT_EQ(status, 0) << out2;
 
   const std::string json1 = testing::slurp(one / "result.json");
@@ -181,6 +202,9 @@ TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_out
   const long long held = json_integer(json2, "particles_held_max");
   EXPECT_GT(held, kParticles / 2) << json2;  // the owned half and its ghosts
   EXPECT_LT(held, 3 * kParticles / 4) << json2;
+  const long long candidates = json_integer(json1, "contact_candidates");
+  EXPECT_GT(candidates, 100) << json1;
+  EXPECT_EQ(json_integer(json2, "contact_candidates"), candidates) << json2;
   const bending::Result e1 = bending::read_result((one / "result.json").string());
   const bending::Result e2 = bending::read_result((two / "result.json").string());
   EXPECT_NEAR(e2.E_Pa, e1.E_Pa, 1e-6 * e1.E_Pa);

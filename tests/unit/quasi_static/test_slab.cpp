@@ -31,8 +31,10 @@ State scene(const Model& m) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Particles& p = s.particles;
+  // Mirrored in x, so that rank 0's slab holds the highest ids and the ranks' order is not the
+  // ids' (only the bookkeeping is tested here, no force).
   for (std::size_t a = 0; a < p.size(); ++a) {
-    p.x[a] += 1e-7 * u(rng), p.vx[a] = u(rng), p.wz[a] = u(rng), p.fx[a] = u(rng);
+    p.x[a] = -p.x[a] + 1e-7 * u(rng), p.vx[a] = u(rng), p.wz[a] = u(rng), p.fx[a] = u(rng);
     p.qw[a] = 0.9, p.qx[a] = 0.1 * u(rng);
   }
   s.bonds.for_each([&](auto& b) {
@@ -113,6 +115,7 @@ TEST(QuasiStaticSlab, the_ranks_shares_give_back_the_whole_state_to_the_bit_with
   }
   State w = qs::begin_whole(slabs[0]);
   for (const qs::Slab& sl : slabs) qs::unpack_owned(qs::pack_owned(sl), w);
+  qs::end_whole(w);
   EXPECT_EQ(io::state_bits_hash(w), io::state_bits_hash(s));
   ASSERT_EQ(w.particles.size(), s.particles.size());
   const auto wa = w.particles.double_arrays();
@@ -134,8 +137,15 @@ TEST(QuasiStaticSlab, the_ranks_shares_give_back_the_whole_state_to_the_bit_with
             << "bond " << k << ", column " << c;
     }
   });
-  // Each candidate once, from the rank of its first end, with its history.
+  // Each candidate once, from the rank of its first end, with its history, in the whole
+  // state's (id_i, id_j) order.
   ASSERT_EQ(w.contacts.size(), s.contacts.size());
+  for (std::size_t k = 0; k < s.contacts.size(); ++k) {
+    EXPECT_EQ(w.contacts.i[k], s.contacts.i[k]) << "candidate " << k;
+    EXPECT_EQ(w.contacts.j[k], s.contacts.j[k]) << "candidate " << k;
+    EXPECT_EQ(w.contacts.dtx[k], s.contacts.dtx[k]) << "candidate " << k;
+    EXPECT_EQ(w.contacts.dtz[k], s.contacts.dtz[k]) << "candidate " << k;
+  }
   EXPECT_EQ(w.step, s.step);
 }
 
