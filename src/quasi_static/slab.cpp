@@ -31,6 +31,7 @@ Slab make_slab(const State& whole, const Layout& wl, double halo_m) {
   const std::size_t n = p.size();
   if (wl.global.size() != n) throw std::logic_error("make_slab: the layout is not the whole state's");
   Slab sl;
+  sl.state = without_particles(whole);  // the bodies, step, time and energies
   sl.halo_m = halo_m;
   sl.whole_particles = n;
   // The owned x range, then the ghosts within the halo and the owned particles' bond partners.
@@ -110,11 +111,6 @@ Slab make_slab(const State& whole, const Layout& wl, double halo_m) {
   }
   e.built_with_contact_radius = c.built_with_contact_radius;
   e.history_zero = false;
-  sl.state.bodies = whole.bodies;
-  sl.state.step = whole.step;
-  sl.state.time_s = whole.time_s;
-  sl.state.use_contact_radius = whole.use_contact_radius;
-  sl.state.energy = whole.energy;
   sl.x_made.assign(q.x.begin(), q.x.end());
   return sl;
 }
