@@ -134,22 +134,49 @@ long long json_integer(const std::string& json, const std::string& key) {
   return std::stoll(json.substr(at + key.size() + 4));
 }
 
+// Column `col` of `file` in the two runs' directories: the same rows (at least `min_rows`), each
+// within 1e-6 of the column's largest magnitude.
+void expect_same_column(const fs::path& one, const fs::path& two, const std::string& file,
+                        const std::string& col, std::size_t min_rows) {
+  const std::vector<double> c1 = csv_column(one / file, col);
+  const std::vector<double> c2 = csv_column(two / file, col);
+  ASSERT_EQ(c1.size(), c2.size()) << file << ": " << col;
+  ASSERT_GE(c1.size(), min_rows) << file << ": " << col;
+  double cmax = 0;
+  for (double v : c1) cmax = std::max(cmax, std::fabs(v));
+  ASSERT_GT(cmax, 0.0) << file << ": " << col;
+  for (std::size_t k = 0; k < c1.size(); ++k)
+    EXPECT_NEAR(c2[k], c1[k], 1e-6 * cmax) << file << ": " << col << ", row " << k;
+}
+
+// `config` bent on one process into DIR/one and on two ranks into DIR/two (DIR a fresh temporary
+// directory named after `tag`); the two-rank run's output in `out2`.
+struct TwoRuns {
+  fs::path tmp, one, two;
+  std::string out2;
+};
+void run_one_and_two(const char* config, const std::string& tag, TwoRuns& r) {
+  r.tmp = test::temp_dir(tag);
+  fs::remove_all(r.tmp);
+  fs::create_directories(r.tmp);
+  const fs::path cfg = r.tmp / "beam.toml";
+  std::ofstream(cfg) << config;
+  r.one = r.tmp / "one", r.two = r.tmp / "two";
+  const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + r.one.string());
+  ASSERT_EQ(r1.status, 0) << r1.output;
+  int status = 0;
+  r.out2 = run_two_ranks(cfg, r.two, "", status);
+  ASSERT_EQ(status, 0) << r.out2;
+}
+
 TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write_once) {
   if (!have_mpirun())
     GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
                     "installs): the two-process check of the static solver is skipped";
-  const fs::path tmp = test::temp_dir("bend_static_mpi");
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  const fs::path cfg = tmp / "beam.toml";
-  std::ofstream(cfg) << kConfig;
-  const fs::path one = tmp / "one", two = tmp / "two";
-
-  const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string());
-  ASSERT_EQ(r1.status, 0) << r1.output;
-  int status = 0;
-  const std::string out2 = run_two_ranks(cfg, two, "", status);
-  ASSERT_EQ(status, 0) << out2;
+  TwoRuns runs;
+  ASSERT_NO_FATAL_FAILURE(run_one_and_two(kConfig, "bend_static_mpi", runs));
+  const fs::path &one = runs.one, &two = runs.two;
+  const std::string& out2 = runs.out2;
 
   const bending::Result e1 = bending::read_result((one / "result.json").string());
   const bending::Result e2 = bending::read_result((two / "result.json").string());
@@ -158,19 +185,12 @@ TEST(BendingStaticMpi, two_processes_give_the_modulus_and_curve_of_one_and_write
   const std::string json2 = testing::slurp(two / "result.json");
   EXPECT_NE(json2.find("\"processes\": 2"), std::string::npos) << json2;
 
-  const std::vector<double> f1 = csv_column(one / "force_displacement.csv", "F_upper_N");
-  const std::vector<double> f2 = csv_column(two / "force_displacement.csv", "F_upper_N");
-  ASSERT_EQ(f1.size(), f2.size());
-  ASSERT_GE(f1.size(), 4u);
-  const double fmax = std::fabs(f1.back());
-  ASSERT_GT(fmax, 0.0);
-  for (std::size_t k = 0; k < f1.size(); ++k)
-    EXPECT_NEAR(f2[k], f1[k], 1e-6 * fmax) << "increment " << k;
+  expect_same_column(one, two, "force_displacement.csv", "F_upper_N", 4);
 
   // Written once: one rank printed the result and the outputs line.
   EXPECT_EQ(count(out2, "E = "), 1) << out2;
   EXPECT_EQ(count(out2, "outputs in"), 1) << out2;
-  fs::remove_all(tmp);
+  fs::remove_all(runs.tmp);
 }
 
 // With an iterative method the run is distributed (quasi_static/slab.hpp): each rank holds only
@@ -183,17 +203,9 @@ TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_out
   if (!have_mpirun())
     GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
                     "installs): the two-process check of the static solver is skipped";
-  const fs::path tmp = test::temp_dir("bend_static_slab");
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  const fs::path cfg = tmp / "beam.toml";
-  std::ofstream(cfg) << kCandidateConfig;
-  const fs::path one = tmp / "one", two = tmp / "two";
-  const testing::CliResult r1 = run_flexdem("bend " + cfg.string() + " -o " + one.string());
-  ASSERT_EQ(r1.status, 0) << r1.output;
-  int status = 0;
-  const std::string out2 = run_two_ranks(cfg, two, "", status);
-  ASSERT_EQ(status, 0) << out2;
+  TwoRuns runs;
+  ASSERT_NO_FATAL_FAILURE(run_one_and_two(kCandidateConfig, "bend_static_slab", runs));
+  const fs::path &one = runs.one, &two = runs.two;
 
   const std::string json1 = testing::slurp(one / "result.json");
   const std::string json2 = testing::slurp(two / "result.json");
@@ -209,27 +221,11 @@ TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_out
   const bending::Result e2 = bending::read_result((two / "result.json").string());
   EXPECT_NEAR(e2.E_Pa, e1.E_Pa, 1e-6 * e1.E_Pa);
 
-  for (const char* col : {"F_upper_N", "elastic_J"}) {
-    const std::vector<double> c1 = csv_column(one / "force_displacement.csv", col);
-    const std::vector<double> c2 = csv_column(two / "force_displacement.csv", col);
-    ASSERT_EQ(c1.size(), c2.size()) << col;
-    ASSERT_GE(c1.size(), 4u) << col;
-    const double cmax = std::fabs(c1.back());
-    ASSERT_GT(cmax, 0.0) << col;
-    for (std::size_t k = 0; k < c1.size(); ++k)
-      EXPECT_NEAR(c2[k], c1[k], 1e-6 * cmax) << col << ", increment " << k;
-  }
+  for (const char* col : {"F_upper_N", "elastic_J"})
+    expect_same_column(one, two, "force_displacement.csv", col, 4);
   // The force network of the gathered state, at every snapshot.
-  for (const char* col : {"lower_N", "middle_N", "upper_N"}) {
-    const std::vector<double> n1 = csv_column(one / "force_network.csv", col);
-    const std::vector<double> n2 = csv_column(two / "force_network.csv", col);
-    ASSERT_EQ(n1.size(), n2.size()) << col;
-    ASSERT_FALSE(n1.empty()) << col;
-    double nmax = 0;
-    for (double v : n1) nmax = std::max(nmax, std::fabs(v));
-    ASSERT_GT(nmax, 0.0) << col;
-    for (std::size_t k = 0; k < n1.size(); ++k) EXPECT_NEAR(n2[k], n1[k], 1e-6 * nmax) << col << " row " << k;
-  }
+  for (const char* col : {"lower_N", "middle_N", "upper_N"})
+    expect_same_column(one, two, "force_network.csv", col, 1);
   // The snapshots hold every particle: the same files, of the same size, as one process's.
   std::size_t snapshots = 0;
   for (const auto& f : fs::directory_iterator(one)) {
@@ -240,8 +236,8 @@ TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_out
     EXPECT_EQ(fs::file_size(two / name), fs::file_size(f.path())) << name;
   }
   EXPECT_GE(snapshots, 2u);
-  EXPECT_EQ(count(out2, "E = "), 1) << out2;
-  fs::remove_all(tmp);
+  EXPECT_EQ(count(runs.out2, "E = "), 1) << runs.out2;
+  fs::remove_all(runs.tmp);
 }
 
 }  // namespace
