@@ -4,6 +4,7 @@
 #include <limits>
 #include <utility>
 
+#include "core/dense_lu.hpp"
 #include "laws/hertz_mindlin.hpp"
 #include "laws/bond_pair.hpp"
 #include "neighbor/verlet_list.hpp"
@@ -12,32 +13,11 @@ namespace flexdem {
 
 namespace {
 
-/// First entry of M^-1 e_0, i.e. (M^-1)_00, by Gaussian elimination with partial pivoting (a
-/// 6 x 6 solve needs no library).
-double inverse_00(double (&M)[6][6]) {
-  double A[6][7];
-  for (int r = 0; r < 6; ++r) {
-    for (int q = 0; q < 6; ++q) A[r][q] = M[r][q];
-    A[r][6] = r == 0 ? 1.0 : 0.0;
-  }
-  for (int col = 0; col < 6; ++col) {
-    int piv = col;
-    for (int r = col + 1; r < 6; ++r)
-      if (std::fabs(A[r][col]) > std::fabs(A[piv][col])) piv = r;
-    if (A[piv][col] == 0.0) return std::numeric_limits<double>::infinity();  // singular
-    if (piv != col)
-      for (int q = 0; q < 7; ++q) std::swap(A[piv][q], A[col][q]);
-    for (int r = col + 1; r < 6; ++r) {
-      const double f = A[r][col] / A[col][col];
-      for (int q = col; q < 7; ++q) A[r][q] -= f * A[col][q];
-    }
-  }
+/// First entry of M^-1 e_0, i.e. (M^-1)_00 (infinite where M is singular).
+double inverse_00(const double (&M)[6][6]) {
+  const double e0[6] = {1, 0, 0, 0, 0, 0};
   double x[6];
-  for (int r = 5; r >= 0; --r) {
-    double acc = A[r][6];
-    for (int q = r + 1; q < 6; ++q) acc -= A[r][q] * x[q];
-    x[r] = acc / A[r][r];
-  }
+  if (!dense_solve<6>(M, e0, x)) return std::numeric_limits<double>::infinity();
   return x[0];
 }
 

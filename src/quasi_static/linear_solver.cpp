@@ -19,6 +19,7 @@
 #include <sanitizer/lsan_interface.h>
 #endif
 
+#include "core/dense_lu.hpp"
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
 #include "quasi_static/dense_columns.hpp"
@@ -74,40 +75,17 @@ struct DiagonalBlocks {
   double* block(std::size_t r) { return const_cast<double*>(std::as_const(*this).block(r)); }
 };
 
-/// LU factors with partial pivoting of a small dense matrix (the Woodbury capacitance: one row
-/// per support contact), row-major.
-struct DenseLU {
-  std::size_t m = 0;
-  std::vector<double> a;           // [m m] L (unit, below) and U
-  std::vector<std::size_t> piv;    // [m] row swapped into place at each column
-  void factor(std::vector<double> mat, std::size_t size) {
-    m = size, a = std::move(mat), piv.resize(m);
-    for (std::size_t c = 0; c < m; ++c) {
-      std::size_t p = c;
-      for (std::size_t r = c + 1; r < m; ++r)
-        if (std::fabs(a[r * m + c]) > std::fabs(a[p * m + c])) p = r;
-      piv[c] = p;
-      if (p != c)
-        for (std::size_t k = 0; k < m; ++k) std::swap(a[c * m + k], a[p * m + k]);
-      if (a[c * m + c] == 0.0)
-        throw NumericalError("the support update of the factored tangent is singular");
-      for (std::size_t r = c + 1; r < m; ++r) {
-        const double f = a[r * m + c] /= a[c * m + c];
-        for (std::size_t k = c + 1; k < m; ++k) a[r * m + k] -= f * a[c * m + k];
-      }
-    }
-  }
-  void solve(std::vector<double>& x) const {
-    for (std::size_t c = 0; c < m; ++c) {
-      std::swap(x[c], x[piv[c]]);
-      for (std::size_t r = c + 1; r < m; ++r) x[r] -= a[r * m + c] * x[c];
-    }
-    for (std::size_t r = m; r-- > 0;) {
-      for (std::size_t k = r + 1; k < m; ++k) x[r] -= a[r * m + k] * x[k];
-      x[r] /= a[r * m + r];
-    }
-  }
-};
+/// The Woodbury capacitance I + D U^T W of a support update factored (one row per contact).
+void factor_capacitance(DenseLU& lu, std::vector<double> C, std::size_t m) {
+  if (!lu.factor(std::move(C), m))
+    throw NumericalError("the support update of the tangent's inverse is singular");
+}
+
+/// C^T M^-1 C of the constrained preconditioner factored.
+void factor_gram(DenseLU& lu, std::vector<double> G, std::size_t m) {
+  if (!lu.factor(std::move(G), m))
+    throw NumericalError("the constrained preconditioner's C^T M^-1 C is singular");
+}
 
 /// Every rank's support springs (each rank evaluates those of the particles it owns) with their
 /// particle as its global block row (SupportSpring::i), in the same order on every rank: on one
@@ -428,7 +406,7 @@ struct LinearSolver::Impl {
         mg_dots(mg_active, [&](std::size_t row) { return wcols.at(w, row); }, col);
         for (std::size_t r = 0; r < m; ++r) C[r * m + c] = (r == c ? 1.0 : 0.0) + mg_d[r] * col[r];
       }
-      mg_cap.factor(std::move(C), m);
+      factor_capacitance(mg_cap, std::move(C), m);
     }
     // Z = (updated M)^-1 C and its Gram matrix C^T Z.
     const std::size_t k = cvec.size();
@@ -444,7 +422,7 @@ struct LinearSolver::Impl {
         FLEXDEM_PETSC(VecDot(cvec[r], zvec[c], &v));
         G[r * k + c] = v;
       }
-    gram.factor(std::move(G), k);
+    factor_gram(gram, std::move(G), k);
   }
 
   // P's block rows, grouped for one insertion per row (AIJ inserts a block at a time about
@@ -1086,7 +1064,7 @@ PetscErrorCode constrained_setup(PC pc) {
       PetscCall(VecDot(d->cvec[r], d->zvec[c], &v));
       G[r * m + c] = v;
     }
-  if (m > 0) d->gram.factor(std::move(G), m);
+  if (m > 0) factor_gram(d->gram, std::move(G), m);
   if (debug)
     fmt::print(stderr, "linear solver: set-up {:.3f} s: multigrid {:.3f}, its levels on the thread "
                "team {:.3f}, M^-1 of the {} constraints {:.3f}\n", seconds_since(t_setup),
@@ -1647,7 +1625,7 @@ void LinearSolver::update_supports(const Evaluation& ev) {
       C[r * m + c] += d.d[r] * (cr.n[0] * w[0] + cr.n[1] * w[1] + cr.n[2] * w[2]);
     }
   }
-  d.cap.factor(std::move(C), m);
+  factor_capacitance(d.cap, std::move(C), m);
 }
 
 void LinearSolver::apply(const std::vector<double>& rhs, std::vector<double>& out) {

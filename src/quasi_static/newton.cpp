@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "core/dense_lu.hpp"
 #include "core/errors.hpp"
 #include "laws/pair_stiffness.hpp"
 
@@ -27,26 +28,12 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// x = S^-1 g for a small dense matrix (Gaussian elimination with partial pivoting).
+/// x = G^-1 g for the rigid modes' small matrices, which are definite while the beam has
+/// particles off every axis.
 template <int N>
-void solve_small(double (&S)[N][N], double (&g)[N], double (&x)[N]) {
-  for (int c = 0; c < N; ++c) {
-    int piv = c;
-    for (int r = c + 1; r < N; ++r)
-      if (std::fabs(S[r][c]) > std::fabs(S[piv][c])) piv = r;
-    std::swap(S[c], S[piv]);
-    std::swap(g[c], g[piv]);
-    for (int r = c + 1; r < N; ++r) {
-      const double f = S[r][c] / S[c][c];
-      for (int k = c; k < N; ++k) S[r][k] -= f * S[c][k];
-      g[r] -= f * g[c];
-    }
-  }
-  for (int r = N - 1; r >= 0; --r) {
-    double v = g[r];
-    for (int k = r + 1; k < N; ++k) v -= S[r][k] * x[k];
-    x[r] = v / S[r][r];
-  }
+void solve_modes(const double (&G)[N][N], const double (&g)[N], double (&x)[N]) {
+  if (!dense_solve<N>(G, g, x))
+    throw NumericalError("the static solve's rigid-mode constraints are singular (a beam on one line?)");
 }
 
 }  // namespace
@@ -96,11 +83,9 @@ void DriftModes::mode(std::size_t a, double (&n)[kModes][6]) const {
 void DriftModes::project_displacement(std::vector<double>& q) const {
   // q <- q - N G^-1 N^T M q: the rigid part of q (in the mass metric) removed, as the explicit
   // drift removal removes the rigid part of the velocities (tests_virtual/bending.cpp).
-  double g[kModes], x[kModes], S[kModes][kModes];
+  double g[kModes], x[kModes];
   for (int k = 0; k < kModes; ++k) g[k] = apply(q, k);
-  for (int r = 0; r < kModes; ++r)
-    for (int c = 0; c < kModes; ++c) S[r][c] = G_[r][c];
-  solve_small<kModes>(S, g, x);
+  solve_modes<kModes>(G_, g, x);
   for (std::size_t a = 0; a < p_.size(); ++a) {
     double n[kModes][6];
     mode(a, n);
@@ -134,7 +119,7 @@ void DriftModes::project_load(std::vector<double>& f) const {
   // f <- f - M N G^-1 N^T f: the loads of the constraints (their Lagrange multipliers) taken
   // out, the resultant spread as a rigid acceleration field would be.
   auto own = [&](std::size_t a) { return owned_.empty() || owned_[a] != 0; };
-  double g[kModes] = {}, x[kModes], S[kModes][kModes];
+  double g[kModes] = {}, x[kModes];
   for (std::size_t a = 0; a < p_.size(); ++a) {
     if (!own(a)) continue;
     double n[kModes][6];
@@ -143,9 +128,7 @@ void DriftModes::project_load(std::vector<double>& f) const {
       for (int d = 0; d < 6; ++d) g[k] += n[k][d] * f[6 * a + d];
   }
   for (double& v : g) v = mpi_sum(v);
-  for (int r = 0; r < kModes; ++r)
-    for (int c = 0; c < kModes; ++c) S[r][c] = G_[r][c];
-  solve_small<kModes>(S, g, x);
+  solve_modes<kModes>(G_, g, x);
   for (std::size_t a = 0; a < p_.size(); ++a) {
     if (!own(a)) continue;
     double n[kModes][6];
@@ -341,7 +324,7 @@ NewtonResult equilibrate(const Model& m, const State& s, const System& sys, cons
       for (int k = 0; k < K; ++k) g[k] = drift.apply(dq, k);
       for (int r = 0; r < K; ++r)
         for (int k = 0; k < K; ++k) S[r][k] = drift.apply(Z[k], r);
-      solve_small<K>(S, g, l);
+      solve_modes<K>(S, g, l);
       for (std::size_t c = 0; c < dq.size(); ++c)
         for (int k = 0; k < K; ++k) dq[c] -= Z[k][c] * l[k];
     }

@@ -5,34 +5,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "core/dense_lu.hpp"
+
 namespace flexdem::quasi_static {
-
-namespace {
-
-/// x = A^-1 g for a small dense matrix (Gaussian elimination with partial pivoting); A is
-/// [N N] row-major, overwritten.
-void solve_dense(std::vector<double>& A, std::vector<double>& g, std::vector<double>& x, int N) {
-  for (int c = 0; c < N; ++c) {
-    int piv = c;
-    for (int r = c + 1; r < N; ++r)
-      if (std::fabs(A[r * N + c]) > std::fabs(A[piv * N + c])) piv = r;
-    for (int k = 0; k < N; ++k) std::swap(A[c * N + k], A[piv * N + k]);
-    std::swap(g[c], g[piv]);
-    for (int r = c + 1; r < N; ++r) {
-      const double f = A[r * N + c] / A[c * N + c];
-      for (int k = c; k < N; ++k) A[r * N + k] -= f * A[c * N + k];
-      g[r] -= f * g[c];
-    }
-  }
-  x.assign(N, 0.0);
-  for (int r = N - 1; r >= 0; --r) {
-    double v = g[r];
-    for (int k = r + 1; k < N; ++k) v -= A[r * N + k] * x[k];
-    x[r] = v / A[r * N + r];
-  }
-}
-
-}  // namespace
 
 SecantMemory::SecantMemory(int depth) : depth_(depth) {
   if (depth < 0) throw std::invalid_argument("SecantMemory: the depth must be 0 or more");
@@ -74,7 +49,7 @@ bool SecantMemory::correct(const std::vector<double>& r, std::vector<double>& dq
   if (m == 0) return false;
   // gamma = (Y^T W Y)^-1 Y^T W r, with a ridge of 1e-12 of the largest diagonal so that nearly
   // parallel pairs do not blow it up.
-  std::vector<double> A(static_cast<std::size_t>(m * m)), g(m), gamma;
+  std::vector<double> A(static_cast<std::size_t>(m * m)), g(m);
   double big = 0;
   for (int a = 0; a < m; ++a) {
     g[a] = dot(pairs_[a].y, r);
@@ -82,7 +57,11 @@ bool SecantMemory::correct(const std::vector<double>& r, std::vector<double>& dq
     big = std::max(big, A[a * m + a]);
   }
   for (int a = 0; a < m; ++a) A[a * m + a] += 1e-12 * big;
-  solve_dense(A, g, gamma, m);
+  // (The ridge keeps A definite: its factor has no zero pivot.)
+  DenseLU lu;
+  if (!lu.factor(std::move(A), static_cast<std::size_t>(m))) return false;
+  std::vector<double>& gamma = g;
+  lu.solve(gamma);
   for (int a = 0; a < m; ++a) {
     const Pair& p = pairs_[a];
     for (std::size_t c = 0; c < dq.size(); ++c) dq[c] += (p.s[c] - p.h[c]) * gamma[a];
