@@ -10,7 +10,7 @@
 #include <sys/resource.h>
 
 #include "engine_bench.hpp"
-#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/petsc_env.hpp"
 #include "tests_virtual/bending.hpp"
 #include "tests_virtual/bending_static.hpp"
 

@@ -41,7 +41,7 @@
 #include "scene/bonding.hpp"
 #include "scene/material_config.hpp"
 #include "step/engine.hpp"
-#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/petsc_env.hpp"
 #include "tests_virtual/bend_run.hpp"
 #include "tests_virtual/bending.hpp"
 #include "tests_virtual/bending_static.hpp"

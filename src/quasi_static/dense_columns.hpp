@@ -1,7 +1,7 @@
 #pragma once
 // Dense columns over this rank's unknowns, stored in panels of kLanes columns interleaved by row
 // (panel p, row i, lane l: values[p][kLanes i + l]), for the support update's W = M^-1 U of a
-// kept multigrid hierarchy (linear_solver.cpp, Impl::mg_correct): y += W g then reads W once,
+// kept multigrid hierarchy (constrained_pc.cpp, the support update): y += W g then reads W once,
 // kLanes values at a time, and y once, on the thread team. Stored as separate PETSc vectors and
 // applied with VecMAXPY, the 64 columns of the 10^6-sphere beam's supports read y 16 times and
 // took one thread: about 0.2 s per preconditioner application, at every CG iteration.

@@ -2,7 +2,7 @@
 // Multisecant correction of a kept factor's Newton step (the cholesky path of newton.cpp).
 //
 // Modified Newton on a kept factor P converges linearly, at the rate at which P misses the
-// current tangent K. The supports' contacts are in P exactly (LinearSolver::update_supports);
+// current tangent K. The supports' contacts are in P exactly (support_update.hpp);
 // what P misses is the change since it was factored of the bonds and of the Hertz contacts
 // between bonded particles under the supports, a change of low rank. Every iteration measures
 // it along its own step: the step s_j = q_{j+1} - q_j changed the residual by

@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "quasi_static/petsc_env.hpp"
+
 namespace flexdem::quasi_static {
 
 namespace {

@@ -1,7 +1,7 @@
 #pragma once
 // A rank's share of a distributed static run (issue 13, "Distribution"; docs/static-solver.md,
 // "More than one process"). With MPI each rank owns the block rows of a slab of the beam along x
-// (Layout, linear_solver.hpp). Its Slab is what it needs to evaluate those rows: the particles
+// (Layout, layout.hpp). Its Slab is what it needs to evaluate those rows: the particles
 // it owns, the ghosts their pairs reach, the bonds among them and the candidate contacts, as a
 // State of their own. The explicit pipeline (reading or generating the specimen, the outputs)
 // still sees the whole State on rank 0; a rank drops the whole State once it has its slab, so
@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "core/state.hpp"
-#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/layout.hpp"
 
 namespace flexdem::quasi_static {
 

@@ -9,6 +9,7 @@
 #include "laws/pair_stiffness.hpp"
 #include "core/parallel.hpp"
 #include "neighbor/verlet_list.hpp"
+#include "quasi_static/petsc_env.hpp"
 #include "step/engine.hpp"
 
 namespace flexdem::quasi_static {
@@ -88,39 +89,36 @@ void System::each_evaluated_pair(const std::vector<std::uint8_t>& owned, F&& f) 
       f(static_cast<std::uint32_t>(contacts_offset_ + k), contacts_.i[k], contacts_.j[k]);
 }
 
+MeanPairStiffness mean_pair_stiffness(const std::vector<PairTangent>& pairs) {
+  double kt = 0, kr = 0, np = 0;
+  for (const PairTangent& b : pairs) {
+    double t, r;
+    laws::pair_tangent_traces(b.point, t, r);
+    if (t <= 0) continue;
+    kt += t / 3, kr += r / 3, np += 1;
+  }
+  kt = mpi_sum(kt), kr = mpi_sum(kr), np = mpi_sum(np);
+  MeanPairStiffness out;
+  out.pairs = np;
+  if (np > 0) out.translational = kt / np, out.rotational = kr / np;
+  return out;
+}
+
 const System::Blocks& System::blocks_for(const std::vector<std::uint8_t>& owned) const {
   Blocks& B = blocks_;
   if (B.made && B.owned == owned) return B;
-  const std::size_t n = n_;
   auto own = [&](std::uint32_t a) { return owned.empty() || owned[a] != 0; };
-  // Four blocks per thread for the balance, no fewer than 2,048 rows each (as the linear
-  // solver's product, linear_solver.cpp): the pairs across a block's faces are evaluated twice.
-  const std::size_t nb = std::clamp<std::size_t>(n / 2048, 1, 4 * static_cast<std::size_t>(parallel::threads()));
-  B.rows_per_block = std::max<std::size_t>((n + nb - 1) / nb, 1);
-  B.start.assign(nb + 1, 0);
+  // The evaluation's entries: every evaluated pair once, in id order.
   B.slot.assign(contacts_offset_ + contacts_.size(), kNone);
   B.slots = 0;
-  // Every pair once, in id order: f(id, i, j) for the pairs that are evaluated.
-  auto each = [&](auto&& f) { each_evaluated_pair(owned, f); };
-  auto blocks_of = [&](std::uint32_t i, std::uint32_t j, std::size_t (&bk)[2]) {
-    int m = 0;
-    if (own(i)) bk[m++] = i / B.rows_per_block;
-    if (own(j) && (m == 0 || bk[0] != j / B.rows_per_block)) bk[m++] = j / B.rows_per_block;
-    return m;
-  };
-  each([&](std::uint32_t id, std::uint32_t i, std::uint32_t j) {
+  each_evaluated_pair(owned, [&](std::uint32_t id, std::uint32_t, std::uint32_t) {
     B.slot[id] = static_cast<std::uint32_t>(B.slots++);
-    std::size_t bk[2];
-    const int m = blocks_of(i, j, bk);
-    for (int e = 0; e < m; ++e) ++B.start[bk[e] + 1];
   });
-  for (std::size_t b = 0; b < nb; ++b) B.start[b + 1] += B.start[b];
-  B.ids.assign(B.start[nb], 0);
-  std::vector<std::uint32_t> fill(B.start.begin(), B.start.end() - 1);
-  each([&](std::uint32_t id, std::uint32_t i, std::uint32_t j) {
-    std::size_t bk[2];
-    const int m = blocks_of(i, j, bk);
-    for (int e = 0; e < m; ++e) B.ids[fill[bk[e]]++] = id;
+  // The rows are the particles (storage order); a pair belongs to the blocks of its owned ends.
+  B.rows = RowBlocks::make(n_, [&](auto&& emit) {
+    each_evaluated_pair(owned, [&](std::uint32_t id, std::uint32_t i, std::uint32_t j) {
+      emit(id, own(i) ? i : RowBlocks::kNoRow, own(j) ? j : RowBlocks::kNoRow);
+    });
   });
   B.owned = owned;
   B.made = true;
@@ -334,17 +332,17 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
   } else {
     const Blocks& B = blocks_for(owned);
     if (tangent) out.pairs.resize(B.slots);  // (PairTangent: not zeroed, each block fills its own)
-    const std::size_t nb = B.start.size() - 1;
+    const std::size_t nb = B.rows.blocks();
     std::vector<std::size_t> touching(nb, 0);
     parallel::for_each_block(nb, [&](std::size_t blk) {
-      const std::size_t r0 = blk * B.rows_per_block, r1 = std::min(n, r0 + B.rows_per_block);
+      const std::size_t r0 = B.rows.first_row(blk), r1 = B.rows.end_row(blk, n);
       std::fill(out.load.begin() + static_cast<std::ptrdiff_t>(6 * r0),
                 out.load.begin() + static_cast<std::ptrdiff_t>(6 * r1), 0.0);
       auto mine = [&](std::uint32_t a) { return a >= r0 && a < r1 && own(a); };
       // The tangent entry of a pair is written by the block of its first owned end.
       auto writes = [&](std::uint32_t i, std::uint32_t j) { return own(i) ? mine(i) : mine(j); };
-      touching[blk] = eval_pairs(q, tangent, B.ids.data() + B.start[blk],
-                                 B.ids.data() + B.start[blk + 1], mine, writes, &B.slot, out,
+      touching[blk] = eval_pairs(q, tangent, B.rows.items.data() + B.rows.start[blk],
+                                 B.rows.items.data() + B.rows.start[blk + 1], mine, writes, &B.slot, out,
                                  nullptr, nullptr);
     });
     for (std::size_t v : touching) out.active_contacts += v;

@@ -38,6 +38,7 @@
 #include "core/model.hpp"
 #include "core/state.hpp"
 #include "laws/pair_stiffness.hpp"
+#include "quasi_static/row_blocks.hpp"
 
 namespace flexdem::quasi_static {
 
@@ -88,6 +89,17 @@ struct Evaluation {
   std::size_t support_contacts = 0;  // particle-support contacts with overlap > 0
 };
 
+/// The mean stiffness of the pairs that hold (a zero-stiffness open contact left out), over every
+/// rank: a translational spring [N/m] and a rotational one [N m/rad] per pair, each a third of
+/// the trace of its part of the pair's block (laws/pair_stiffness.hpp). What the ground stiffness
+/// (newton.cpp) and a protocol's force scale are measured against. Collective with MPI (a pair
+/// with an end on each of two ranks counts on both).
+struct MeanPairStiffness {
+  double translational = 0, rotational = 0;  // 0 without pairs
+  double pairs = 0;                           // the pairs counted
+};
+MeanPairStiffness mean_pair_stiffness(const std::vector<PairTangent>& pairs);
+
 /// The system of one increment: the committed state it starts from, its candidate contacts and
 /// the supports' positions for the increment (set in the State's bodies before constructing).
 class System {
@@ -130,17 +142,13 @@ class System {
   std::size_t contacts_offset_ = 0;
   std::vector<std::shared_ptr<const void>> contexts_;  // [tables] each law's Context (laws)
 
-  // The evaluation's blocks of consecutive rows for the thread team (core/parallel.hpp), made at
-  // the first evaluation with a given `owned`. A block sums into its own rows the loads of every
-  // pair with an owned end in it, in pair order, and then those of the supports: each row gets
-  // the terms of one serial pass in the same order, so the loads have the same bits for any
-  // number of threads and blocks. A pair across two blocks is evaluated in both; only the block
-  // of its first owned end writes its tangent.
+  // The evaluation's blocks of consecutive rows for the thread team (quasi_static/row_blocks.hpp),
+  // made at the first evaluation with a given `owned`: a block sums into its own rows the loads
+  // of every pair with an owned end in it, in pair order, and then those of the supports. Only
+  // the block of a pair's first owned end writes its tangent.
   struct Blocks {
     std::vector<std::uint8_t> owned;  // the flags they were made for
-    std::size_t rows_per_block = 0;
-    std::vector<std::uint32_t> start;  // [blocks + 1] into ids
-    std::vector<std::uint32_t> ids;    // pair ids with an owned end in the block, increasing
+    RowBlocks rows;                    // rows: particles; items: pair ids with an owned end
     std::vector<std::uint32_t> slot;   // [pair ids] its entry in Evaluation::pairs, or kNone
     std::size_t slots = 0;             // entries of Evaluation::pairs
     bool made = false;

@@ -10,8 +10,9 @@
 
 #include "analysis/energy.hpp"
 #include "core/errors.hpp"
-#include "laws/pair_stiffness.hpp"
-#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/layout.hpp"
+#include "quasi_static/petsc_env.hpp"
+#include "quasi_static/tangent_inverse.hpp"
 #include "quasi_static/newton.hpp"
 #include "quasi_static/slab.hpp"
 #include "quasi_static/system.hpp"
@@ -54,9 +55,7 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
 
   const int total = static_increments(ss);
   const double h = (ss.fit_window[1] - ss.fit_window[0]) * spec.dz_max_m / ss.increments;
-  st.linear_solver = ss.linear_solver == "auto"
-                         ? (n <= ss.direct_max_particles ? "cholesky" : "cg-gamg")
-                         : ss.linear_solver;
+  st.linear_solver = qs::resolve_method(ss.linear_solver, n, ss.direct_max_particles);
   std::vector<double> px(p.x.begin(), p.x.end());
   qs::Layout layout = qs::slab_layout(px);
   double rmin = 1e300, rmax = 0, rmean = 0;
@@ -84,14 +83,12 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
   const Particles& wp = w.particles;
   const std::size_t nw = wp.size();
   st.particles_held_max = static_cast<std::size_t>(qs::mpi_max(static_cast<double>(nw)));
-  std::optional<qs::LinearSolver> solver;
+  std::unique_ptr<qs::TangentInverse> solver;
   {
     const std::vector<double> wx(wp.x.begin(), wp.x.end()), wy(wp.y.begin(), wp.y.end()),
         wz(wp.z.begin(), wp.z.end());
-    solver.emplace(lay, st.linear_solver, wx, wy, wz, ss.linear_rtol, rmean);
+    solver = qs::make_tangent_inverse(st.linear_solver, lay, wx, wy, wz, ss.linear_rtol, rmean);
   }
-  // The kept factor's secant corrections, kept across increments (quasi_static/secant_memory.hpp).
-  qs::SecantMemory secants;
   qs::NewtonOptions no;
   no.tolerance = ss.tolerance;
   no.max_iterations = ss.max_iterations;
@@ -203,14 +200,8 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       // increment stretches it.
       qs::Evaluation ev;
       sys.evaluate(q, true, ev, lay.owned);
-      double kn = 0, np = 0;
-      for (const qs::PairTangent& b : ev.pairs) {
-        double t, r;
-        laws::pair_tangent_traces(b.point, t, r);
-        if (t > 0) kn += t / 3, np += 1;
-      }
-      kn = qs::mpi_sum(kn), np = qs::mpi_sum(np);
-      f_scale = np > 0 ? kn / np * h : 0.0;
+      const qs::MeanPairStiffness mean = qs::mean_pair_stiffness(ev.pairs);
+      f_scale = mean.pairs > 0 ? mean.translational * h : 0.0;
     }
     qs::NewtonResult nr;
     try {
@@ -222,7 +213,7 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
       // that factor is of no use afterwards: its support update to the settled beam cancels away
       // the digits that matter (its first step was 22 m long on the reference specimen). The
       // modulus came out the same to the last bit either way (docs/static-solver.md).
-      if (k > 0) nr = qs::equilibrate(m, w, sys, lay, *solver, no, reference, q, &secants);
+      if (k > 0) nr = qs::equilibrate(w, sys, lay, *solver, no, reference, q);
     } catch (const NumericalError& e) {
       throw NumericalError(fmt::format("increment {} of {} (dz = {:.4g} um): {}", k, total,
                                        dz * 1e6, e.what()));

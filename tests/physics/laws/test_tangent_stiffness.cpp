@@ -168,7 +168,7 @@ TEST(TangentStiffness, hertz_mindlin_block_matches_the_contact_force_increments)
 }
 
 // The quasi-static solver keeps each pair as a PairPoint and expands a 6 x 6 part of its block
-// where it fills a matrix row (quasi_static/linear_solver.cpp): every part must be the block's
+// where it fills a matrix row (quasi_static/tangent_matrix.cpp): every part must be the block's
 // own entries, bit for bit, so that the matrix does not depend on which way it was filled.
 TEST(TangentStiffness, every_6x6_part_of_a_pair_point_has_the_bits_of_its_whole_block) {
   const Pair P;

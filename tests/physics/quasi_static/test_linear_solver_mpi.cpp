@@ -1,4 +1,4 @@
-// The linear solver on two MPI processes (quasi_static/linear_solver.hpp): each rank passes the
+// The iterative tangent inverse on two MPI processes (quasi_static/iterative_tangent.hpp): each rank passes the
 // pairs with an end in its slab, as System::evaluate gives them, so a contact candidate that
 // appears in one slab changes one rank's pattern only. Both ranks must still take the new
 // pattern together (its set-up is collective) and solve as before. The test runs itself under
@@ -17,7 +17,9 @@
 #include <string>
 #include <vector>
 
-#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/iterative_tangent.hpp"
+#include "quasi_static/layout.hpp"
+#include "quasi_static/petsc_env.hpp"
 #include "quasi_static/system.hpp"
 #include "support/scenes.hpp"
 #include "support/temp_dir.hpp"
@@ -63,7 +65,7 @@ void two_rank_scenario() {
   const std::uint32_t a = std::min(by_x[0], by_x[1]), b = std::max(by_x[0], by_x[1]);
   ASSERT_EQ(layout.owned[a] != 0, layout.owned[b] != 0) << "the two ends in different slabs";
 
-  qs::LinearSolver ls(layout, "cg-gamg", px, py, pz, 1e-10, 15e-6);
+  qs::IterativeTangent ls(layout, "cg-gamg", px, py, pz, 1e-10, 15e-6);
   ls.assemble(ev, ground);
   std::vector<double> x0, x1;
   ls.solve(rhs, x0);

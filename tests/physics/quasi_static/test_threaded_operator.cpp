@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/parallel.hpp"
-#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/petsc_env.hpp"
 #include "quasi_static/threaded_operator.hpp"
 #include "support/petsc_fixtures.hpp"
 

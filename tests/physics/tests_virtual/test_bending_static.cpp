@@ -105,7 +105,7 @@ TEST(BendingStaticLattice, four_point_modulus_matches_timoshenko_lattice_theory)
   EXPECT_NEAR(o.E / E_theory, 1.0, 0.03);
 }
 
-// The multigrid method (conjugate gradients on the constrained step, LinearSolver::
+// The multigrid method (conjugate gradients on the constrained step, IterativeTangent::
 // set_constraints) and the direct factor solve the same equilibria: the same modulus to well
 // within the Newton tolerance, on a 61 x 5 x 5 beam.
 TEST(BendingStaticLattice, multigrid_method_gives_the_modulus_of_the_direct_factor) {

@@ -1,8 +1,10 @@
-// The factored tangent with low-rank support updates (quasi_static/linear_solver.hpp): a factor
-// made with other support contacts, updated by the Woodbury identity to the current ones (a
-// stiffer contact, a contact that was not there, one that is gone), solves the current tangent
-// as a factor made from it does; and a kept multigrid hierarchy, updated the same way,
-// preconditions the current tangent as well as a fresh set-up.
+// The two tangent inverses (quasi_static/tangent_inverse.hpp). The factored tangent with
+// low-rank support updates (factored_tangent.hpp, support_update.hpp): a factor made with other
+// support contacts, updated by the Woodbury identity to the current ones (a stiffer contact, a
+// contact that was not there, one that is gone), solves the current tangent as a factor made
+// from it does; and a kept multigrid hierarchy (iterative_tangent.hpp), updated the same way,
+// preconditions the current tangent as well as a fresh set-up. The matrix-free product
+// (pair_operator.hpp) and the assembled factor are the sum of the laws' blocks.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,7 +13,9 @@
 #include <vector>
 
 #include "core/parallel.hpp"
-#include "quasi_static/linear_solver.hpp"
+#include "quasi_static/factored_tangent.hpp"
+#include "quasi_static/iterative_tangent.hpp"
+#include "quasi_static/layout.hpp"
 #include "quasi_static/system.hpp"
 #include "support/scenes.hpp"
 #include "tests_virtual/bending.hpp"
@@ -93,12 +97,12 @@ double relative_distance(const std::vector<double>& x, const std::vector<double>
   return std::sqrt(diff / norm);
 }
 
-TEST(QuasiStaticLinearSolver, support_update_of_a_kept_multigrid_hierarchy_preconditions_like_a_fresh_one) {
+TEST(QuasiStaticTangentInverse, support_update_of_a_kept_multigrid_hierarchy_preconditions_like_a_fresh_one) {
   const SupportScene sc;
   ASSERT_GE(sc.now.springs.size(), 6u);
   // The hierarchy set up on the earlier tangent, then kept for the current one: the supports'
   // contacts since are taken in by the Woodbury update of the preconditioner.
-  qs::LinearSolver kept(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  qs::IterativeTangent kept(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
   kept.assemble(sc.then, sc.ground);
   std::vector<double> x;
   const qs::LinearStats first = kept.solve(sc.rhs, x);
@@ -108,7 +112,7 @@ TEST(QuasiStaticLinearSolver, support_update_of_a_kept_multigrid_hierarchy_preco
   const qs::LinearStats st = kept.solve(sc.rhs, x_kept);
   EXPECT_FALSE(st.refactored) << "the kept hierarchy was set up afresh";
 
-  qs::LinearSolver fresh(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  qs::IterativeTangent fresh(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
   fresh.assemble(sc.now, sc.ground);
   std::vector<double> x_fresh;
   const qs::LinearStats fs = fresh.solve(sc.rhs, x_fresh);
@@ -118,10 +122,10 @@ TEST(QuasiStaticLinearSolver, support_update_of_a_kept_multigrid_hierarchy_preco
   EXPECT_LE(st.iterations, fs.iterations + 1) << "fresh " << fs.iterations;
 }
 
-// CG's operator is a product over the pair points, without a matrix (Impl::tangent_product);
+// CG's operator is a product over the pair points, without a matrix (pair_operator.hpp);
 // the factor's is the assembled SBAIJ matrix. Both must be the sum of the laws' blocks, the
 // support blocks and the ground stiffness, applied to x.
-TEST(QuasiStaticLinearSolver, matrix_free_product_and_assembled_matrix_are_the_sum_of_the_blocks) {
+TEST(QuasiStaticTangentInverse, matrix_free_product_and_assembled_matrix_are_the_sum_of_the_blocks) {
   const SupportScene sc;
   const std::size_t n = sc.s.particles.size();
   std::mt19937_64 rng(11);
@@ -146,15 +150,20 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_and_assembled_matrix_are_the_s
     ((k % 6) < 3 ? fmax : mmax) = std::max((k % 6) < 3 ? fmax : mmax, std::fabs(ref[k]));
   ASSERT_GT(fmax, 0.0);
   ASSERT_GT(mmax, 0.0);
-  for (const char* method : {"cg-gamg", "cholesky"}) {
-    qs::LinearSolver ls(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
-    ls.assemble(sc.now, sc.ground);
-    std::vector<double> y;
-    ls.multiply(x, y);
+  auto check = [&](const std::vector<double>& y, const char* method) {
     ASSERT_EQ(y.size(), ref.size());
     for (std::size_t k = 0; k < ref.size(); ++k)
       ASSERT_NEAR(y[k], ref[k], 1e-12 * ((k % 6) < 3 ? fmax : mmax)) << method << " entry " << k;
-  }
+  };
+  std::vector<double> y;
+  qs::IterativeTangent it(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  it.assemble(sc.now, sc.ground);
+  it.multiply(x, y);
+  check(y, "cg-gamg");
+  qs::FactoredTangent ft(sc.layout, 1e-10, 15e-6);
+  ft.factor(sc.now, sc.ground);
+  ft.multiply(x, y);
+  check(y, "cholesky");
 }
 
 // A bonded 70 x 8 x 8 lattice beam (4,480 particles, 26,880 unknowns: two row blocks of the
@@ -189,12 +198,12 @@ struct LatticeScene {
   }
 };
 
-// The product runs over the thread team in blocks of rows (Impl::pair_product); each row must
+// The product runs over the thread team in blocks of rows (pair_operator.hpp); each row must
 // get its terms in the pairs' order whatever the team size, so that a run has the same bits on
 // any number of threads. The lattice scene has pairs across the face of its two row blocks.
 // Support blocks (the product keeps them apart from the ground's diagonal) on particles spread
 // over both blocks, two of them on one particle, the first and the last particle included.
-TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_number_of_threads) {
+TEST(QuasiStaticTangentInverse, matrix_free_product_has_the_same_bits_on_any_number_of_threads) {
   const LatticeScene sc;
   const std::size_t n = sc.s.particles.size();
   qs::Evaluation ev = sc.ev;
@@ -210,7 +219,7 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_numbe
     }
   }
   const std::vector<double>&ground = sc.ground, &x = sc.x;
-  qs::LinearSolver ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  qs::IterativeTangent ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
   ls.assemble(ev, ground);
   std::vector<std::vector<double>> y(3);
   for (int t = 1; t <= 3; ++t) {
@@ -243,12 +252,12 @@ TEST(QuasiStaticLinearSolver, matrix_free_product_has_the_same_bits_on_any_numbe
 
 // A whole solve (the multigrid set-up, its grid transfers on the thread team, CG) has the same
 // bits on 1, 2 and 3 threads.
-TEST(QuasiStaticLinearSolver, multigrid_solve_has_the_same_bits_on_any_number_of_threads) {
+TEST(QuasiStaticTangentInverse, multigrid_solve_has_the_same_bits_on_any_number_of_threads) {
   const LatticeScene sc;
   std::vector<std::vector<double>> dq(3);
   for (int t = 1; t <= 3; ++t) {
     parallel::ScopedThreads team(t);
-    qs::LinearSolver ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    qs::IterativeTangent ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
     ls.assemble(sc.ev, sc.ground);
     ls.solve(sc.x, dq[static_cast<std::size_t>(t - 1)]);
   }
@@ -265,7 +274,7 @@ TEST(QuasiStaticLinearSolver, multigrid_solve_has_the_same_bits_on_any_number_of
 // estimates too, and the Chebyshev smoothers of the thousand times stiffer tangent made the
 // preconditioner indefinite: the solve failed after 2 iterations. And the levels must then hold
 // the prolongators as GAMG made them: threaded_prolongator.hpp, unthread_prolongators.)
-TEST(QuasiStaticLinearSolver, a_set_up_again_on_the_same_pattern_gives_the_step_of_a_fresh_solver) {
+TEST(QuasiStaticTangentInverse, a_set_up_again_on_the_same_pattern_gives_the_step_of_a_fresh_solver) {
   const LatticeScene sc;
   qs::Evaluation stiff = sc.ev;
   const std::size_t n = sc.s.particles.size();
@@ -274,7 +283,7 @@ TEST(QuasiStaticLinearSolver, a_set_up_again_on_the_same_pattern_gives_the_step_
       laws::PairSprings& k = p.point.k;
       k.normal *= 1e3, k.shear *= 1e3, k.twist *= 1e3, k.bend *= 1e3;
     }
-  qs::LinearSolver ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  qs::IterativeTangent ls(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
   std::vector<double> x0, x1;
   ls.assemble(sc.ev, sc.ground);
   ASSERT_TRUE(ls.solve(sc.x, x0).refactored);
@@ -284,7 +293,7 @@ TEST(QuasiStaticLinearSolver, a_set_up_again_on_the_same_pattern_gives_the_step_
     again = ls.solve(sc.x, x1).refactored;
   }
   ASSERT_TRUE(again) << "no set-up for a tangent the kept hierarchy preconditions badly";
-  qs::LinearSolver fresh(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  qs::IterativeTangent fresh(sc.layout, "cg-gamg", sc.px, sc.py, sc.pz, 1e-10, 15e-6);
   fresh.assemble(stiff, sc.ground);
   std::vector<double> x_fresh;
   fresh.solve(sc.x, x_fresh);
@@ -297,7 +306,7 @@ TEST(QuasiStaticLinearSolver, a_set_up_again_on_the_same_pattern_gives_the_step_
 // pattern, with its own slots for the finest level) until a set-up is due, and then make P and
 // the hierarchy anew for the current pattern, letting go of the old ones (renew_P). Every step
 // must be that of a solver that never saw the old pattern.
-TEST(QuasiStaticLinearSolver, a_new_pattern_after_a_set_up_gives_the_step_of_a_fresh_solver) {
+TEST(QuasiStaticTangentInverse, a_new_pattern_after_a_set_up_gives_the_step_of_a_fresh_solver) {
   const SupportScene sc;
   qs::Evaluation wider = sc.now;
   // An open candidate contact between the first and the last particle: a new block in the
@@ -313,21 +322,37 @@ TEST(QuasiStaticLinearSolver, a_new_pattern_after_a_set_up_gives_the_step_of_a_f
       laws::PairSprings& k = p.point.k;
       k.normal *= 1e3, k.shear *= 1e3, k.twist *= 1e3, k.bend *= 1e3;
     }
-  for (const char* method : {"cg-gamg", "cholesky"}) {
-    const bool direct = std::string(method) == "cholesky";
-    qs::LinearSolver ls(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+  {
+    // The factor's method factors the new pattern.
+    qs::FactoredTangent ls(sc.layout, 1e-10, 15e-6);
+    std::vector<double> x0, x1, x_fresh;
+    ls.factor(sc.then, sc.ground);
+    ls.update_supports(sc.then);
+    ls.apply(sc.rhs, x0);
+    ls.factor(wider, sc.ground);
+    ls.update_supports(wider);
+    ls.apply(sc.rhs, x1);
+    qs::FactoredTangent fresh(sc.layout, 1e-10, 15e-6);
+    fresh.factor(sc.now, sc.ground);
+    fresh.update_supports(sc.now);
+    fresh.apply(sc.rhs, x_fresh);
+    EXPECT_LT(relative_distance(x1, x_fresh), 1e-6) << "cholesky";
+    EXPECT_GT(relative_distance(x0, x_fresh), 1e-4) << "cholesky: the two tangents differ";
+  }
+  {
+    const char* method = "cg-gamg";
+    qs::IterativeTangent ls(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
     std::vector<double> x0, x1, x_fresh;
     ls.assemble(sc.then, sc.ground);
     ls.solve(sc.rhs, x0);
     ls.assemble(wider, sc.ground);
     const qs::LinearStats st = ls.solve(sc.rhs, x1);
-    EXPECT_EQ(st.refactored, direct) << method;
-    qs::LinearSolver fresh(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    EXPECT_FALSE(st.refactored) << method << ": the kept hierarchy was set up for a new pattern";
+    qs::IterativeTangent fresh(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
     fresh.assemble(sc.now, sc.ground);
     fresh.solve(sc.rhs, x_fresh);
     EXPECT_LT(relative_distance(x1, x_fresh), 1e-6) << method;
     EXPECT_GT(relative_distance(x0, x_fresh), 1e-4) << method << ": the two tangents differ";
-    if (direct) continue;
     // The stiffened tangent: solved with the kept hierarchy until a set-up is due, then with
     // one made anew for the new pattern.
     bool renewed = false;
@@ -337,7 +362,7 @@ TEST(QuasiStaticLinearSolver, a_new_pattern_after_a_set_up_gives_the_step_of_a_f
       renewed = ls.solve(sc.rhs, x2).refactored;
     }
     EXPECT_TRUE(renewed) << "no set-up for a tangent the kept hierarchy preconditions badly";
-    qs::LinearSolver fresh_stiff(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
+    qs::IterativeTangent fresh_stiff(sc.layout, method, sc.px, sc.py, sc.pz, 1e-10, 15e-6);
     fresh_stiff.assemble(stiff, sc.ground);
     std::vector<double> x_stiff;
     fresh_stiff.solve(sc.rhs, x_stiff);
@@ -346,11 +371,11 @@ TEST(QuasiStaticLinearSolver, a_new_pattern_after_a_set_up_gives_the_step_of_a_f
   }
 }
 
-TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current_tangent) {
+TEST(QuasiStaticTangentInverse, support_update_of_an_old_factor_solves_the_current_tangent) {
   const SupportScene sc;
   ASSERT_GE(sc.now.springs.size(), 6u);  // three particles across the width at each support
 
-  qs::LinearSolver updated(sc.layout, "cholesky", sc.px, sc.py, sc.pz, 1e-10);
+  qs::FactoredTangent updated(sc.layout, 1e-10, 1.0);
   updated.factor(sc.then, sc.ground);
   updated.update_supports(sc.now);
   std::vector<double> x_updated;
@@ -359,7 +384,7 @@ TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current
   // touching then, one for the contact that was not there, one for the right-hand side.
   EXPECT_EQ(updated.substitutions(), 1 + 1 + 1);
 
-  qs::LinearSolver fresh(sc.layout, "cholesky", sc.px, sc.py, sc.pz, 1e-10);
+  qs::FactoredTangent fresh(sc.layout, 1e-10, 1.0);
   fresh.factor(sc.now, sc.ground);
   fresh.update_supports(sc.now);  // nothing to update: the factor's contacts are the current ones
   std::vector<double> x_fresh;
@@ -370,7 +395,7 @@ TEST(QuasiStaticLinearSolver, support_update_of_an_old_factor_solves_the_current
   // update is what does it. (The random load is mostly taken up by the rigid modes the ground
   // stiffness holds, which the supports do not change.)
   std::vector<double> x_old;
-  qs::LinearSolver stale(sc.layout, "cholesky", sc.px, sc.py, sc.pz, 1e-10);
+  qs::FactoredTangent stale(sc.layout, 1e-10, 1.0);
   stale.factor(sc.then, sc.ground);
   stale.apply(sc.rhs, x_old);
   EXPECT_GT(relative_distance(x_old, x_fresh), 1e-5);
