@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -13,6 +15,7 @@
 #include "analysis/voigt.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
+#include "app/static_keys.hpp"
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
 #include "core/version.hpp"
@@ -23,6 +26,7 @@
 #include "tests_virtual/bend_run.hpp"  // json_number
 #include "tests_virtual/bending.hpp"  // fit_line
 #include "tests_virtual/compression.hpp"
+#include "tests_virtual/compression_static.hpp"
 #include "tests_virtual/specimen.hpp"
 
 namespace flexdem::app {
@@ -55,6 +59,7 @@ cfg::Schema compress_schema() {
       .doc("Fit window [start, end] as fractions of test.strain_max (nominal strain).");
   s.real("test.density_scale", Dim::none).def(1.0).gt(0)
       .doc("Multiplies every particle's mass and inertia (density scaling); the result records it.");
+  add_static_keys(s, "the grips' force");
 
   s.table("run", "Time stepping and recording.");
   s.real_or_auto("run.dt", Dim::time).def("auto").gt(0).doc("Time step, or \"auto\".");
@@ -117,8 +122,15 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
   double rmin = 1e300;
   for (double r : s.particles.radius) rmin = std::min(rmin, r);
   m.neighbor_skin_m = 0.1 * rmin;
-  Engine e(m, s);
-  if (c.is_auto("run.dt")) {
+  const bool is_static = c.string("test.solver") == "static";
+  compression::StaticSpec ss;
+  ss.increments = static_cast<int>(c.integer("test.increments"));
+  ss.fit_window = {win[0], win[1]};
+  ss.solve = read_static_options(c);
+  std::optional<Engine> e;
+  if (is_static) {
+    m.dt_s = 0;  // no time steps
+  } else if (c.is_auto("run.dt")) {
     const TimeStepEstimate est = estimate_time_step(m, s, c.real("run.dt_safety"), 0.01);
     m.dt_s = est.dt_s;
     fmt::print("time step: auto, dt = {:.4g} s = {} x {:.4g} s critical (limited by {})\n",
@@ -126,9 +138,11 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
   } else {
     m.dt_s = c.real("run.dt");
   }
+  if (!is_static) e.emplace(m, s);
   update_energy(m, s);
   const double energy0 = s.energy.total();
-  const std::int64_t steps = compression::loading_steps(spec, lay, m.dt_s);
+  const std::int64_t steps = is_static ? compression::static_increments(ss)
+                                       : compression::loading_steps(spec, lay, m.dt_s);
   prepare_output_dir(dir, force);
   write_text_atomic(dir + "/config.resolved.toml",
                     c.resolved_toml({fmt::format("flexdem {} (commit {})", version(), git_commit()),
@@ -136,11 +150,13 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
                                      fmt::format("dt_s resolved: {:.17g}", m.dt_s)}));
   const char* mode = spec.tension ? "tension" : "compression";
   fmt::print("flexdem compress: {} particles, {} bonds; uniaxial {} along x to strain {:.3g}, "
-             "grips {} + {} particles {:.4g} mm apart, gauge {:.4g} mm; v = {:.3g} mm/s, dt = "
-             "{:.4g} s ({} steps) on {} thread(s)\n",
+             "grips {} + {} particles {:.4g} mm apart, gauge {:.4g} mm; {} on {} thread(s)\n",
              s.particles.size(), s.bonds.size(), mode, spec.strain_max, lay.left.size(),
              lay.right.size(), lay.grip_length_m * 1e3,
-             (lay.gauge_x0_right - lay.gauge_x0_left) * 1e3, spec.v_load_m_s * 1e3, m.dt_s, steps,
+             (lay.gauge_x0_right - lay.gauge_x0_left) * 1e3,
+             is_static ? fmt::format("static, {} increments", steps)
+                       : fmt::format("v = {:.3g} mm/s, dt = {:.4g} s ({} steps)",
+                                     spec.v_load_m_s * 1e3, m.dt_s, steps),
              parallel::threads());
 
   io::CsvSeries csv(dir + "/stress_strain.csv",
@@ -151,8 +167,8 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
   const bool tty = isatty(fileno(stdout));
   auto last_print = std::chrono::steady_clock::now();
   compression::Progress pr;
-  compression::run(spec, lay, m, s, e, c.integer("run.record_every"),
-                   [&](const compression::Record& r) {
+  quasi_static::StaticStats sst;
+  const std::function<void(const compression::Record&)> on_record = [&](const compression::Record& r) {
     // Energy guard: the kinetic energy cannot exceed the work the grips did on the beam (plus
     // what it held at the start); twice that means the integration is unstable.
     if (r.kinetic_J > 2.0 * (std::max(0.0, s.energy.body_work) + energy0) + 1e-15)
@@ -177,7 +193,11 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
       std::fflush(stdout);
       last_print = now;
     }
-  }, pr);
+  };
+  if (is_static)
+    sst = compression::run_static(spec, lay, ss, m, s, on_record);
+  else
+    compression::run(spec, lay, m, s, *e, c.integer("run.record_every"), on_record, pr);
   if (tty) fmt::print("\n");
   csv.close();
   const bending::Fit fit = bending::fit_line(fit_eps, fit_sig);
@@ -185,7 +205,7 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
     throw InputError(fmt::format("{}: the fit window holds {} recorded points; record more "
                                  "often (run.record_every) or widen test.fit_window",
                                  src, fit.n));
-  const bool quasi_static = ke_max < 0.01;
+  const bool quasi_static = is_static || ke_max < 0.01;
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const std::string result = fmt::format(
@@ -197,18 +217,31 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
       "  \"w_m\": {:.10g},\n  \"h_m\": {:.10g},\n  \"kn_N_per_m3\": {:.10g},\n  \"kt_N_per_m3\": {:.10g},\n"
       "  \"rb_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n  \"steps\": {},\n"
       "  \"state_hash\": \"{:016x}\",\n  \"threads\": {},\n  \"flexdem_version\": \"{}\",\n"
-      "  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f}\n}}\n",
+      "  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f}{}\n}}\n",
       bending::json_number(fit.slope, 10), bending::json_number(fit.slope_std_err, 6), E_voigt, win[0], win[1],
       fit.r2, ke_max, quasi_static ? "true" : "false", mode, spec.strain_max, stress_end,
       spec.v_load_m_s, lay.grip_length_m, lay.gauge_x0_right - lay.gauge_x0_left,
       lay.left.size(), lay.right.size(), w, h, sp.kn_N_m3, sp.kt_N_m3, sp.rb_m,
       c.real("test.density_scale"), m.dt_s, s.step, io::state_bits_hash(s), parallel::threads(),
-      version(), git_commit(), wall);
+      version(), git_commit(), wall,
+      is_static ? fmt::format(
+                      ",\n  \"solver\": \"static\",\n  \"increments\": {},\n  \"newton_iterations\": {},\n"
+                      "  \"linear_solver\": \"{}\",\n  \"linear_iterations\": {},\n  \"factorizations\": {},\n"
+                      "  \"residual_rel\": {},\n  \"solve_wall_time_s\": {:.3f}",
+                      sst.increments - 1, sst.newton_iterations, sst.linear_solver,
+                      sst.linear_iterations, sst.factorizations,
+                      bending::json_number(sst.residual_rel, 4), sst.solve_wall_time_s)
+                : std::string(",\n  \"solver\": \"explicit\""));
   write_text_atomic(dir + "/result.json", result);
   fmt::print("E = {:.4g} GPa (+- {:.2g}), r2 = {:.6f}, E_voigt (affine upper bound) = {:.4g} GPa, "
-             "kinetic/elastic max {:.3g} ({}quasi-static), {} steps in {:.1f} s\n",
+             "kinetic/elastic max {:.3g} ({}quasi-static), {} {} in {:.1f} s\n",
              fit.slope * 1e-9, fit.slope_std_err * 1e-9, fit.r2, E_voigt * 1e-9, ke_max,
-             quasi_static ? "" : "NOT ", s.step, wall);
+             quasi_static ? "" : "NOT ", s.step, is_static ? "increments" : "steps", wall);
+  if (is_static)
+    fmt::print("static solve: {} increments, {} Newton iterations, largest residual {:.2g} of the "
+               "grips' force; {:.2f} s ({}, {} linear iterations, {} factorisation(s))\n",
+               sst.increments - 1, sst.newton_iterations, sst.residual_rel, sst.solve_wall_time_s,
+               sst.linear_solver, sst.linear_iterations, sst.factorizations);
   const bool plotted = c.boolean("output.plots") && run_plot_script("plot_compression.py", {dir});
   fmt::print("outputs in {}/: result.json, stress_strain.csv, config.resolved.toml{}\n", dir,
              plotted ? ", stress_strain.png" : "");

@@ -2,9 +2,9 @@
 // Dense columns over this rank's unknowns, stored in panels of kLanes columns interleaved by row
 // (panel p, row i, lane l: values[p][kLanes i + l]), for the support update's W = M^-1 U of a
 // kept multigrid hierarchy (constrained_pc.cpp, the support update): y += W g then reads W once,
-// kLanes values at a time, and y once, on the thread team. Stored as separate PETSc vectors and
-// applied with VecMAXPY, the 64 columns of the 10^6-sphere beam's supports read y 16 times and
-// took one thread: about 0.2 s per preconditioner application, at every CG iteration.
+// kLanes values at a time, and y once, on the thread team. (As separate PETSc vectors applied
+// with VecMAXPY, k columns read y k / 4 times on one thread, at every CG iteration: the
+// measurements are in docs/static-solver.md.)
 #include <cstddef>
 #include <vector>
 

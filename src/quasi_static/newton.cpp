@@ -18,6 +18,14 @@ namespace {
 // A step shortened so that no support overlap grows by more than max_approach: that step and
 // this many halvings less one are tried, and the best is taken.
 constexpr int kClippedTries = 6;
+// A prescribed particle's rows in the Jacobian: this many times the mean pair stiffness on its
+// diagonal, and nothing on its right-hand side. The step on the free particles is then that of
+// the system with the prescribed ones held, up to the coupling left through the large diagonal,
+// about (pair stiffness) / (this) of a free row's: the residual, which is exact, contracts by
+// about 1e-3 per iteration more than it would with the exact elimination (the same order as the
+// geometric stiffness the tangent leaves out, system.hpp). The prescribed rows' step is then
+// set to zero, so that they keep exactly the displacement the predictor gave them.
+constexpr double kPrescribedStiffness = 1e3;
 // A full step along a fallback-bearing direction that lowers the residual 2-norm by less than
 // this factor: the fallback is tried too, and the better taken.
 constexpr double kPoorContraction = 0.25;
@@ -43,6 +51,14 @@ class Newton {
         opt_(opt),
         owned_(mpi_size() > 1 ? layout.owned : std::vector<std::uint8_t>{}),
         drift_(p_, owned_) {
+    // Prescribed particles (a grip's) keep the displacement the predictor gave them.
+    for (std::size_t a = 0; a < p_.size(); ++a)
+      if (p_.motion[a] == Motion::prescribed) {
+        if (fixed_.empty()) fixed_.assign(p_.size(), 0);
+        fixed_[a] = 1;
+      }
+    if (!fixed_.empty() && opt.remove_drift)
+      throw std::logic_error("equilibrate: prescribed particles hold the rigid modes; no remove_drift with them");
     // Means over every particle: each rank sums those it owns (n_all of them in all).
     const double n_all = static_cast<double>(layout.total_rows());
     for (std::size_t a = 0; a < p_.size(); ++a)
@@ -55,6 +71,12 @@ class Newton {
 
  private:
   bool own(std::size_t a) const { return owned_.empty() || owned_[a] != 0; }
+  bool fixed(std::size_t a) const { return !fixed_.empty() && fixed_[a] != 0; }
+  /// The right-hand side of the step: the residual without the prescribed particles' rows (their
+  /// loads are the grips' reactions).
+  const std::vector<double>& rhs(const std::vector<double>& f);
+  /// The step's prescribed rows set to zero.
+  void hold_prescribed(std::vector<double>& dq) const;
   void norms(const std::vector<double>& f, double& inf, double& two) const;
   void evaluate(const std::vector<double>& q, Evaluation& ev, bool tangent);
   void ground_stiffness(const Evaluation& ev);
@@ -71,6 +93,8 @@ class Newton {
   TangentInverse& inv_;
   const NewtonOptions& opt_;
   const std::vector<std::uint8_t> owned_;  // empty: every particle (one process)
+  std::vector<std::uint8_t> fixed_;        // [n] 1: prescribed; empty: none
+  std::vector<double> rhs_;
   const DriftModes drift_;
   double r_mean_ = 0, n_all_ = 0;
   std::vector<double> ground_;
@@ -83,7 +107,7 @@ class Newton {
 void Newton::norms(const std::vector<double>& f, double& inf, double& two) const {
   double mx = 0, s2 = 0;
   for (std::size_t a = 0; a < p_.size(); ++a) {
-    if (!own(a)) continue;
+    if (!own(a) || fixed(a)) continue;
     const double* fa = &f[6 * a];
     const double F = std::sqrt(fa[0] * fa[0] + fa[1] * fa[1] + fa[2] * fa[2]);
     const double M = std::sqrt(fa[3] * fa[3] + fa[4] * fa[4] + fa[5] * fa[5]) / r_mean_;
@@ -129,6 +153,23 @@ void Newton::ground_stiffness(const Evaluation& ev) {
     for (int c = 0; c < 6; ++c)
       ground_[6 * a + c] = c < 3 ? opt_.ground * kt_mean * p_.mass(a) / mmean
                                  : opt_.ground * std::max(kr_mean, 1e-300) * p_.inertia(a) / imean;
+  for (std::size_t a = 0; a < p_.size(); ++a)
+    if (fixed(a))
+      for (int c = 0; c < 6; ++c) ground_[6 * a + c] = kPrescribedStiffness * (c < 3 ? kt_mean : kr_mean);
+}
+
+const std::vector<double>& Newton::rhs(const std::vector<double>& f) {
+  if (fixed_.empty()) return f;
+  rhs_ = f;
+  for (std::size_t a = 0; a < p_.size(); ++a)
+    if (fixed(a)) std::fill(rhs_.begin() + static_cast<std::ptrdiff_t>(6 * a), rhs_.begin() + static_cast<std::ptrdiff_t>(6 * a + 6), 0.0);
+  return rhs_;
+}
+
+void Newton::hold_prescribed(std::vector<double>& dq) const {
+  if (fixed_.empty() || dq.empty()) return;
+  for (std::size_t a = 0; a < p_.size(); ++a)
+    if (fixed(a)) std::fill(dq.begin() + static_cast<std::ptrdiff_t>(6 * a), dq.begin() + static_cast<std::ptrdiff_t>(6 * a + 6), 0.0);
 }
 
 void Newton::try_step(const Point& from, double a, const std::vector<double>& dq, Point& out,
@@ -284,7 +325,9 @@ NewtonResult Newton::run(const std::function<double(const Evaluation&)>& referen
     const double rtol =
         std::clamp(std::max(opt_.forcing, 0.1 * opt_.tolerance * ref / x.inf), opt_.linear_rtol, 1e-2);
     t0 = std::chrono::steady_clock::now();
-    inv_.solve(x.ev.load, rtol, dq, fallback, ts);
+    inv_.solve(rhs(x.ev.load), rtol, dq, fallback, ts);
+    hold_prescribed(dq);
+    hold_prescribed(fallback);
     res_.seconds_linear += seconds_since(t0);
     res_.factorizations += ts.factorizations;
     res_.linear_iterations += ts.iterations;

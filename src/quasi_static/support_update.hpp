@@ -136,8 +136,8 @@ class SupportUpdate {
       }
       const Column& c = cols_[it->second];
       // The same normal as the column's gives cs = 1 exactly: its dot product with itself can
-      // round to 1 - 1e-16, and the d_c of 1e-16 k that made asked for M u_c (a V-cycle, about
-      // 0.7 s at 10^6 particles) for every contact at the first solve after a set-up.
+      // round to 1 - 1e-16, and the d_c of 1e-16 k that made asked for M u_c (a V-cycle of the
+      // hierarchy) for every contact at the first solve after a set-up.
       const bool same = c.n[0] == sp.n[0] && c.n[1] == sp.n[1] && c.n[2] == sp.n[2];
       const double cs = same ? 1.0 : c.n[0] * sp.n[0] + c.n[1] * sp.n[1] + c.n[2] * sp.n[2];
       dc[it->second] += sp.k * cs * cs;

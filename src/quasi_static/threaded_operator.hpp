@@ -3,9 +3,8 @@
 //
 // GAMG's coarse levels are SeqAIJ matrices on one process, which PETSc multiplies on one thread:
 // each V-cycle applies every level's operator about five times (Chebyshev smoothing down and up,
-// the residual). On the 10^6-sphere beam the levels below the finest hold 86 million values,
-// and their products and residuals took some 200 s of an 854 s bend on one thread while the
-// second core waited (-log_view, docs/static-solver.md). Here each such level's operator is
+// the residual), while the other cores wait; on large beams these levels hold tens of millions of
+// values (the -log_view measurements are in docs/static-solver.md). Here each such level's operator is
 // wrapped in a shell that applies the same AIJ over the team:
 //   - A x: each row's sum over its entries in column order; rows with the same columns (the six
 //     rows of a block) share their column reads, each keeping its own sum;

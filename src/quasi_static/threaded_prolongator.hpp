@@ -3,9 +3,9 @@
 //
 // GAMG moves a residual from one level to the next coarser by the restriction P^T and the
 // correction back by the interpolation P, with P the level's prolongator, a SeqAIJ matrix on one
-// process, which PETSc applies on one thread. On the 10^5 bench beam the finest level's two took
-// 7.0 s of a 52 s solve while everything of flexdem's own ran on two threads (docs/static-
-// solver.md). Here each prolongator of a set-up hierarchy is wrapped in a shell matrix that
+// process, which PETSc applies on one thread while everything of flexdem's own runs on the team
+// (measured in docs/static-solver.md). Here each prolongator of a set-up hierarchy is wrapped in
+// a shell matrix that
 // applies the same AIJ over the team:
 //   - P x (and w + P x): each row's sum over its entries in column order, as one row of the AIJ;
 //   - P^T x (and w + P^T x): the fine rows cut into a fixed number of consecutive blocks, each

@@ -11,7 +11,8 @@
 // increment k moves the upper support(s) down to dz = min(k h, dz_max), with
 // h = (fit end - fit start) dz_max / increments, so `increments` points fall in the fit window.
 // Each Newton solve starts from the previous increment's displacements scaled to the new step
-// (the linear predictor).
+// (the linear predictor). The protocol on quasi_static/static_run.hpp, which owns the solve and
+// its distribution over MPI ranks.
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
@@ -19,6 +20,7 @@
 
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "quasi_static/static_run.hpp"
 #include "tests_virtual/bending.hpp"
 
 namespace flexdem::bending {
@@ -41,30 +43,11 @@ struct StaticSpec {
   std::function<bool(double dz_m)> wants_state;
 };
 
-/// Thrown by run_static when StaticSpec::stop_requested asked it to stop, in increment
-/// `increment` of `total` (the increments before it are recorded).
-struct StaticStopped : std::runtime_error {
-  StaticStopped(int increment, int total);
-  int increment, total;
-};
-
-struct StaticStats {
-  int increments = 0;               // recorded, increment 0 (the state as given) included
-  int newton_iterations = 0;        // summed over the increments
-  int linear_iterations = 0;        // Krylov iterations summed (1 per direct solve)
-  int factorizations = 0;           // cholesky: factors made
-  double residual_rel = 0;          // the largest final residual of any increment
-  double solve_wall_time_s = 0;     // evaluation, assembly and linear solves
-  double assembly_s = 0, linear_s = 0, evaluation_s = 0;
-  std::string linear_solver;        // the method used ("auto" resolved)
-  int ranks = 1;
-  // The most particles any rank held during the solve: its slab's owned particles and ghosts
-  // with MPI and an iterative method, every particle otherwise.
-  std::size_t particles_held_max = 0;
-  // Unbonded pairs within the contact margin of touching (the solver's contact candidates) at
-  // the last increment, over the whole beam: the same on any number of processes.
-  std::size_t contact_candidates = 0;
-};
+/// Thrown by run_static when StaticSpec::stop_requested asked it to stop, in an increment (the
+/// increments before it are recorded).
+using StaticStopped = quasi_static::StaticStopped;
+/// What the static solve did (quasi_static/static_run.hpp).
+using StaticStats = quasi_static::StaticStats;
 
 /// Total increments from 0 to dz_max (increment 0 not counted).
 int static_increments(const StaticSpec& ss);

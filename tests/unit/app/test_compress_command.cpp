@@ -42,6 +42,19 @@ class CompressCommand : public ::testing::Test {
   }
 };
 
+// test.solver = "static": the same command through the static run, with its solve's figures.
+TEST_F(CompressCommand, the_static_test_gives_the_lattice_modulus_and_records_its_solve) {
+  const double E_lattice = 1e15 * std::numbers::pi * 11e-6 * 11e-6 / 32e-6;
+  const auto r = compress("strain_max = 2e-4\nsolver = \"static\"\nincrements = 5\n");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NEAR(result_number("E_Pa") / E_lattice, 1.0, 0.01) << r.output;
+  const std::string text = testing::slurp(dir / "out" / "result.json");
+  EXPECT_NE(text.find("\"solver\": \"static\""), std::string::npos) << text;
+  EXPECT_EQ(result_number("increments"), 8.0);  // 5 over the window 0.3-1, as long before it
+  EXPECT_LE(result_number("residual_rel"), 1e-8);
+  EXPECT_NE(r.output.find("static solve:"), std::string::npos) << r.output;
+}
+
 TEST_F(CompressCommand, a_lattice_in_compression_and_tension_gives_kn_A_over_l) {
   // Lattice defaults: spacing 32 um, kn 1e15 N/m^3, rb 11 um.
   const double E_lattice = 1e15 * std::numbers::pi * 11e-6 * 11e-6 / 32e-6;

@@ -1,0 +1,173 @@
+#pragma once
+// A quasi-static test as a sequence of equilibria: the run that every static protocol shares
+// (ARCHITECTURE.md, "The static path"). It owns the distribution: the layout of the rows over
+// the MPI ranks, each rank's slab of the beam in a distributed run (slab.hpp), the tangent
+// inverse (tangent_inverse.hpp), the reductions of reactions and energies over the ranks, the
+// slab's drift check and the gathers of the whole state for records. A protocol says only how
+// its supports or grips move per increment, what it records, and what its residual is measured
+// against (StaticProtocol below).
+//
+// Increment k (0 .. protocol.increments()):
+//   1. protocol.move(k): the supports' positions in the working state;
+//   2. the predictor: increment k-1's displacements times protocol.predictor_ratio(k) (k >= 2),
+//      zero before; a new System of the committed state;
+//   3. protocol.start(k, q): the prescribed particles' displacements (a grip's travel), any
+//      start of the protocol's own (the bending test's rigid settle);
+//   4. the equilibrium (newton.hpp), where protocol.solved(k);
+//   5. commit: positions and histories advance, the reactions and energies are summed over the
+//      ranks;
+//   6. protocol.record(k) on every rank, with the whole state gathered onto rank 0 where
+//      protocol.wants_state(k) (always at the last increment).
+// Prescribed particles (Motion::prescribed) keep the displacement step 3 gives them.
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "quasi_static/layout.hpp"
+#include "quasi_static/newton.hpp"
+#include "quasi_static/slab.hpp"
+#include "quasi_static/system.hpp"
+#include "quasi_static/tangent_inverse.hpp"
+
+namespace flexdem::quasi_static {
+
+struct StaticOptions {
+  std::string linear_solver = "auto";       // tangent_inverse.hpp
+  double linear_rtol = 1e-6;                // relative residual of an iterative linear solve
+  std::size_t direct_max_particles = 2000;  // "auto": cholesky up to this size
+  std::string petsc_options;                // extra PETSc options ("-ksp_monitor ...")
+  double tolerance = 1e-8;                  // Newton residual over the protocol's reference force
+  int max_iterations = 60;                  // Newton iterations per increment
+  bool remove_drift = true;                 // hold the rigid modes (drift_modes.hpp)
+  double contact_margin_m = 0;              // candidate unbonded pairs (system.hpp)
+  double max_approach_m = 0;                // a step grows no support overlap by more (newton.hpp)
+  std::function<bool()> stop_requested;     // asked before each Newton iteration
+};
+
+struct StaticStats {
+  int increments = 0;               // recorded, increment 0 (the state as given) included
+  int newton_iterations = 0;        // summed over the increments
+  int linear_iterations = 0;        // Krylov iterations summed (substitutions with a factor)
+  int factorizations = 0;           // factors or multigrid set-ups made
+  double residual_rel = 0;          // the largest final residual of any increment
+  double solve_wall_time_s = 0;     // evaluation, assembly and linear solves
+  double assembly_s = 0, linear_s = 0, evaluation_s = 0;
+  std::string linear_solver;        // the method used ("auto" resolved)
+  int ranks = 1;
+  // The most particles any rank held during the solve: its slab's owned particles and ghosts
+  // with MPI and an iterative method, every particle otherwise.
+  std::size_t particles_held_max = 0;
+  // Unbonded pairs within the contact margin of touching (the solver's contact candidates) at
+  // the last increment, over the whole beam: the same on any number of processes.
+  std::size_t contact_candidates = 0;
+};
+
+/// Thrown by StaticRun::run when StaticOptions::stop_requested asked it to stop, in increment
+/// `increment` of `total` (the increments before it are recorded).
+struct StaticStopped : std::runtime_error {
+  StaticStopped(int increment, int total);
+  int increment, total;
+};
+
+class StaticRun;
+
+/// What a quasi-static test is, for the run: one protocol file per test
+/// (tests_virtual/bending_static.cpp, tests_virtual/compression_static.cpp).
+class StaticProtocol {
+ public:
+  virtual ~StaticProtocol() = default;
+  /// The increments after increment 0.
+  virtual int increments() const = 0;
+  /// Step 1: the supports' positions for increment k (run.working().bodies).
+  virtual void move(int k, StaticRun& run) { (void)k, (void)run; }
+  /// The predictor of increment k >= 2: the last increment's displacements times this.
+  virtual double predictor_ratio(int k) const = 0;
+  /// Step 3: the prescribed particles' displacements in q ([6 n] over the particles held), and
+  /// whatever else the protocol starts increment k from.
+  virtual void start(int k, StaticRun& run, std::vector<double>& q) { (void)k, (void)run, (void)q; }
+  /// Whether increment k is solved (else recorded as it stands).
+  virtual bool solved(int k) const { return k > 0; }
+  /// The force increment k's residual is measured against, from an evaluation.
+  virtual double reference_N(const Evaluation& ev, const StaticRun& run) const = 0;
+  /// The loading time an explicit run would have reached at increment k [s].
+  virtual double time_s(int k) const = 0;
+  /// Where increment k is, for messages ("dz = 1.25 um").
+  virtual std::string where(int k) const = 0;
+  /// Whether increment k's record needs the whole state on rank 0 (asked on rank 0).
+  virtual bool wants_state(int k) const { (void)k; return false; }
+  /// Step 6, on every rank (collective measurements are allowed; only rank 0 writes:
+  /// run.writes()).
+  virtual void record(int k, StaticRun& run) = 0;
+};
+
+class StaticRun {
+ public:
+  /// A run on (m, s). On more than one MPI process with an iterative method the run is
+  /// distributed: each rank takes its slab of `s` and `s` is emptied of its particles, bonds and
+  /// candidates on every rank; its bodies, step, time and energies stay current. `s` is whole
+  /// again on rank 0 (only) in the records that ask for it and when run() returns.
+  StaticRun(const Model& m, State& s, const StaticOptions& opt);
+  ~StaticRun();
+  StaticRun(const StaticRun&) = delete;
+  StaticRun& operator=(const StaticRun&) = delete;
+
+  StaticStats run(StaticProtocol& protocol);
+
+  // ---- For protocols ----
+  const Model& model() const { return m_; }
+  /// The whole state: bodies, step, time and energies current on every rank; its particles on
+  /// rank 0 where the record asked for them (always when not distributed).
+  State& whole() { return s_; }
+  /// The state the solve works on: the slab's, or the whole one.
+  State& working() { return slab_ ? slab_->state : s_; }
+  const State& working() const { return slab_ ? slab_->state : s_; }
+  const Layout& layout() const { return slab_ ? slab_->layout : layout_; }
+  bool distributed() const { return slab_.has_value(); }
+  bool writes() const;  // rank 0: the one that records and writes
+  /// The state a protocol measures in record(): in a distributed run the slab's state, of which
+  /// this rank owns the particles with owned(a) (the whole state after the last increment, on
+  /// rank 0); else the whole state, every particle owned.
+  const State& measured() const { return slab_ ? slab_->state : s_; }
+  bool owned(std::size_t a) const { return !slab_ || slab_->layout.owned[a] != 0; }
+  /// The sum over the owned particles of measured() of f(a), over the ranks (collective).
+  template <class F>
+  double sum_owned(F&& f) const {
+    const std::size_t n = measured().particles.size();
+    double v = 0;
+    for (std::size_t a = 0; a < n; ++a)
+      if (owned(a)) v += f(a);
+    return reduce_sum(v);
+  }
+  /// The net load component c (0..5) on the owned particles at the trial increment q of the
+  /// current System, over the ranks (a protocol's start).
+  double net_load(const std::vector<double>& q, int c) const;
+  /// The mean pair stiffness of increment 0 (a protocol's force scale).
+  const MeanPairStiffness& stiffness() const { return stiffness_; }
+  const StaticStats& stats() const { return stats_; }
+
+ private:
+  double reduce_sum(double v) const;
+  void sync();
+  void gather_into_whole();
+
+  const Model& m_;
+  State& s_;
+  StaticOptions opt_;
+  Layout layout_;                  // of the whole state (not distributed)
+  std::optional<Slab> slab_;       // a distributed run's share
+  std::unique_ptr<TangentInverse> inverse_;
+  std::optional<System> sys_;      // the current increment's
+  MeanPairStiffness stiffness_;
+  StaticStats stats_;
+  double slack_m_ = 0;             // the ghosts' slack along x
+  std::chrono::steady_clock::time_point wall0_;  // the run's start (its set-up included)
+};
+
+}  // namespace flexdem::quasi_static
