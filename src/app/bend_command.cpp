@@ -27,6 +27,7 @@
 #include "app/resume_command.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
+#include "app/static_keys.hpp"
 #include "app/sweep_command.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
@@ -106,7 +107,8 @@ cfg::Schema bend_schema() {
            "particles (docs/static-solver.md).");
   s.string("test.petsc_options").def("")
       .doc("test.solver = \"static\": extra PETSc options, e.g. \"-ksp_monitor\" or "
-           "\"-pc_factor_mat_solver_type petsc\".");
+           "\"-pc_factor_mat_solver_type petsc\"; an option the linear solver does not read, or "
+           "a value PETSc refuses, is an error before the run (docs/static-solver.md).");
   s.real("test.density_scale", Dim::none).def(1.0).gt(0)
       .doc("Multiplies every particle's mass and inertia (density scaling for quasi-static "
            "runs); the result records it.");
@@ -234,6 +236,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   ss.max_iterations = static_cast<int>(c.integer("test.max_iterations"));
   ss.linear_solver = c.string("test.linear_solver");
   ss.petsc_options = c.string("test.petsc_options");
+  if (is_static) check_petsc_options(c);  // before anything is written
   // SIGINT / SIGTERM: the static solve stops before its next Newton iteration (it keeps no
   // checkpoint; the explicit run stops at its next step with one).
   ss.stop_requested = [] { return interrupt_signal() != 0; };

@@ -1,6 +1,10 @@
 #include "app/static_keys.hpp"
 
+#include <fmt/format.h>
+
 #include "app/interrupt.hpp"
+#include "core/errors.hpp"
+#include "quasi_static/petsc_options.hpp"
 #include "quasi_static/tangent_inverse.hpp"
 
 namespace flexdem::app {
@@ -28,10 +32,19 @@ void add_static_keys(cfg::Schema& s, const std::string& reference) {
            "particles (docs/static-solver.md).");
   s.string("test.petsc_options").def("")
       .doc("test.solver = \"static\": extra PETSc options, e.g. \"-ksp_monitor\" or "
-           "\"-pc_factor_mat_solver_type petsc\".");
+           "\"-pc_factor_mat_solver_type petsc\"; an option the linear solver does not read, or "
+           "a value PETSc refuses, is an error before the run (docs/static-solver.md).");
+}
+
+void check_petsc_options(const cfg::Config& c) {
+  const std::string& opts = c.string("test.petsc_options");
+  const std::string why = quasi_static::petsc_options_error(opts, {c.string("test.linear_solver")});
+  if (!why.empty())
+    throw InputError(fmt::format("{}: key 'test.petsc_options' = \"{}\": {}", c.source_name(), opts, why));
 }
 
 quasi_static::StaticOptions read_static_options(const cfg::Config& c) {
+  if (c.string("test.solver") == "static") check_petsc_options(c);
   quasi_static::StaticOptions o;
   o.linear_solver = c.string("test.linear_solver");
   o.tolerance = c.real("test.tolerance");

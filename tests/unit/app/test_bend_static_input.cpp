@@ -68,3 +68,22 @@ TEST_F(BendStaticInput, bond_failure_is_refused_with_the_static_solver) {
 }
 
 }  // namespace
+
+// A misspelt PETSc option, and a type PETSc does not know, are errors naming the option before
+// anything is written (they used to surface as PETSc's error stack after the outputs began).
+TEST_F(BendStaticInput, a_misspelt_petsc_option_is_named_before_anything_is_written) {
+  const auto r = bend("solver = \"static\"\npetsc_options = \"-ksp_monitor -ksp_rtoll 1e-9\"");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'test.petsc_options'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("-ksp_rtoll is no option"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("-ksp_monitor is"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST_F(BendStaticInput, an_unknown_petsc_type_is_named_before_anything_is_written) {
+  const auto r = bend("solver = \"static\"\nlinear_solver = \"cg-gamg\"\npetsc_options = \"-pc_type nosuchpc\"");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'-pc_type nosuchpc'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("Unknown type"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
