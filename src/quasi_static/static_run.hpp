@@ -121,7 +121,6 @@ class StaticRun {
   StaticStats run(StaticProtocol& protocol);
 
   // ---- For protocols ----
-  const Model& model() const { return m_; }
   /// The whole state: bodies, step, time and energies current on every rank; its particles on
   /// rank 0 where the record asked for them (always when not distributed).
   State& whole() { return s_; }
@@ -129,7 +128,6 @@ class StaticRun {
   State& working() { return slab_ ? slab_->state : s_; }
   const State& working() const { return slab_ ? slab_->state : s_; }
   const Layout& layout() const { return slab_ ? slab_->layout : layout_; }
-  bool distributed() const { return slab_.has_value(); }
   bool writes() const;  // rank 0: the one that records and writes
   /// The state a protocol measures in record(): in a distributed run the slab's state, of which
   /// this rank owns the particles with owned(a) (the whole state after the last increment, on
@@ -150,7 +148,6 @@ class StaticRun {
   double net_load(const std::vector<double>& q, int c) const;
   /// The mean pair stiffness of increment 0 (a protocol's force scale).
   const MeanPairStiffness& stiffness() const { return stiffness_; }
-  const StaticStats& stats() const { return stats_; }
 
  private:
   double reduce_sum(double v) const;

@@ -42,7 +42,7 @@ class CompressionProtocol final : public qs::StaticProtocol {
 
   // The grips' particles travel this increment's step along x, inwards in compression.
   void start(int k, qs::StaticRun& run, std::vector<double>& q) override {
-    const double du = travel(k) - travel(k - 1 < 0 ? 0 : k - 1);
+    const double du = k > 0 ? travel(k) - travel(k - 1) : 0.0;
     const double inward = spec_.tension ? -1.0 : 1.0;  // the left grip moves +x in compression
     const Particles& p = run.working().particles;
     for (std::size_t a = 0; a < p.size(); ++a) {
