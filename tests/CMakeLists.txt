@@ -14,6 +14,9 @@ target_compile_definitions(flexdem_tests PRIVATE
   FLEXDEM_BINARY="$<TARGET_FILE:flexdem>")
 add_dependencies(flexdem_tests flexdem)
 gtest_discover_tests(flexdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The layer order of src/'s includes (ARCHITECTURE.md, "Layers"); .ci/run also runs it first.
+add_test(NAME check_layers COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers)
+set_tests_properties(check_layers PROPERTIES LABELS fast)
 # GCC 12 reports -W(maybe-)uninitialized inside Eigen's AVX-512 kernels (false positives in system
 # headers, surfacing through inlining); they are not ours to fix.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "bodies/bodies.hpp"
+#include "core/bodies.hpp"
 #include "core/material.hpp"
 
 namespace flexdem {

@@ -4,10 +4,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "bodies/bodies.hpp"
+#include "core/bodies.hpp"
 #include "core/bond_laws.hpp"
 #include "core/particles.hpp"
-#include "neighbor/contacts.hpp"
+#include "core/contacts.hpp"
 
 namespace flexdem {
 

@@ -1,5 +1,5 @@
 #pragma once
-// FIRE's sums over the free particles (integrate/fire.hpp): the power P = F.v, |v|^2 and |F|^2,
+// FIRE's sums over the free particles (specimen/fire.hpp): the power P = F.v, |v|^2 and |F|^2,
 // and the largest |F|^2. Translations only: generation is frictionless, so torques vanish. Each
 // block of kReduceBlock particles is summed in index order and the blocks are added in block
 // order (core/reduce.hpp's order), so the bits are the same for any thread team. The second

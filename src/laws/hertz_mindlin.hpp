@@ -38,7 +38,7 @@ struct HertzMindlin {
   static Params params(const PP& pp) {
     return {pp.E_star_Pa, pp.G_star_Pa, pp.beta, pp.friction};
   }
-  /// The tangential displacement lives in the contact list's dtx, dty, dtz (neighbor/contacts.hpp),
+  /// The tangential displacement lives in the contact list's dtx, dty, dtz (core/contacts.hpp),
   /// which the Verlet rebuild carries over by particle ids.
   template <class C>
   static History history_at(const C& c, std::size_t k) {

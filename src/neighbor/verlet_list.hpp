@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "core/particles.hpp"
-#include "neighbor/contacts.hpp"
+#include "core/contacts.hpp"
 #include "neighbor/partners.hpp"
 
 namespace flexdem {

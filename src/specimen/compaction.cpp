@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/portable_math.hpp"
-#include "integrate/fire.hpp"
+#include "specimen/fire.hpp"
 #include "integrate/time_step.hpp"
 #include "neighbor/verlet_list.hpp"
 #include "step/engine.hpp"

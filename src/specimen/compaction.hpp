@@ -21,7 +21,7 @@
 
 #include "core/model.hpp"
 #include "core/state.hpp"
-#include "integrate/fire.hpp"
+#include "specimen/fire.hpp"
 
 namespace flexdem::specimen {
 

@@ -9,7 +9,7 @@
 #include <random>
 #include <vector>
 
-#include "bodies/bodies.hpp"
+#include "core/bodies.hpp"
 #include "core/parallel.hpp"
 #include "quasi_static/system.hpp"
 #include "support/scenes.hpp"

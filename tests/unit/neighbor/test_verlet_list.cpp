@@ -16,7 +16,7 @@
 
 #include "core/bonds.hpp"
 #include "core/particles.hpp"
-#include "neighbor/contacts.hpp"
+#include "core/contacts.hpp"
 #include "neighbor/partners.hpp"
 #include "neighbor/verlet_list.hpp"
 

@@ -1,4 +1,4 @@
-// FIRE (integrate/fire.hpp): it relaxes an overlapping packing until no contact pushes, and its
+// FIRE (specimen/fire.hpp): it relaxes an overlapping packing until no contact pushes, and its
 // passes over the particles (the power and norms, the velocity mixing and the step cap) give the
 // same bits on any number of threads.
 #include <gtest/gtest.h>
@@ -8,7 +8,7 @@
 
 #include "analysis/energy.hpp"
 #include "core/parallel.hpp"
-#include "integrate/fire.hpp"
+#include "specimen/fire.hpp"
 #include "scene/lattice.hpp"
 #include "step/engine.hpp"
 #include "support/scenes.hpp"

@@ -1,4 +1,4 @@
-#include "integrate/fire.hpp"
+#include "specimen/fire.hpp"
 
 #include <algorithm>
 #include <array>

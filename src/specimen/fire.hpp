@@ -5,7 +5,8 @@
 // It drives an Engine: after each velocity-Verlet step the velocities are mixed towards the force
 // direction, v <- (1 - alpha) v + alpha |v| F/|F|; while the power P = F.v stays positive the time
 // step grows and alpha shrinks, and as soon as P <= 0 the velocities are zeroed and the step is
-// halved. Used for specimen generation only (statics: masses then only set the time scale).
+// halved. Used for specimen generation only (statics: masses then only set the time scale); it
+// lives beside the compaction it serves, above step/ whose Engine it drives (scripts/check-layers).
 #include <cstdint>
 
 #include "core/model.hpp"
