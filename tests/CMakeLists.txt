@@ -14,6 +14,8 @@ target_compile_definitions(flexdem_tests PRIVATE
   FLEXDEM_BINARY="$<TARGET_FILE:flexdem>")
 add_dependencies(flexdem_tests flexdem)
 gtest_discover_tests(flexdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# Labels fast, slow, mpi and fuzz by test name (labels.cmake), set once the tests are discovered.
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/labels.cmake)
 # The layer order of src/'s includes (ARCHITECTURE.md, "Layers"); .ci/run also runs it first.
 add_test(NAME check_layers COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-layers)
 set_tests_properties(check_layers PROPERTIES LABELS fast)
