@@ -6,8 +6,8 @@
 
 #include "core/bodies.hpp"
 #include "core/bond_laws.hpp"
-#include "core/particles.hpp"
 #include "core/contacts.hpp"
+#include "core/particles.hpp"
 
 namespace flexdem {
 

@@ -8,8 +8,8 @@
 #include <utility>
 #include <vector>
 
-#include "core/particles.hpp"
 #include "core/contacts.hpp"
+#include "core/particles.hpp"
 #include "neighbor/partners.hpp"
 
 namespace flexdem {

@@ -7,11 +7,11 @@
 #include <fmt/format.h>
 
 #include "core/portable_math.hpp"
-#include "specimen/fire.hpp"
 #include "integrate/time_step.hpp"
-#include "neighbor/verlet_list.hpp"
-#include "step/engine.hpp"
 #include "laws/hertz_mindlin.hpp"
+#include "neighbor/verlet_list.hpp"
+#include "specimen/fire.hpp"
+#include "step/engine.hpp"
 
 namespace flexdem::specimen {
 

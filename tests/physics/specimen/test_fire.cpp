@@ -8,8 +8,8 @@
 
 #include "analysis/energy.hpp"
 #include "core/parallel.hpp"
-#include "specimen/fire.hpp"
 #include "scene/lattice.hpp"
+#include "specimen/fire.hpp"
 #include "step/engine.hpp"
 #include "support/scenes.hpp"
 

@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "core/bonds.hpp"
-#include "core/particles.hpp"
 #include "core/contacts.hpp"
+#include "core/particles.hpp"
 #include "neighbor/partners.hpp"
 #include "neighbor/verlet_list.hpp"
 
