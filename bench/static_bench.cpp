@@ -10,6 +10,7 @@
 #include <sys/resource.h>
 
 #include "engine_bench.hpp"
+#include "analysis/line_fit.hpp"
 #include "quasi_static/linear_solver.hpp"
 #include "tests_virtual/bending.hpp"
 #include "tests_virtual/bending_static.hpp"
@@ -104,7 +105,7 @@ int run_static_bench(const StaticBenchOptions& opt) {
     });
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     if (root) {  // (only rank 0 records, bending_static.hpp)
-      const bending::Fit fit = bending::fit_line(dz, f);
+      const LineFit fit = fit_line(dz, f);
       run.E_Pa = bending::modulus_from_slope(spec, fit.slope, y1 - y0, z1 - z0);
       run.r2 = fit.r2;
     }

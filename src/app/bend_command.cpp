@@ -595,7 +595,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                            static_cast<std::int64_t>(s.bonds.broken()), s.energy.fracture, wall,
                            version(), git_commit(), extra};
   const bending::Summary sum = bending::summarize(in);
-  const bending::Fit& fit = sum.fit;
+  const LineFit& fit = sum.fit;
   if (fit.n < 3 && !failure)
     throw InputError(fmt::format("{}: the fit window holds {} recorded points; record more "
                                  "often (run.record_every) or widen test.fit_window",

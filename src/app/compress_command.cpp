@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "analysis/energy.hpp"
+#include "analysis/line_fit.hpp"
 #include "analysis/voigt.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
@@ -21,7 +22,6 @@
 #include "io/csv_series.hpp"
 #include "step/engine.hpp"
 #include "tests_virtual/bend_run.hpp"  // json_number
-#include "tests_virtual/bending.hpp"  // fit_line
 #include "tests_virtual/compression.hpp"
 #include "tests_virtual/specimen.hpp"
 
@@ -180,7 +180,7 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
   }, pr);
   if (tty) fmt::print("\n");
   csv.close();
-  const bending::Fit fit = bending::fit_line(fit_eps, fit_sig);
+  const LineFit fit = fit_line(fit_eps, fit_sig);
   if (fit.n < 3)
     throw InputError(fmt::format("{}: the fit window holds {} recorded points; record more "
                                  "often (run.record_every) or widen test.fit_window",

@@ -145,7 +145,7 @@ Summary summarize(const SummaryInput& in) {
   const double w = run.box_m[1], h = run.box_m[2], L = spec.span_m, a = spec.a_m;
   Summary out;
   out.fit = fit_line(run.fit.dz_m, run.fit.f_N);
-  const Fit& fit = out.fit;
+  const LineFit& fit = out.fit;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   // Over the fit window; without fit points nothing was judged.
   const bool quasi_static = fit.n >= 3 && run.fit.ke_max < 0.01;

@@ -11,6 +11,7 @@
 
 #include "io/checkpoint.hpp"
 #include "scene/bond_strength.hpp"
+#include "analysis/line_fit.hpp"
 #include "step/bond_breaks.hpp"
 #include "tests_virtual/bending.hpp"
 
@@ -91,7 +92,7 @@ struct Result {
 /// appended inside the JSON object (run facts: hash, timing).
 struct Summary {
   Result result;
-  Fit fit;
+  LineFit fit;
   double sigma_f_Pa = 0, eps_peak = 0;
   std::string json;
 };

@@ -89,7 +89,6 @@ std::int64_t loading_steps(const Spec& spec, double dt_s);
 /// 4-point E = L a^2 k / (4 I) (1 - 4a/(3L)), I = w h^3 / 12.
 double modulus_from_slope(const Spec& spec, double slope_N_m, double w_m, double h_m);
 
-/// Least-squares line y = slope x + b; r2 and the standard error of the slope.
 /// Total z-force on the upper support(s) [N]: the bodies after the two lower ones, as
 /// add_supports places them.
 double upper_force_N(const State& s);
@@ -103,11 +102,5 @@ double flexural_stress(const Spec& spec, double F_N, double w_m, double h_m);
 /// Outer-fibre strain at the load-point deflection dz: 3-point 6 h dz / L^2, 4-point
 /// 12 h dz / (a (3 L - 4 a)).
 double flexural_strain(const Spec& spec, double dz_m, double h_m);
-
-struct Fit {
-  double slope = 0, intercept = 0, r2 = 0, slope_std_err = 0;
-  std::size_t n = 0;
-};
-Fit fit_line(const std::vector<double>& x, const std::vector<double>& y);
 
 }  // namespace flexdem::bending

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "analysis/force_network.hpp"
+#include "analysis/line_fit.hpp"
 #include "analysis/voigt.hpp"
 #include "integrate/time_step.hpp"
 #include "scene/bonding.hpp"
@@ -63,7 +64,7 @@ double bend_static(double a_over_L) {
     if (r.dz_m < 0.3 * spec.dz_max_m * (1 - 1e-9)) return;
     dz.push_back(r.dz_m), f.push_back(r.f_upper_N);
   });
-  return bending::modulus_from_slope(spec, bending::fit_line(dz, f).slope, kNw * kL, kNw * kL);
+  return bending::modulus_from_slope(spec, fit_line(dz, f).slope, kNw * kL, kNw * kL);
 }
 
 Outcome bend(double a_over_L, double damping_per_s) {
@@ -88,7 +89,7 @@ Outcome bend(double a_over_L, double damping_per_s) {
     dz.push_back(r.dz_m), f.push_back(r.f_upper_N);
     ke_max = std::max(ke_max, r.kinetic_J / r.elastic_J);
   });
-  const bending::Fit fit = bending::fit_line(dz, f);
+  const LineFit fit = fit_line(dz, f);
   const double w = kNw * kL, h = kNw * kL;
   const double E = kKn * std::numbers::pi * kRb * kRb / kL;
   const double G = kKn / kRatio * std::numbers::pi * kRb * kRb / (2 * kL);

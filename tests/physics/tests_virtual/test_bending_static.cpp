@@ -8,6 +8,7 @@
 #include <numbers>
 #include <vector>
 
+#include "analysis/line_fit.hpp"
 #include "integrate/time_step.hpp"
 #include "step/engine.hpp"
 #include "support/scenes.hpp"
@@ -69,7 +70,7 @@ StaticOutcome bend_static(double a_over_L, const std::string& linear = "auto", i
     if (r.dz_m < 0.3 * b.spec.dz_max_m * (1 - 1e-9)) return;
     o.dz.push_back(r.dz_m), o.f.push_back(r.f_upper_N);
   });
-  const bending::Fit fit = bending::fit_line(o.dz, o.f);
+  const LineFit fit = fit_line(o.dz, o.f);
   o.E = bending::modulus_from_slope(b.spec, fit.slope, nw * kL, nw * kL);
   o.r2 = fit.r2;
   return o;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "analysis/energy.hpp"
+#include "analysis/line_fit.hpp"
 #include "core/parallel.hpp"
 #include "integrate/time_step.hpp"
 #include "step/engine.hpp"
@@ -64,7 +65,7 @@ Compressed compress(Beam b, bool tension) {
     ke_max = std::max(ke_max, r.kinetic_J / r.elastic_J);
   }, pr);
   EXPECT_TRUE(pr.done);
-  const bending::Fit fit = bending::fit_line(eps, sig);
+  const LineFit fit = fit_line(eps, sig);
   out.E = fit.slope, out.r2 = fit.r2, out.ke_max = ke_max, out.hash = state_hash(s);
   return out;
 }
@@ -90,7 +91,7 @@ double bending_modulus(Beam b) {
     if (r.dz_m < 0.3 * spec.dz_max_m) return;
     dz.push_back(r.dz_m), f.push_back(r.f_upper_N);
   });
-  const bending::Fit fit = bending::fit_line(dz, f);
+  const LineFit fit = fit_line(dz, f);
   const double w = b.nw * kL, h = b.nw * kL, L = spec.span_m;
   const double I = w * h * h * h / 12, kappa = 5.0 / 6.0;
   return L * L * L / (48 * I) / (1.0 / fit.slope - L / (4 * kappa * kG * w * h));
