@@ -17,6 +17,7 @@
 #include <fmt/format.h>
 
 #include "analysis/energy.hpp"
+#include "analysis/energy_guard.hpp"
 #include "analysis/force_network.hpp"
 #include "analysis/particle_loads.hpp"
 #include "analysis/voigt.hpp"
@@ -325,7 +326,9 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     update_energy(m, s);
     run.energy0_J = s.energy.total();
   }
-  const double energy0 = run.energy0_J;
+  // Stops an unstable integration (analysis/energy_guard.hpp); the supports do the work.
+  const EnergyGuard guard{run.energy0_J, m.dt_s, "supports",
+                          ", or overlapping input. The last checkpoint, if any, is kept"};
   bending::Progress& progress = run.progress;
   bending::FractureObserver& frac = run.fracture;
   // A clock read per stage: the result says where the time goes.
@@ -460,17 +463,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     return act != CheckpointPolicy::stop;
   };
   auto on_record = [&](const bending::Record& r) {
-    // Energy guard: without sources the kinetic energy cannot exceed the work the supports did
-    // on the beam (plus what it held at the start, ~0 for a relaxed specimen). Twice that means
-    // the integration is unstable; stop before the numbers become NaN.
-    if (r.kinetic_J > 2.0 * (std::max(0.0, s.energy.body_work) + energy0) + 1e-15)
-      throw NumericalError(fmt::format(
-          "step {}: the kinetic energy {:.3g} J exceeds twice the work the supports have done "
-          "({:.3g} J) plus the energy the beam held at the start ({:.3g} J): the run is unstable; "
-          "likely cause: time step too large for the stiffness (run.dt = {:.3g} s; try run.dt = "
-          "\"auto\" or a smaller run.dt_safety), or overlapping input. The last checkpoint, if "
-          "any, is kept",
-          r.step, r.kinetic_J, s.energy.body_work, energy0, m.dt_s));
+    guard.check(r.step, r.kinetic_J, s.energy.body_work);
     // Flexural stress and strain as materials testers report them (tests_virtual/bending.hpp).
     const double sigma = bending::flexural_stress(spec, r.f_upper_N, w, h);
     const double eps = bending::flexural_strain(spec, r.dz_m, h);

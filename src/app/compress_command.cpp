@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "analysis/energy.hpp"
+#include "analysis/energy_guard.hpp"
 #include "analysis/line_fit.hpp"
 #include "analysis/voigt.hpp"
 #include "app/output_dir.hpp"
@@ -127,7 +128,8 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
     m.dt_s = c.real("run.dt");
   }
   update_energy(m, s);
-  const double energy0 = s.energy.total();
+  // Stops an unstable integration (analysis/energy_guard.hpp); the grips do the work.
+  const EnergyGuard guard{s.energy.total(), m.dt_s, "grips", ""};
   const std::int64_t steps = compression::loading_steps(spec, lay, m.dt_s);
   prepare_output_dir(dir, force);
   write_text_atomic(dir + "/config.resolved.toml",
@@ -153,15 +155,7 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
   compression::Progress pr;
   compression::run(spec, lay, m, s, e, c.integer("run.record_every"),
                    [&](const compression::Record& r) {
-    // Energy guard: the kinetic energy cannot exceed the work the grips did on the beam (plus
-    // what it held at the start); twice that means the integration is unstable.
-    if (r.kinetic_J > 2.0 * (std::max(0.0, s.energy.body_work) + energy0) + 1e-15)
-      throw NumericalError(fmt::format(
-          "step {}: the kinetic energy {:.3g} J exceeds twice the work the grips have done "
-          "({:.3g} J) plus the energy the beam held at the start ({:.3g} J): the run is "
-          "unstable; likely cause: time step too large for the stiffness (run.dt = {:.3g} s; try "
-          "run.dt = \"auto\" or a smaller run.dt_safety)",
-          r.step, r.kinetic_J, s.energy.body_work, energy0, m.dt_s));
+    guard.check(r.step, r.kinetic_J, s.energy.body_work);
     csv.row({r.time_s, r.strain_nominal, r.strain_gauge, r.stress_Pa, r.f_left_N, r.f_right_N,
              r.kinetic_J, r.elastic_J});
     stress_end = r.stress_Pa;
