@@ -329,17 +329,6 @@ std::string structure_json(const Structure& s) {
       json_array3(e.vectors[1]), json_array3(e.vectors[2]));
 }
 
-std::string structure_summary_keys(const Structure& s) {
-  return fmt::format(
-      "  \"coordination_number_inner\": {:.6g},\n  \"coordination_number_surface\": {:.6g},\n"
-      "  \"inner_margin_m\": {:.6g},\n  \"n_particles_inner\": {},\n"
-      "  \"n_particles_surface\": {},\n  \"fabric_eigenvalues\": [{:.6g}, {:.6g}, {:.6g}],\n"
-      "  \"fabric_xx_yy_zz\": [{:.6g}, {:.6g}, {:.6g}],\n  \"bond_gap_mean_m\": {:.6g}",
-      s.cn_inner, s.cn_surface, s.inner_margin_m, s.n_inner, s.n_surface,
-      s.fabric_eigen.values[0], s.fabric_eigen.values[1], s.fabric_eigen.values[2],
-      s.fabric[0][0], s.fabric[1][1], s.fabric[2][2], s.gaps.mean_m);
-}
-
 std::string structure_text(const Structure& s, const std::string& in) {
   const auto [ymin, ymax] = min_max(s.profile_y.solid_fraction);
   const auto [zmin, zmax] = min_max(s.profile_z.solid_fraction);

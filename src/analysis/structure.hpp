@@ -106,10 +106,6 @@ SymEigen3 symmetric_eigen(const std::array<std::array<double, 3>, 3>& a);
 /// structure.json: every array of `s` (docs/generator.md, "structure.json").
 std::string structure_json(const Structure& s);
 
-/// The compact summary.json keys, one "  \"key\": value" per line, joined by ",\n", without a
-/// trailing comma or newline.
-std::string structure_summary_keys(const Structure& s);
-
 /// Human-readable lines for `flexdem info`, each starting with `indent`.
 std::string structure_text(const Structure& s, const std::string& indent);
 

@@ -552,41 +552,45 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   const double wall = wall_before + std::chrono::duration<double>(t_end - wall0).count();
   const double wall_steps = std::chrono::duration<double>(t_end - t_load).count();
   const std::int64_t steps_here = std::max<std::int64_t>(1, s.step - step_at_start);
-  std::string extra;
+  io::JsonObject extra;
   StageTimes st;
   double other = 0;
   if (is_static) {
-    extra = fmt::format(
-        ",\n  \"solver\": \"static\",\n  \"increments\": {},\n  \"newton_iterations\": {},\n"
-        "  \"linear_solver\": \"{}\",\n  \"linear_iterations\": {},\n  \"factorizations\": {},\n"
-        "  \"residual_rel\": {},\n  \"solve_wall_time_s\": {:.3f},\n  \"solve_seconds\": "
-        "{{\"evaluation\": {:.3f}, \"assembly\": {:.3f}, \"linear\": {:.3f}}},\n  \"processes\": "
-        "{},\n  \"particles_held_max\": {},\n  \"contact_candidates\": {},\n  \"huge_pages\": {},\n  "
-        "\"state_hash\": \"{:016x}\"",
-        sst.increments - 1, sst.newton_iterations, sst.linear_solver, sst.linear_iterations,
-        sst.factorizations, bending::json_number(sst.residual_rel, 4), sst.solve_wall_time_s,
-        sst.evaluation_s, sst.assembly_s, sst.linear_s, sst.ranks, sst.particles_held_max,
-        sst.contact_candidates, huge_pages_advised(), io::state_bits_hash(s));
+    io::JsonObject solve;
+    solve.fixed("evaluation", sst.evaluation_s, 3).fixed("assembly", sst.assembly_s, 3);
+    solve.fixed("linear", sst.linear_s, 3);
+    extra.text("solver", "static").integer("increments", sst.increments - 1);
+    extra.integer("newton_iterations", sst.newton_iterations);
+    extra.text("linear_solver", sst.linear_solver);
+    extra.integer("linear_iterations", sst.linear_iterations);
+    extra.integer("factorizations", sst.factorizations);
+    extra.real_or_null("residual_rel", sst.residual_rel, 4);
+    extra.fixed("solve_wall_time_s", sst.solve_wall_time_s, 3).object("solve_seconds", solve);
+    extra.integer("processes", sst.ranks).integer("particles_held_max", sst.particles_held_max);
+    extra.integer("contact_candidates", sst.contact_candidates);
+    extra.boolean("huge_pages", huge_pages_advised());
+    extra.text("state_hash", fmt::format("{:016x}", io::state_bits_hash(s)));
   } else {
     st = engine->stage_times();
     other = std::max(0.0, wall_steps - st.total());
-    const std::string stage_json = fmt::format(
-        "{{\"integrate\": {:.3f}, \"neighbors\": {:.3f}, \"contacts\": {:.3f}, \"bonds\": {:.3f}, "
-        "\"gather\": {:.3f}, \"supports\": {:.3f}, \"drift_records_other\": {:.3f}}}",
-        st.integrate, st.neighbors, st.contacts, st.bonds, st.gather, st.supports, other);
-    extra = fmt::format(",\n  \"solver\": \"explicit\",\n  \"state_hash\": \"{:016x}\",\n  "
-                        "\"steps_wall_time_s\": {:.3f},\n  \"steps_per_s\": {:.1f},\n  "
-                        "\"threads\": {},\n  \"huge_pages\": {},\n  \"stage_seconds\": {}",
-                        io::state_bits_hash(s), wall_steps,
-                        static_cast<double>(steps_here) / wall_steps, parallel::threads(),
-                        huge_pages_advised(), stage_json);
+    io::JsonObject stages;
+    stages.fixed("integrate", st.integrate, 3).fixed("neighbors", st.neighbors, 3);
+    stages.fixed("contacts", st.contacts, 3).fixed("bonds", st.bonds, 3);
+    stages.fixed("gather", st.gather, 3).fixed("supports", st.supports, 3);
+    stages.fixed("drift_records_other", other, 3);
+    extra.text("solver", "explicit");
+    extra.text("state_hash", fmt::format("{:016x}", io::state_bits_hash(s)));
+    extra.fixed("steps_wall_time_s", wall_steps, 3);
+    extra.fixed("steps_per_s", static_cast<double>(steps_here) / wall_steps, 1);
+    extra.integer("threads", parallel::threads()).boolean("huge_pages", huge_pages_advised());
+    extra.object("stage_seconds", stages);
   }
   const double per_step_us = 1e6 * wall_steps / static_cast<double>(steps_here);
   // The result record (tests_virtual/bend_run.hpp), with where the time went (approach and
   // loading steps); the bonds broken by the end (a specimen file may bring broken ones too).
   bending::SummaryInput in{&spec, &run, &strength, kn, kt, rb, ds, s.step,
                            static_cast<std::int64_t>(s.bonds.broken()), s.energy.fracture, wall,
-                           version(), git_commit(), extra};
+                           version(), git_commit(), std::move(extra)};
   const bending::Summary sum = bending::summarize(in);
   const LineFit& fit = sum.fit;
   if (fit.n < 3 && !failure)

@@ -21,8 +21,8 @@
 #include "integrate/time_step.hpp"
 #include "io/checkpoint_state.hpp"
 #include "io/csv_series.hpp"
+#include "io/json_writer.hpp"
 #include "step/engine.hpp"
-#include "tests_virtual/bend_run.hpp"  // json_number
 #include "tests_virtual/compression.hpp"
 #include "tests_virtual/specimen.hpp"
 
@@ -182,22 +182,22 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
   const bool quasi_static = ke_max < 0.01;
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  const std::string result = fmt::format(
-      "{{\n  \"E_Pa\": {},\n  \"E_std_err_Pa\": {},\n  \"E_voigt_Pa\": {:.10g},\n"
-      "  \"fit_window\": [{:.10g}, {:.10g}],\n  \"fit_r2\": {:.8g},\n"
-      "  \"kinetic_to_elastic_max\": {:.6g},\n  \"quasi_static\": {},\n  \"test\": \"{}\",\n"
-      "  \"strain_max\": {:.10g},\n  \"stress_end_Pa\": {:.10g},\n  \"v_load_m_per_s\": {:.10g},\n"
-      "  \"grip_length_m\": {:.10g},\n  \"gauge_length_m\": {:.10g},\n  \"grip_particles\": [{}, {}],\n"
-      "  \"w_m\": {:.10g},\n  \"h_m\": {:.10g},\n  \"kn_N_per_m3\": {:.10g},\n  \"kt_N_per_m3\": {:.10g},\n"
-      "  \"rb_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n  \"steps\": {},\n"
-      "  \"state_hash\": \"{:016x}\",\n  \"threads\": {},\n  \"flexdem_version\": \"{}\",\n"
-      "  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f}\n}}\n",
-      bending::json_number(fit.slope, 10), bending::json_number(fit.slope_std_err, 6), E_voigt, win[0], win[1],
-      fit.r2, ke_max, quasi_static ? "true" : "false", mode, spec.strain_max, stress_end,
-      spec.v_load_m_s, lay.grip_length_m, lay.gauge_x0_right - lay.gauge_x0_left,
-      lay.left.size(), lay.right.size(), w, h, sp.kn_N_m3, sp.kt_N_m3, sp.rb_m,
-      c.real("test.density_scale"), m.dt_s, s.step, io::state_bits_hash(s), parallel::threads(),
-      version(), git_commit(), wall);
+  io::JsonObject j;
+  j.real_or_null("E_Pa", fit.slope, 10).real_or_null("E_std_err_Pa", fit.slope_std_err, 6);
+  j.real("E_voigt_Pa", E_voigt, 10).reals("fit_window", {win[0], win[1]}, 10);
+  j.real("fit_r2", fit.r2, 8).real("kinetic_to_elastic_max", ke_max, 6);
+  j.boolean("quasi_static", quasi_static).text("test", mode);
+  j.real("strain_max", spec.strain_max, 10).real("stress_end_Pa", stress_end, 10);
+  j.real("v_load_m_per_s", spec.v_load_m_s, 10).real("grip_length_m", lay.grip_length_m, 10);
+  j.real("gauge_length_m", lay.gauge_x0_right - lay.gauge_x0_left, 10);
+  j.put("grip_particles", fmt::format("[{}, {}]", lay.left.size(), lay.right.size()));
+  j.real("w_m", w, 10).real("h_m", h, 10);
+  j.real("kn_N_per_m3", sp.kn_N_m3, 10).real("kt_N_per_m3", sp.kt_N_m3, 10).real("rb_m", sp.rb_m, 10);
+  j.real("density_scale", c.real("test.density_scale"), 6).real("dt_s", m.dt_s, 10);
+  j.integer("steps", s.step).text("state_hash", fmt::format("{:016x}", io::state_bits_hash(s)));
+  j.integer("threads", parallel::threads());
+  j.text("flexdem_version", version()).text("git_commit", git_commit()).fixed("wall_time_s", wall, 3);
+  const std::string result = j.str();
   write_text_atomic(dir + "/result.json", result);
   fmt::print("E = {:.4g} GPa (+- {:.2g}), r2 = {:.6f}, E_voigt (affine upper bound) = {:.4g} GPa, "
              "kinetic/elastic max {:.3g} ({}quasi-static), {} steps in {:.1f} s\n",

@@ -28,6 +28,7 @@
 #include "integrate/time_step.hpp"
 #include "io/checkpoint.hpp"
 #include "io/checkpoint_state.hpp"
+#include "io/json_writer.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
 #include "scene/bonding.hpp"
@@ -158,12 +159,6 @@ cfg::Schema generate_schema() {
 }
 
 namespace {
-
-std::string json_array(const std::vector<double>& v) {
-  std::string s = "[";
-  for (std::size_t k = 0; k < v.size(); ++k) s += fmt::format("{}{:.10g}", k ? ", " : "", v[k]);
-  return s + "]";
-}
 
 /// Reads x, y, z, r[, r_contact] rows (spec: import.file). Returns false rows as errors naming the
 /// file and line.
@@ -650,40 +645,44 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
   const double nb = static_cast<double>(s.bonds.size()), np = static_cast<double>(n);
   std::string cub;
   for (std::size_t k = 0; k < pd.cuboids_m.size(); ++k)
-    cub += fmt::format("{}[{:.6g}, {:.6g}, {:.6g}]", k ? ", " : "", pd.cuboids_m[k][0],
-                       pd.cuboids_m[k][1], pd.cuboids_m[k][2]);
+    cub += (k ? ", " : "") + io::json_reals({pd.cuboids_m[k].begin(), pd.cuboids_m[k].end()}, 6);
   // Structure figures of the specimen as written (after the release): docs/generator.md.
   const Structure st = structure(s.particles, s.bonds.parallel(), box);
   write_text_atomic(dir + "/structure.json", structure_json(st));
-  const std::string summary = fmt::format(
-      "{{\n  \"n_particles\": {},\n  \"n_bonds\": {},\n  \"bonds_per_particle\": {:.6g},\n"
-      "  \"coordination_number\": {:.6g},\n  \"solid_volume_m3\": {:.10g},\n  \"box_m\": [{:.10g}, "
-      "{:.10g}, {:.10g}],\n  \"packing_density_bulk\": {:.6g},\n  \"packing_density_cuboids_m\": "
-      "[{}],\n  \"packing_density_per_cuboid\": {},\n  \"packing_density_overall\": {:.6g},\n"
-      "  \"max_physical_overlap_rel\": {:.6g},\n  \"max_residual_force_N\": {:.6g},\n"
-      "  \"physically_touching_pairs\": {},\n  \"bounds_met\": {},\n  \"d10_3_m\": {:.6g},\n"
-      "  \"d50_3_m\": {:.6g},\n  \"d90_3_m\": {:.6g},\n  \"compression_stages\": {},\n"
-      "  \"fire_iterations_shells\": {},\n  \"fire_iterations_cores\": {},\n  \"seed\": {},\n"
-      "  \"state_hash\": \"{}\",\n"
-      "  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n  \"wall_time_s\": {:.3f},\n"
-      "{}\n}}\n",
-      n, s.bonds.size(), nb / np, 2 * nb / np, vsolid, rep.box_m[0], rep.box_m[1], rep.box_m[2],
-      pd.mean, cub, json_array(pd.density), vsolid / box_volume, rep.max_overlap_rel,
-      rep.max_contact_force_N, rep.touching_pairs, ok ? "true" : "false",
-      specimen::mass_quantile(d, 0.1), d50, specimen::mass_quantile(d, 0.9), rep.stages,
-      rep.shell_iterations, rep.core_iterations, seed, hash_hex(state_hash(s)), version(),
-      git_commit(), wall,
-      fmt::format("  \"bond_max_gap_m\": {:.6g},\n  \"bond_rule_relaxed\": {},\n"
-                  "  \"E_voigt_x_Pa\": {:.6g},\n",
-                  bond_gap_m, target_bonds > 0 ? "true" : "false",
-                  s.bonds.size() > 0 ? voigt_bound(m, s, box_volume).E_x_Pa : 0.0) +
-      fmt::format("  \"procedure\": \"{}\",\n  \"walls\": \"{}\",\n"
-                  "  \"stage_a_contact_pairs\": {},\n  \"stage_a_max_overlap_rel\": {:.6g},\n"
-                  "  \"stage_a_max_wall_penetration_rel\": {:.6g},\n",
-                  import_csv ? "import" : c.string("generation.procedure"),
-                  c.string("generation.walls"), rep.stage_a_contact_pairs,
-                  rep.stage_a_overlap_rel, rep.stage_a_wall_overlap_rel) +
-          structure_summary_keys(st));
+  io::JsonObject j;
+  j.integer("n_particles", n).integer("n_bonds", s.bonds.size());
+  j.real("bonds_per_particle", nb / np, 6).real("coordination_number", 2 * nb / np, 6);
+  j.real("solid_volume_m3", vsolid, 10);
+  j.reals("box_m", {rep.box_m[0], rep.box_m[1], rep.box_m[2]}, 10);
+  j.real("packing_density_bulk", pd.mean, 6).put("packing_density_cuboids_m", "[" + cub + "]");
+  j.reals("packing_density_per_cuboid", pd.density, 10);
+  j.real("packing_density_overall", vsolid / box_volume, 6);
+  j.real("max_physical_overlap_rel", rep.max_overlap_rel, 6);
+  j.real("max_residual_force_N", rep.max_contact_force_N, 6);
+  j.integer("physically_touching_pairs", rep.touching_pairs).boolean("bounds_met", ok);
+  j.real("d10_3_m", specimen::mass_quantile(d, 0.1), 6).real("d50_3_m", d50, 6);
+  j.real("d90_3_m", specimen::mass_quantile(d, 0.9), 6);
+  j.integer("compression_stages", rep.stages);
+  j.integer("fire_iterations_shells", rep.shell_iterations);
+  j.integer("fire_iterations_cores", rep.core_iterations).integer("seed", seed);
+  j.text("state_hash", hash_hex(state_hash(s)));
+  j.text("flexdem_version", version()).text("git_commit", git_commit());
+  j.fixed("wall_time_s", wall, 3);
+  j.real("bond_max_gap_m", bond_gap_m, 6).boolean("bond_rule_relaxed", target_bonds > 0);
+  j.real("E_voigt_x_Pa", s.bonds.size() > 0 ? voigt_bound(m, s, box_volume).E_x_Pa : 0.0, 6);
+  j.text("procedure", import_csv ? "import" : c.string("generation.procedure"));
+  j.text("walls", c.string("generation.walls"));
+  j.integer("stage_a_contact_pairs", rep.stage_a_contact_pairs);
+  j.real("stage_a_max_overlap_rel", rep.stage_a_overlap_rel, 6);
+  j.real("stage_a_max_wall_penetration_rel", rep.stage_a_wall_overlap_rel, 6);
+  j.real("coordination_number_inner", st.cn_inner, 6);
+  j.real("coordination_number_surface", st.cn_surface, 6);
+  j.real("inner_margin_m", st.inner_margin_m, 6).integer("n_particles_inner", st.n_inner);
+  j.integer("n_particles_surface", st.n_surface);
+  j.reals("fabric_eigenvalues", {st.fabric_eigen.values.begin(), st.fabric_eigen.values.end()}, 6);
+  j.reals("fabric_xx_yy_zz", {st.fabric[0][0], st.fabric[1][1], st.fabric[2][2]}, 6);
+  j.real("bond_gap_mean_m", st.gaps.mean_m, 6);
+  const std::string summary = j.str();
   write_text_atomic(dir + "/summary.json", summary);
   fmt::print("{}", summary);
   fmt::print("outputs in {}/: {}, specimen.vtp, specimen_bonds.vtp, summary.json, "

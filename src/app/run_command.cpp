@@ -17,6 +17,7 @@
 #include "integrate/time_step.hpp"
 #include "io/config.hpp"
 #include "io/csv_series.hpp"
+#include "io/json_writer.hpp"
 #include "io/breaks_csv.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
@@ -166,17 +167,19 @@ int run_command(const RunOptions& opt) {
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   const std::string hash = hash_hex(state_hash(s));
-  std::string summary = fmt::format(
-      "{{\n  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n  \"n_particles\": {},\n"
-      "  \"n_bonds\": {},\n  \"steps\": {},\n  \"dt_s\": {:.17g},\n  \"time_s\": {:.17g},\n"
-      "  \"threads\": {},\n  \"state_hash\": \"{}\",\n  \"energy_J\": {{\"kinetic\": {:.17g}, "
-      "\"bond_elastic\": {:.17g}, \"contact_elastic\": {:.17g}, \"dissipated\": {:.17g}, "
-      "\"body_work\": {:.17g}, \"fracture\": {:.17g}}},\n  \"n_broken_bonds\": {},\n"
-      "  \"wall_time_s\": {:.3f}\n}}\n",
-      version(), git_commit(), s.particles.size(), s.bonds.size(), s.step, m.dt_s, s.time_s,
-      threads, hash, s.energy.kinetic_translational + s.energy.kinetic_rotational,
-      s.energy.bond_elastic, s.energy.contact_elastic, s.energy.dissipated, s.energy.body_work,
-      s.energy.fracture, s.bonds.broken(), wall);
+  io::JsonObject energy;
+  energy.real("kinetic", s.energy.kinetic_translational + s.energy.kinetic_rotational, 17);
+  energy.real("bond_elastic", s.energy.bond_elastic, 17);
+  energy.real("contact_elastic", s.energy.contact_elastic, 17);
+  energy.real("dissipated", s.energy.dissipated, 17).real("body_work", s.energy.body_work, 17);
+  energy.real("fracture", s.energy.fracture, 17);
+  io::JsonObject j;
+  j.text("flexdem_version", version()).text("git_commit", git_commit());
+  j.integer("n_particles", s.particles.size()).integer("n_bonds", s.bonds.size());
+  j.integer("steps", s.step).real("dt_s", m.dt_s, 17).real("time_s", s.time_s, 17);
+  j.integer("threads", threads).text("state_hash", hash).object("energy_J", energy);
+  j.integer("n_broken_bonds", s.bonds.broken()).fixed("wall_time_s", wall, 3);
+  const std::string summary = j.str();
   write_text_atomic(dir + "/summary.json", summary);
   fmt::print("done: {} steps in {:.2f} s wall ({:.3g} steps/s); state hash {}\n", s.step, wall,
              static_cast<double>(steps) / wall, hash);

@@ -25,6 +25,7 @@
 #include "io/checkpoint.hpp"
 #include "io/config.hpp"
 #include "scene/material_config.hpp"
+#include "io/json_writer.hpp"
 
 namespace flexdem::app {
 
@@ -125,7 +126,8 @@ std::string weibull_section(const std::vector<CaseRow>& rows, const std::string&
   sd = v.size() > 1 ? std::sqrt(sd / static_cast<double>(v.size() - 1)) : 0.0;
   md += fmt::format("\nMean {:.4g} MPa, standard deviation {:.3g} MPa over {} cases.\n",
                     mean * 1e-6, sd * 1e-6, v.size());
-  std::string json = fmt::format("{{\n  \"n\": {}", v.size());
+  io::JsonObject json;
+  json.integer("n", v.size());
   bool fitted = false;
   try {
     const WeibullFit f = weibull_fit(v, 0.9);
@@ -137,19 +139,15 @@ std::string weibull_section(const std::vector<CaseRow>& rows, const std::string&
         "(1969), computed by Monte Carlo for N = {}.\n",
         f.m, f.m_lower, f.m_upper, f.m_unbiased, f.sigma0_Pa * 1e-6, f.sigma0_lower_Pa * 1e-6,
         f.sigma0_upper_Pa * 1e-6, v.size());
-    json += fmt::format(",\n  \"m\": {:.10g},\n  \"m_lower\": {:.10g},\n  \"m_upper\": {:.10g},\n"
-                        "  \"m_unbiased\": {:.10g},\n  \"sigma0_Pa\": {:.10g},\n"
-                        "  \"sigma0_lower_Pa\": {:.10g},\n  \"sigma0_upper_Pa\": {:.10g},\n"
-                        "  \"confidence\": 0.9",
-                        f.m, f.m_lower, f.m_upper, f.m_unbiased, f.sigma0_Pa, f.sigma0_lower_Pa,
-                        f.sigma0_upper_Pa);
+    json.real("m", f.m, 10).real("m_lower", f.m_lower, 10).real("m_upper", f.m_upper, 10);
+    json.real("m_unbiased", f.m_unbiased, 10).real("sigma0_Pa", f.sigma0_Pa, 10);
+    json.real("sigma0_lower_Pa", f.sigma0_lower_Pa, 10);
+    json.real("sigma0_upper_Pa", f.sigma0_upper_Pa, 10).real("confidence", 0.9, 10);
   } catch (const std::invalid_argument& e) {
     md += fmt::format("\nNo Weibull fit: {}.\n", e.what());
   }
-  json += ",\n  \"strengths_Pa\": [";
-  for (std::size_t k = 0; k < v.size(); ++k) json += fmt::format("{}{:.10g}", k ? ", " : "", v[k]);
-  json += "]\n}\n";
-  if (fitted || !v.empty()) write_text_atomic(out + "/weibull.json", json);
+  json.reals("strengths_Pa", v, 10);
+  if (fitted || !v.empty()) write_text_atomic(out + "/weibull.json", json.str());
   return md;
 }
 

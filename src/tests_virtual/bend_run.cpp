@@ -9,12 +9,9 @@
 #include <fmt/format.h>
 
 #include "core/errors.hpp"
+#include "io/json_writer.hpp"
 
 namespace flexdem::bending {
-
-std::string json_number(double v, int digits) {
-  return std::isfinite(v) ? fmt::format("{:.{}g}", v, digits) : "null";
-}
 
 void FitObserver::add(const Record& r, double dz_max_m, bool broken) {
   if (r.dz_m >= window[0] * dz_max_m * (1 - 1e-9) && r.dz_m <= window[1] * dz_max_m * (1 + 1e-9) &&
@@ -152,49 +149,48 @@ Summary summarize(const SummaryInput& in) {
   const double E = fit.n < 3 ? nan : modulus_from_slope(spec, fit.slope, w, h);
   const double E_err = fit.n < 3 ? nan : modulus_from_slope(spec, fit.slope_std_err, w, h);
   const auto& win = run.fit.window;
-  std::string result = fmt::format(
-      "{{\n  \"E_Pa\": {},\n  \"E_std_err_Pa\": {},\n  \"E_voigt_Pa\": {:.10g},\n  \"fit_window_m\": [{:.10g}, "
-      "{:.10g}],\n  \"fit_r2\": {:.8g},\n  \"slope_N_per_m\": {:.10g},\n"
-      "  \"kinetic_to_elastic_max\": {:.6g},\n  \"quasi_static\": {},\n  \"a_m\": {:.10g},\n"
-      "  \"span_m\": {:.10g},\n  \"test\": \"{}-point\",\n  \"v_load_m_per_s\": {:.10g},\n"
-      "  \"kn_N_per_m3\": {:.10g},\n  \"kt_N_per_m3\": {:.10g},\n  \"rb_m\": {:.10g},\n"
-      "  \"w_m\": {:.10g},\n  \"h_m\": {:.10g},\n  \"density_scale\": {:.6g},\n  \"dt_s\": {:.10g},\n"
-      "  \"steps\": {},\n  \"flexdem_version\": \"{}\",\n  \"git_commit\": \"{}\",\n"
-      "  \"wall_time_s\": {:.3f}\n}}\n",
-      json_number(E, 10), json_number(E_err, 6), run.E_voigt_Pa, win[0] * spec.dz_max_m,
-      win[1] * spec.dz_max_m, fit.r2, fit.slope, run.fit.ke_max, quasi_static ? "true" : "false",
-      a, L, spec.three_point() ? 3 : 4, spec.v_load_m_s, in.kn, in.kt, in.rb, w, h,
-      in.density_scale, run.dt_s, in.steps, in.version, in.commit, in.wall_s);
-  if (!in.extra_json.empty()) result.insert(result.rfind("\n}"), in.extra_json);
+  io::JsonObject j;
+  j.real_or_null("E_Pa", E, 10).real_or_null("E_std_err_Pa", E_err, 6);
+  j.real("E_voigt_Pa", run.E_voigt_Pa, 10);
+  j.reals("fit_window_m", {win[0] * spec.dz_max_m, win[1] * spec.dz_max_m}, 10);
+  j.real("fit_r2", fit.r2, 8).real("slope_N_per_m", fit.slope, 10);
+  j.real("kinetic_to_elastic_max", run.fit.ke_max, 6).boolean("quasi_static", quasi_static);
+  j.real("a_m", a, 10).real("span_m", L, 10);
+  j.text("test", spec.three_point() ? "3-point" : "4-point");
+  j.real("v_load_m_per_s", spec.v_load_m_s, 10);
+  j.real("kn_N_per_m3", in.kn, 10).real("kt_N_per_m3", in.kt, 10).real("rb_m", in.rb, 10);
+  j.real("w_m", w, 10).real("h_m", h, 10).real("density_scale", in.density_scale, 6);
+  j.real("dt_s", run.dt_s, 10).integer("steps", in.steps);
+  j.text("flexdem_version", in.version).text("git_commit", in.commit);
+  j.fixed("wall_time_s", in.wall_s, 3);
+  j.append(in.extra);
   // Flexural strength from the peak force (spec §8) and the outer-fibre strain at the peak, with
   // the formulas of the recorded curve.
   out.sigma_f_Pa = flexural_stress(spec, frac.f_max, w, h);
   out.eps_peak = flexural_strain(spec, frac.dz_at_f_max, h);
   if (run.failure) {
     const StrengthSpec& strength = *in.strength;
+    // Strengths read from the specimen file have no single value.
     const bool from_file = strength.distribution == StrengthSpec::Distribution::file;
-    auto num = [&](double v) { return from_file ? std::string("null") : json_number(v, 10); };
+    auto num = [&](double v) { return from_file ? std::string("null") : io::json_number(v, 10); };
     const bool broke = frac.first_break_dz >= 0;
-    result.insert(
-        result.rfind("\n}"),
-        fmt::format(",\n  \"strength_distribution\": \"{}\",\n  \"sigma_c_Pa\": {},\n"
-                    "  \"tau_c_Pa\": {},\n  \"F_max_N\": {:.10g},\n  \"dz_at_F_max_m\": {:.10g},\n"
-                    "  \"flexural_strength_Pa\": {:.10g},\n  \"strain_at_peak\": {:.10g},\n"
-                    "  \"n_broken_bonds\": {},\n  \"first_break_m\": {},\n"
-                    "  \"first_break_position_m\": {},\n  \"work_of_fracture_J_per_m2\": {:.10g},\n"
-                    "  \"fracture_energy_J\": {:.10g},\n  \"kinetic_to_elastic_max_to_end\": {:.6g},\n"
-                    "  \"stopped_by\": \"{}\"",
-                    to_string(strength.distribution), num(strength.sigma_c_Pa),
-                    num(strength.tau_c_Pa), frac.f_max, frac.dz_at_f_max, out.sigma_f_Pa,
-                    out.eps_peak, in.n_broken,
-                    broke ? fmt::format("{:.10g}", frac.first_break_dz) : "null",
-                    broke ? fmt::format("[{:.10g}, {:.10g}, {:.10g}]", frac.first_x, frac.first_y,
-                                        frac.first_z)
-                          : "null",
-                    frac.work / (w * h), in.fracture_energy_J, frac.ke_max_to_end,
-                    frac.stopped_by_drop > 0 ? "force_drop" : "dz_max"));
+    j.text("strength_distribution", to_string(strength.distribution));
+    j.put("sigma_c_Pa", num(strength.sigma_c_Pa)).put("tau_c_Pa", num(strength.tau_c_Pa));
+    j.real("F_max_N", frac.f_max, 10).real("dz_at_F_max_m", frac.dz_at_f_max, 10);
+    j.real("flexural_strength_Pa", out.sigma_f_Pa, 10).real("strain_at_peak", out.eps_peak, 10);
+    j.integer("n_broken_bonds", in.n_broken);
+    if (broke) {
+      j.real("first_break_m", frac.first_break_dz, 10);
+      j.reals("first_break_position_m", {frac.first_x, frac.first_y, frac.first_z}, 10);
+    } else {
+      j.put("first_break_m", "null").put("first_break_position_m", "null");
+    }
+    j.real("work_of_fracture_J_per_m2", frac.work / (w * h), 10);
+    j.real("fracture_energy_J", in.fracture_energy_J, 10);
+    j.real("kinetic_to_elastic_max_to_end", frac.ke_max_to_end, 6);
+    j.text("stopped_by", frac.stopped_by_drop > 0 ? "force_drop" : "dz_max");
   }
-  out.json = result;
+  out.json = j.str();
   Result& res = out.result;
   res.E_Pa = E, res.E_std_err_Pa = E_err, res.E_voigt_Pa = run.E_voigt_Pa, res.fit_r2 = fit.r2;
   res.slope_N_per_m = fit.slope, res.kinetic_to_elastic_max = run.fit.ke_max;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "io/checkpoint.hpp"
+#include "io/json_writer.hpp"
 #include "scene/bond_strength.hpp"
 #include "analysis/line_fit.hpp"
 #include "step/bond_breaks.hpp"
@@ -88,8 +89,8 @@ struct Result {
   std::int64_t n_broken_bonds = 0;
 };
 
-/// The modulus and the fracture values of a finished run, and result.json's text. `extra` is
-/// appended inside the JSON object (run facts: hash, timing).
+/// The modulus and the fracture values of a finished run, and result.json's text. `extra`'s keys
+/// (run facts: hash, timing) follow the modulus's and come before the fracture's.
 struct Summary {
   Result result;
   LineFit fit;
@@ -103,13 +104,10 @@ struct SummaryInput {
   double kn, kt, rb, density_scale;
   std::int64_t steps, n_broken;
   double fracture_energy_J, wall_s;
-  std::string version, commit, extra_json;
+  std::string version, commit;
+  io::JsonObject extra;
 };
 Summary summarize(const SummaryInput& in);
-
-/// A number for a result file's JSON with `digits` significant digits: null when it is not
-/// finite (JSON has no NaN).
-std::string json_number(double v, int digits);
 
 /// The values of a result.json that summarize wrote (a finished case of a resumed sweep).
 /// Throws InputError when a key is missing.

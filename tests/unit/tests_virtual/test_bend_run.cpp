@@ -94,7 +94,7 @@ TEST(BendRun, the_result_record_reads_back_with_its_modulus_and_strength) {
   strength.distribution = StrengthSpec::Distribution::constant;
   strength.sigma_c_Pa = strength.tau_c_Pa = 3e7;
   SummaryInput in{&spec, &run, &strength, 1e15, 1e15 / 1.16, 11e-6, 1.0, 1234, 5, 1e-9, 2.5,
-                  "0.0", "abc", ""};
+                  "0.0", "abc", {}};
   const Summary sum = summarize(in);
   // 3-point: E = L^3 k / (48 I) with k = 1e4 N/m.
   const double I = 0.5e-3 * std::pow(0.5e-3, 3) / 12;
