@@ -28,6 +28,8 @@
 #include "app/resume_command.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
+#include "app/specimen_config.hpp"
+#include "app/strength_config.hpp"
 #include "app/sweep_command.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
@@ -38,15 +40,12 @@
 #include "io/csv_series.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
-#include "scene/bond_strength.hpp"
 #include "scene/bonding.hpp"
-#include "scene/material_config.hpp"
 #include "step/engine.hpp"
 #include "quasi_static/linear_solver.hpp"
 #include "tests_virtual/bend_run.hpp"
 #include "tests_virtual/bending.hpp"
 #include "tests_virtual/bending_static.hpp"
-#include "tests_virtual/specimen.hpp"
 
 namespace flexdem::app {
 
@@ -55,7 +54,7 @@ using cfg::Dim;
 cfg::Schema bend_schema() {
   cfg::Schema s;
   s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
-  virtual_test::add_specimen_keys(s, {121, 8, 8});
+  add_specimen_keys(s, {121, 8, 8});
 
   s.table("test", "The bending test (spec §5).");
   s.real("test.span", Dim::length).def(3.6e-3).gt(0).doc("Span L of the lower supports.");
@@ -151,7 +150,7 @@ std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
     rc = run_generate(gc, dir, true, command_line + " (specimen generation, resumed)", &r);
   } else {
     GenerateOptions g;
-    g.config_path = required_path(c, "specimen.generator", "specimen.source = \"generate\"");
+    g.config_path = cfg::required_path(c, "specimen.generator", "specimen.source = \"generate\"");
     g.out_dir = dir;
     g.overrides = c.string_list("specimen.generator_set");
     if (c.present("seed")) g.overrides.push_back(fmt::format("seed={}", c.integer("seed")));
@@ -245,7 +244,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                                  src));
 
   Model m;
-  virtual_test::configure_model(c, m);
+  const virtual_test::SpecimenSpec specimen = read_specimen(c);
+  virtual_test::configure_model(specimen, m);
   State s;
   const double kn = c.real("bond.kn"), kt = kn / c.real("bond.kn_kt_ratio");
   const double rb = c.real("bond.radius");
@@ -278,7 +278,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
         throw Interrupted(e.signal, dir, e.step);  // resume the bending run, not its part
       }
     }
-    run.box_m = virtual_test::load_specimen(c, m, s, generated).box_m;
+    run.box_m = virtual_test::load_specimen(specimen, m, s, generated).box_m;
     const auto [xmin, xmax] = virtual_test::x_extent(s);
     if (-0.5 * L < xmin || 0.5 * L > xmax)
       throw InputError(fmt::format("{}: key 'test.span' = {:g} m is longer than the beam (particle "

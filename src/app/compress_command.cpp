@@ -15,6 +15,7 @@
 #include "analysis/voigt.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"
+#include "app/specimen_config.hpp"
 #include "core/errors.hpp"
 #include "core/parallel.hpp"
 #include "core/version.hpp"
@@ -24,7 +25,6 @@
 #include "io/json_writer.hpp"
 #include "step/engine.hpp"
 #include "tests_virtual/compression.hpp"
-#include "tests_virtual/specimen.hpp"
 
 namespace flexdem::app {
 
@@ -33,7 +33,7 @@ using cfg::Dim;
 cfg::Schema compress_schema() {
   cfg::Schema s;
   s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
-  virtual_test::add_specimen_keys(s, {61, 6, 6});
+  add_specimen_keys(s, {61, 6, 6});
 
   s.table("test", "The uniaxial test along x (docs/compression.md).");
   s.string("test.mode").def("compression").choices({"compression", "tension"})
@@ -101,9 +101,10 @@ CompressResult run_compress(const cfg::Config& c, const std::string& dir, bool f
                                  src));
 
   Model m;
-  virtual_test::configure_model(c, m);
+  const virtual_test::SpecimenSpec specimen = read_specimen(c);
+  virtual_test::configure_model(specimen, m);
   State s;
-  const virtual_test::Specimen sp = virtual_test::load_specimen(c, m, s);
+  const virtual_test::Specimen sp = virtual_test::load_specimen(specimen, m, s);
   const auto& box = sp.box_m;
   const double w = box[1], h = box[2];
   virtual_test::scale_density(s, c.real("test.density_scale"));

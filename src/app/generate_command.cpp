@@ -21,6 +21,7 @@
 #include "analysis/structure.hpp"
 #include "app/checkpoint_policy.hpp"
 #include "app/interrupt.hpp"
+#include "app/material_config.hpp"
 #include "app/output_dir.hpp"
 #include "core/errors.hpp"
 #include "core/portable_math.hpp"
@@ -33,7 +34,6 @@
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
 #include "scene/bonding.hpp"
-#include "scene/material_config.hpp"
 #include "specimen/compaction.hpp"
 #include "specimen/packing_density.hpp"
 #include "specimen/placement.hpp"
@@ -300,7 +300,7 @@ int run_generate(const cfg::Config& c, const std::string& dir, bool force,
     if (d.size() != s.particles.size())
       throw io::CheckpointError(r.name() + ": 'gen.diameters' and the particles disagree in size");
   } else if (import_csv) {
-    const std::string path = required_path(c, "import.file", "specimen.source = \"csv\"");
+    const std::string path = cfg::required_path(c, "import.file", "specimen.source = \"csv\"");
     const std::string u = c.string("import.length_unit");
     io::read_packing_csv(path, u == "mm" ? 1e-3 : u == "um" ? 1e-6 : 1.0, shell, mat.density_kg_m3,
                      s.particles);

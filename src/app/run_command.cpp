@@ -12,6 +12,7 @@
 #include "analysis/energy.hpp"
 #include "analysis/particle_loads.hpp"
 #include "app/output_dir.hpp"
+#include "app/scene_config.hpp"
 #include "core/errors.hpp"
 #include "core/version.hpp"
 #include "integrate/time_step.hpp"
@@ -21,7 +22,6 @@
 #include "io/breaks_csv.hpp"
 #include "io/state_file.hpp"
 #include "io/vtk.hpp"
-#include "scene/scene.hpp"
 #include "step/engine.hpp"
 
 namespace flexdem::app {
@@ -87,7 +87,7 @@ int run_command(const RunOptions& opt) {
       opt.config_path.empty()
           ? cfg::Config::from_string(opt.config_text, opt.config_name, schema, opt.overrides)
           : cfg::Config::from_file(opt.config_path, schema, opt.overrides);
-  Scene sc = build_scene(c);
+  Scene sc = build_scene(read_scene(c));
   Model& m = sc.model;
   State& s = sc.state;
   if (sc.run.threads > 0) parallel::set_threads(sc.run.threads);
@@ -109,7 +109,7 @@ int run_command(const RunOptions& opt) {
     fmt::print("time step: dt = {:.4g} s (fixed)\n", m.dt_s);
   }
   std::int64_t steps = sc.run.steps;
-  if (steps < 0) steps = static_cast<std::int64_t>(std::ceil(c.real("run.duration") / m.dt_s));
+  if (steps < 0) steps = static_cast<std::int64_t>(std::ceil(sc.run.duration_s / m.dt_s));
 
   prepare_output_dir(opt.out_dir, opt.force);
   const std::string dir = opt.out_dir;

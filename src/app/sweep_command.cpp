@@ -24,7 +24,6 @@
 #include "core/version.hpp"
 #include "io/checkpoint.hpp"
 #include "io/config.hpp"
-#include "scene/material_config.hpp"
 #include "io/json_writer.hpp"
 
 namespace flexdem::app {
@@ -402,7 +401,7 @@ int sweep_command(const SweepOptions& opt) {
       cfg::Config c = load_bend_config(bo);
       if (c.string("specimen.source") == "generate") {
         const std::string gen = std::filesystem::absolute(
-            required_path(c, "specimen.generator", "specimen.source = \"generate\"")).string();
+            cfg::required_path(c, "specimen.generator", "specimen.source = \"generate\"")).string();
         std::string sig = gen;
         for (const auto& g : c.string_list("specimen.generator_set")) sig += "\n" + g;
         // The bend config's own seed seeds the generation too (after generator_set).

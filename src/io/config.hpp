@@ -220,4 +220,8 @@ class Config {
   std::map<std::string, std::size_t, std::less<>> counts_;  // concrete array path -> size
 };
 
+/// The file named by the string key `key`, a relative path taken relative to the config file's
+/// folder. An empty value is an error naming the key and `when` (the setting that requires it).
+std::string required_path(const Config& c, std::string_view key, std::string_view when);
+
 }  // namespace flexdem::cfg

@@ -1,5 +1,6 @@
 #pragma once
-// Bond strengths (spec §8): the [strength] table of a config and the per-bond draws.
+// Bond strengths (spec §8): what a config's [strength] table describes (app/strength_config.hpp
+// reads it) and the per-bond draws.
 //
 // A bond's normal strength sigma_c and shear strength tau_c are columns of the bond law
 // (laws/parallel_bond.hpp). They are a constant, or drawn per bond from
@@ -15,7 +16,6 @@
 #include <string>
 
 #include "core/bonds.hpp"
-#include "io/config.hpp"
 
 namespace flexdem {
 
@@ -30,10 +30,6 @@ struct StrengthSpec {
   bool failure() const { return distribution != Distribution::none; }
 };
 
-/// Declares [strength].
-void add_strength_keys(cfg::Schema& s);
-/// Reads and checks [strength] (messages name the file, the key, the value and its unit).
-StrengthSpec read_strength(const cfg::Config& c);
 /// Name of the distribution as the config spells it.
 std::string to_string(StrengthSpec::Distribution d);
 

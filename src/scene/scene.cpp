@@ -1,110 +1,15 @@
 #include "scene/scene.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 #include <fmt/format.h>
 
+#include "core/errors.hpp"
 #include "io/state_file.hpp"
-#include "scene/bond_strength.hpp"
-#include "scene/bonding.hpp"
-#include "scene/material_config.hpp"
-#include "scene/lattice.hpp"
 
 namespace flexdem {
 
-using cfg::Dim;
-
-cfg::Schema scene_schema() {
-  cfg::Schema s;
-  s.integer("seed").def(1).ge(0).doc("Random seed (lattice jitter and radius spread). The same "
-                                     "config, seed and thread count give bit-identical results.");
-  s.integer("threads").def(0).ge(0).doc("Threads; 0 uses FLEXDEM_THREADS, else OMP_NUM_THREADS, else every CPU this process may use.");
-
-  add_material_keys(s, "Particle and support material (spec §1). Default: alpha-alumina.");
-
-  s.table("contact", "Hertz–Mindlin contacts between unbonded particles (spec §2).");
-  s.real("contact.restitution", Dim::none).def(0.9).gt(0).le(1)
-      .doc("Coefficient of restitution e; 1 means no damping.");
-  s.real("contact.friction", Dim::none).def(0.5).ge(0).doc("Coulomb friction coefficient mu.");
-
-  s.table("bond", "Potyondy–Cundall parallel bonds (spec §3).");
-  s.real("bond.kn", Dim::stiffness_per_area).def(1e15).gt(0)
-      .doc("Normal stiffness per unit area kn.");
-  s.real("bond.kn_kt_ratio", Dim::none).def(1.16).gt(0)
-      .doc("kn/kt; the reference study's table value is 1.16 (spec §3).");
-  s.real("bond.radius", Dim::length).def(11e-6).gt(0).doc("Bond radius rb.");
-  s.string("bond.create").def("contact_radius").choices({"contact_radius", "gap", "none"})
-      .doc("Which pairs are bonded at the start: contact radii overlapping (spec §3), physical "
-           "surface gap <= bond.max_gap, or none.");
-  s.real("bond.max_gap", Dim::length).def(0.0).ge(0).doc("Largest surface gap bonded by the "
-                                                         "\"gap\" rule.");
-  s.boolean("bond.hertz").def(true).doc("Elastic Hertz normal force between bonded particles "
-                                        "while their physical radii overlap (spec §2).");
-  add_strength_keys(s);
-
-  s.table("particles", "Where the particles come from.");
-  s.string("particles.source").def("lattice").choices({"lattice", "file"})
-      .doc("\"lattice\": built from [lattice]; \"file\": a flexdem state file.");
-  s.string("particles.file").def("").doc("State file to read with source = \"file\" (relative "
-                                         "paths are relative to the config file).");
-  s.real("particles.shell", Dim::length).def(0.0).ge(0)
-      .doc("Contact shell thickness s: contact radius = radius + s (spec §1). Lattice only.");
-
-  add_lattice_keys(s, {40, 6, 6});
-
-  s.table("body[]", "Rigid bodies (supports, walls): analytic cylinders with their axis along y, "
-                    "and planes. Each moves at a prescribed velocity; its force and torque are "
-                    "recorded every step.");
-  s.string("body[].name").required().doc("Name used in outputs (series.csv columns).");
-  s.string("body[].kind").def("cylinder").choices({"cylinder", "plane"}).doc("Shape.");
-  s.vec3("body[].position", Dim::length).required()
-      .doc("Cylinder: centre of its axis; plane: a point on it.");
-  s.vec3("body[].velocity", Dim::velocity).def({0, 0, 0}).doc("Prescribed velocity.");
-  s.real("body[].radius", Dim::length).def(100e-6).gt(0).doc("Cylinder radius.");
-  s.real("body[].length", Dim::length).def(1e-3).gt(0).doc("Cylinder length along y.");
-  s.vec3("body[].normal", Dim::none).def({0, 0, 1})
-      .doc("Plane normal, pointing to the side where particles are (normalised on input).");
-  s.real("body[].restitution", Dim::none).def(0.9).gt(0).le(1)
-      .doc("Restitution of particle–body contacts.");
-  s.real("body[].friction", Dim::none).def(0.0).ge(0).le(0)
-      .doc("Friction against particles. Supports are frictionless (ideal rollers, spec §2); "
-           "friction at supports is not implemented yet, so only 0 is accepted.");
-
-  s.table("run", "Time stepping.");
-  s.real_or_auto("run.dt", Dim::time).def("auto").gt(0)
-      .doc("Time step, or \"auto\": safety x the stability bound of bonds and contacts "
-           "(spec §5; ARCHITECTURE.md explains the bound).");
-  s.real("run.dt_safety", Dim::none).def(0.3).gt(0).le(1)
-      .doc("Safety factor applied to the stability bound with dt = \"auto\".");
-  s.real("run.overlap_ref", Dim::none).def(0.01).gt(0).lt(1)
-      .doc("Hertz stiffness for dt = \"auto\" is taken at this overlap (fraction of the smaller "
-           "radius) or at the largest current overlap, whichever is larger.");
-  s.integer("run.steps").def(0).ge(0).doc("Steps to run (used when run.duration is 0).");
-  s.real("run.duration", Dim::time).def(0.0).ge(0)
-      .doc("Simulated time to run; when > 0 it sets the number of steps.");
-  s.real("run.radius_switch_time", Dim::time).def(0.0).ge(0)
-      .doc("Contacts use contact radii until this time, physical radii after (spec §4.5).");
-
-  s.table("neighbor", "Neighbour search.");
-  s.real_or_auto("neighbor.skin", Dim::length).def("auto").gt(0)
-      .doc("Verlet skin; the list is rebuilt when a particle moved more than skin/2. \"auto\": "
-           "0.2 x the median radius.");
-
-  s.table("damping", "Optional global damping (off by default).");
-  s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0)
-      .doc("Mass-proportional viscous damping rate gamma: F -= gamma m v, T -= gamma I w.");
-
-  s.table("output", "What is written to the output directory.");
-  s.integer("output.series_every").def(100).ge(1).doc("Steps between rows of series.csv.");
-  s.integer("output.vtk_every").def(0).ge(0)
-      .doc("Steps between VTK snapshots; 0 writes the first and last state only.");
-  return s;
-}
-
 namespace {
-
-Vec3 v3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
 double median_radius(const Particles& p) {
   std::vector<double> r(p.radius.begin(), p.radius.end());
@@ -115,109 +20,56 @@ double median_radius(const Particles& p) {
 
 }  // namespace
 
-Scene build_scene(const cfg::Config& c) {
+Scene build_scene(const SceneSpec& spec) {
   Scene sc;
   Model& m = sc.model;
   State& s = sc.state;
-  RunControl& run = sc.run;
-  const std::string& src = c.source_name();
-  run.seed = static_cast<std::uint64_t>(c.integer("seed"));
-  run.threads = static_cast<int>(c.integer("threads"));
-
-  const Material mat = read_material(c);
-  m.materials.push_back(mat);
-
-  for (std::size_t k = 0; k < c.count("body"); ++k) {
-    const std::string b = fmt::format("body[{}].", k);
-    BodyShape sh;
-    sh.name = c.string(b + "name");
-    sh.kind = c.string(b + "kind") == "plane" ? BodyKind::plane : BodyKind::cylinder;
-    sh.radius_m = c.real(b + "radius");
-    sh.length_m = c.real(b + "length");
-    Vec3 nrm = v3(c.vec3(b + "normal"));
-    const double len = norm(nrm);
-    if (sh.kind == BodyKind::plane && !(len > 0))
-      throw cfg::ConfigError(fmt::format("{}: key '{}normal' = [0, 0, 0] is not a direction",
-                                         src, b));
-    sh.normal = nrm / len;
-    sh.restitution = c.real(b + "restitution");
-    sh.friction = c.real(b + "friction");
-    for (const auto& other : m.bodies)
-      if (other.name == sh.name)
-        throw cfg::ConfigError(fmt::format("{}: key '{}name' = \"{}\" is used by two bodies", src,
-                                           b, sh.name));
-    m.bodies.push_back(sh);
+  sc.run = spec.run;
+  const std::string& src = spec.source_name;
+  m.materials.push_back(spec.material);
+  for (const SceneBody& b : spec.bodies) {
+    m.bodies.push_back(b.shape);
     BodyState bs;
-    bs.position = v3(c.vec3(b + "position"));
-    bs.velocity = v3(c.vec3(b + "velocity"));
+    bs.position = b.position;
+    bs.velocity = b.velocity;
     s.bodies.push_back(bs);
   }
-  m.finalize_pairs(c.real("contact.restitution"), c.real("contact.friction"));
+  m.finalize_pairs(spec.restitution, spec.friction);
 
-  const std::string source = c.string("particles.source");
-  if (source == "lattice") {
-    LatticeSpec ls = read_lattice(c);
-    ls.shell_m = c.real("particles.shell");
-    ls.density_kg_m3 = mat.density_kg_m3;
-    ls.seed = run.seed;
-    if (ls.shell_m >= ls.radius_m * (1 - 3 * ls.radius_spread))
-      throw cfg::ConfigError(fmt::format(
-          "{}: key 'particles.shell' = {:g} m must be smaller than the smallest radius ({:g} m)",
-          src, ls.shell_m, ls.radius_m * (1 - 3 * ls.radius_spread)));
+  if (!spec.from_file) {
+    LatticeSpec ls = spec.lattice;
+    ls.density_kg_m3 = spec.material.density_kg_m3;
     add_lattice(ls, s.particles);
   } else {
-    const std::string path = required_path(c, "particles.file", "particles.source = \"file\"");
-    io::StateFile f = io::read_state(path);
+    io::StateFile f = io::read_state(spec.particles_file);
     s.particles = std::move(f.particles);
     s.bonds = std::move(f.bonds);
     s.use_contact_radius = f.use_contact_radius;
   }
-  if (s.particles.size() == 0)
-    throw cfg::ConfigError(fmt::format("{}: the scene has no particles", src));
+  if (s.particles.size() == 0) throw InputError(fmt::format("{}: the scene has no particles", src));
 
-  const std::string rule = c.string("bond.create");
-  const double kn = c.real("bond.kn");
-  if (rule != "none" && !(source == "file" && s.bonds.size() > 0)) {
-    BondSpec bs;
-    bs.kn_N_m3 = kn;
-    bs.kt_N_m3 = kn / c.real("bond.kn_kt_ratio");
-    bs.radius_m = c.real("bond.radius");
-    bs.rule = rule;
-    bs.max_gap_m = c.real("bond.max_gap");
+  // A state file that brings bonds keeps them.
+  if (spec.bond_rule != "none" && !(spec.from_file && s.bonds.size() > 0)) {
+    BondSpec bs = spec.bond;
+    bs.rule = spec.bond_rule;
     create_bonds(m, s, bs);
   }
-  m.bond_hertz = c.boolean("bond.hertz");
+  m.bond_hertz = spec.bond_hertz;
   // Bond strengths (spec §8, docs/failure.md), as in flexdem bend: "none" never breaks, "file"
-  // keeps those of the state file. A state file read without strength.distribution keeps its
-  // strengths, as it did before runs read [strength].
-  const StrengthSpec strength = read_strength(c);
-  if (strength.distribution == StrengthSpec::Distribution::file && source != "file")
-    throw cfg::ConfigError(fmt::format("{}: strength.distribution = \"file\" needs "
-                                       "particles.source = \"file\" (a state file with strengths)",
-                                       src));
-  if (!(source == "file" && !c.present("strength.distribution")))
-    assign_strengths(strength, static_cast<std::uint64_t>(c.integer("strength.seed")),
-                     s.bonds.parallel());
+  // keeps those of the state file.
+  if (spec.strength.distribution == StrengthSpec::Distribution::file && !spec.from_file)
+    throw InputError(fmt::format("{}: strength.distribution = \"file\" needs "
+                                 "particles.source = \"file\" (a state file with strengths)",
+                                 src));
+  if (spec.assign_strengths) assign_strengths(spec.strength, spec.strength_seed, s.bonds.parallel());
 
-  run.radius_switch_time_s = c.real("run.radius_switch_time");
-  if (source == "lattice") s.use_contact_radius = run.radius_switch_time_s > 0;
-
-  m.neighbor_skin_m =
-      c.is_auto("neighbor.skin") ? 0.2 * median_radius(s.particles) : c.real("neighbor.skin");
-  m.viscous_damping_per_s = c.real("damping.viscous_rate");
-  run.dt_auto = c.is_auto("run.dt");
-  m.dt_s = run.dt_auto ? 0.0 : c.real("run.dt");
-  run.dt_safety = c.real("run.dt_safety");
-  run.overlap_ref = c.real("run.overlap_ref");
-  run.steps = c.integer("run.steps");
-  const double duration = c.real("run.duration");
-  if (duration > 0) run.steps = -1;  // resolved once dt is known (auto dt needs the engine)
+  if (!spec.from_file) s.use_contact_radius = spec.run.radius_switch_time_s > 0;
+  m.neighbor_skin_m = spec.skin_auto ? 0.2 * median_radius(s.particles) : spec.skin_m;
+  m.viscous_damping_per_s = spec.viscous_damping_per_s;
+  m.dt_s = spec.run.dt_auto ? 0.0 : spec.dt_s;
   sc.description = fmt::format("{} particles, {} bonds, {} bodies", s.particles.size(),
                                s.bonds.size(), m.bodies.size());
-  run.series_every = c.integer("output.series_every");
-  run.vtk_every = c.integer("output.vtk_every");
   return sc;
 }
-
 
 }  // namespace flexdem

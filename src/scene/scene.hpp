@@ -1,19 +1,22 @@
 #pragma once
-// A scene: the config of `flexdem run` turned into a Model and an initial State. The schema here
-// is the single source of truth for the run config; docs/config.md is generated from it.
+// A scene: what the run config of `flexdem run` describes (read from it by app/scene_config.hpp,
+// whose schema docs/config.md is generated from), turned into a Model and an initial State.
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "core/model.hpp"
 #include "core/state.hpp"
-#include "io/config.hpp"
+#include "scene/bond_strength.hpp"
+#include "scene/bonding.hpp"
+#include "scene/lattice.hpp"
 
 namespace flexdem {
 
 /// Run control read from [run] and [output].
 struct RunControl {
-  std::int64_t steps = 0;          // steps to run
+  std::int64_t steps = 0;          // steps to run; -1: from duration_s once dt is known
+  double duration_s = 0;           // simulated time to run when > 0
   bool dt_auto = true;
   double dt_safety = 0.3;
   double overlap_ref = 0.01;       // Hertz stiffness reference overlap (fraction of the radius)
@@ -24,6 +27,34 @@ struct RunControl {
   std::uint64_t seed = 1;
 };
 
+/// A rigid body of the scene: its shape and where it starts, moving at its prescribed velocity.
+struct SceneBody {
+  BodyShape shape;
+  Vec3 position, velocity;
+};
+
+/// Everything build_scene needs; `source_name` (the config's file) names it in messages.
+struct SceneSpec {
+  std::string source_name;
+  Material material;
+  double restitution = 0.9, friction = 0.5;  // particle-particle contacts (spec §2)
+  std::vector<SceneBody> bodies;
+  bool from_file = false;      // particles from `particles_file`, else from `lattice`
+  std::string particles_file;
+  LatticeSpec lattice;         // its shell and seed set; the density is the material's
+  std::string bond_rule = "contact_radius";  // bond.create: contact_radius | gap | none
+  BondSpec bond;
+  bool bond_hertz = true;
+  StrengthSpec strength;
+  bool assign_strengths = true;  // false: a state file keeps its strengths
+  std::uint64_t strength_seed = 1;
+  bool skin_auto = true;         // 0.2 x the median radius
+  double skin_m = 0;
+  double viscous_damping_per_s = 0;
+  double dt_s = 0;               // with run.dt_auto false
+  RunControl run;
+};
+
 struct Scene {
   Model model;
   State state;
@@ -31,12 +62,8 @@ struct Scene {
   std::string description;
 };
 
-/// Schema of the run config (`flexdem run`, `flexdem demo`).
-cfg::Schema scene_schema();
-
-/// Builds the scene from a validated config. Throws cfg::ConfigError for inconsistencies the
-/// schema cannot see (e.g. a cylinder without radius), naming the file and key.
-Scene build_scene(const cfg::Config& c);
-
+/// Builds the scene. Throws InputError, naming the config's file, for what a config cannot show
+/// wrong alone: no particles, strengths from a file that is not a state file.
+Scene build_scene(const SceneSpec& spec);
 
 }  // namespace flexdem

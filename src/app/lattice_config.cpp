@@ -1,35 +1,8 @@
-#include "scene/material_config.hpp"
+#include "app/lattice_config.hpp"
 
 #include <fmt/format.h>
 
-namespace flexdem {
-
-void add_material_keys(cfg::Schema& s, const std::string& doc) {
-  using cfg::Dim;
-  s.table("material", doc);
-  s.real("material.density", Dim::density).def(3980.0).gt(0).doc("Density rho.");
-  s.real("material.shear_modulus", Dim::pressure).def(169e9).gt(0).doc("Shear modulus G.");
-  s.real("material.poisson", Dim::none).def(0.23).ge(0).lt(0.5).doc("Poisson ratio nu.");
-}
-
-Material read_material(const cfg::Config& c) {
-  Material m;
-  m.density_kg_m3 = c.real("material.density");
-  m.shear_modulus_Pa = c.real("material.shear_modulus");
-  m.poisson = c.real("material.poisson");
-  return m;
-}
-
-std::string required_path(const cfg::Config& c, std::string_view key, std::string_view when) {
-  std::string path = c.string(key);
-  if (path.empty())
-    throw cfg::ConfigError(
-        fmt::format("{}: key '{}' is required when {}", c.source_name(), key, when));
-  const std::string& src = c.source_name();
-  const auto slash = src.find_last_of('/');
-  if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
-  return path;
-}
+namespace flexdem::app {
 
 void add_lattice_keys(cfg::Schema& s, std::array<std::int64_t, 3> n_default) {
   using cfg::Dim;
@@ -68,4 +41,4 @@ LatticeSpec read_lattice(const cfg::Config& c) {
   return ls;
 }
 
-}  // namespace flexdem
+}  // namespace flexdem::app
