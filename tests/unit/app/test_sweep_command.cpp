@@ -1,5 +1,5 @@
-// `flexdem sweep`: the sweep file is checked before any case runs, the cases are the cartesian
-// product of the listed values, and the tables and plots are written (docs/sweep.md).
+// `flexdem sweep`: every case's config is checked before any case runs, and the tables and plots
+// are written (docs/sweep.md; the sweep file itself: test_sweep_file.cpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -48,55 +48,6 @@ fs::path make_dir(const std::string& name) {
 std::string write_sweep(const fs::path& d, const std::string& text) {
   std::ofstream(d / "sweep.toml") << text;
   return (d / "sweep.toml").string();
-}
-
-TEST(SweepFile, cases_are_the_cartesian_product_with_the_last_key_fastest) {
-  const fs::path d = make_dir("product");
-  const auto spec = flexdem::app::read_sweep(write_sweep(d, R"(
-base = "base.toml"
-[[param]]
-key = "bond.kn"
-values = [1e14, 5e14, 1e15]
-[[param]]
-key = "test.a"
-values = ["0.3 mm", "auto"]
-)"));
-  ASSERT_EQ(spec.params.size(), 2u);
-  EXPECT_EQ(spec.params[0].values[0], "1e14");  // short exponent form, not 100000000000000
-  EXPECT_EQ(spec.params[1].values[0], "0.3 mm");
-  const auto cases = flexdem::app::sweep_cases(spec);
-  ASSERT_EQ(cases.size(), 6u);
-  EXPECT_EQ(cases[0], (std::vector<std::size_t>{0, 0}));
-  EXPECT_EQ(cases[1], (std::vector<std::size_t>{0, 1}));
-  EXPECT_EQ(cases[5], (std::vector<std::size_t>{2, 1}));
-}
-
-TEST(SweepFile, bad_files_get_messages_naming_the_problem) {
-  const fs::path d = make_dir("bad");
-  auto message = [&](const std::string& text) {
-    try {
-      flexdem::app::read_sweep(write_sweep(d, text));
-    } catch (const flexdem::InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  EXPECT_NE(message("[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n").find("required key 'base'"),
-            std::string::npos);
-  EXPECT_NE(message("base = \"nope.toml\"\n[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n")
-                .find("no such file"),
-            std::string::npos);
-  EXPECT_NE(message("base = \"base.toml\"\n").find("no [[param]] table"), std::string::npos);
-  EXPECT_NE(message("base = \"base.toml\"\nbsae = 1\n[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n")
-                .find("unknown key 'bsae'"),
-            std::string::npos);
-  EXPECT_NE(message("base = \"base.toml\"\n[[param]]\nkey = \"bond.kn\"\nvalues = []\n")
-                .find("non-empty list"),
-            std::string::npos);
-  EXPECT_NE(message("base = \"base.toml\"\n[[param]]\nkey = \"bond.kn\"\nvalues = [1]\n"
-                    "[[param]]\nkey = \"bond.kn\"\nvalues = [2]\n")
-                .find("swept twice"),
-            std::string::npos);
 }
 
 TEST(SweepCommand, a_bad_key_or_value_in_any_case_stops_the_sweep_before_it_runs) {
