@@ -2,11 +2,11 @@
 // `flexdem compress`: uniaxial compression (or tension) of a beam along x
 // (tests_virtual/compression.hpp) on the same specimens as `flexdem bend` (a lattice, or a
 // specimen file), with E from the slope of stress over extensometer strain (docs/compression.md).
-#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "io/config.hpp"
+#include "tests_virtual/compress_run.hpp"
 
 namespace flexdem::app {
 
@@ -18,15 +18,9 @@ struct CompressOptions {
   std::string command_line;
 };
 
-/// What one run found; result.json holds the same values (and more).
-struct CompressResult {
-  double E_Pa = 0, E_std_err_Pa = 0, E_voigt_Pa = 0, fit_r2 = 0;
-  double kinetic_to_elastic_max = 0, stress_end_Pa = 0, dt_s = 0;
-  bool quasi_static = false;
-  std::int64_t steps = 0;
-};
-
-cfg::Schema compress_schema();
+/// What one run found (tests_virtual/compress_run.hpp); result.json holds the same values (and
+/// more).
+using CompressResult = compression::Result;
 
 /// Runs the test described by `c` into `dir` (prepared after the input checks; an existing
 /// non-empty `dir` needs `force`). Throws InputError / cfg::ConfigError on bad input and

@@ -11,6 +11,7 @@
 
 #include "app/bend_command.hpp"
 #include "app/compress_command.hpp"
+#include "app/compress_config.hpp"
 #include "app/generate_command.hpp"
 #include "io/config.hpp"
 
