@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "app/bend_command.hpp"
+#include "app/bend_config.hpp"
 #include "io/checkpoint.hpp"
 #include "io/checkpoint_state.hpp"
 #include "io/config.hpp"

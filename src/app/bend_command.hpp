@@ -26,8 +26,6 @@ struct BendOptions {
 /// (and more).
 using BendResult = bending::Result;
 
-cfg::Schema bend_schema();
-
 /// Loads the bending config of `opt` (file or text, plus overrides). Throws cfg::ConfigError.
 cfg::Config load_bend_config(const BendOptions& opt);
 
@@ -42,13 +40,6 @@ cfg::Config load_bend_config(const BendOptions& opt);
 BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                     const std::string& command_line,
                     const io::CheckpointReader* resume = nullptr, bool resume_specimen = false);
-
-/// Generates the specimen of a config with specimen.source = "generate" into `dir` (as
-/// `flexdem generate` would) and returns the path of its specimen file. Throws InputError when the
-/// specimen misses the generator's bounds. With `resume`, a finished specimen in `dir` is used
-/// as it is and an interrupted generation there continues from its checkpoint.
-std::string generate_specimen_for(const cfg::Config& c, const std::string& dir,
-                                  const std::string& command_line, bool resume = false);
 
 int bend_command(const BendOptions& opt);
 

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "app/specimen_config.hpp"
+#include "app/time_stepping_config.hpp"
 #include "core/errors.hpp"
 
 namespace flexdem::app {
@@ -80,10 +81,7 @@ compression::RunSpec read_compress(const cfg::Config& c) {
   r.specimen = read_specimen(c);
   r.density_scale = c.real("test.density_scale");
   r.viscous_damping_per_s = c.real("damping.viscous_rate");
-  r.dt_auto = c.is_auto("run.dt");
-  if (!r.dt_auto) r.dt_s = c.real("run.dt");
-  r.dt_safety = c.real("run.dt_safety");
-  r.record_every = c.integer("run.record_every");
+  r.stepping = read_time_stepping(c);
   return r;
 }
 

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "app/bend_command.hpp"
+#include "app/bend_config.hpp"
 #include "app/generate_command.hpp"
 #include "app/interrupt.hpp"
 #include "app/sweep_command.hpp"

@@ -8,6 +8,8 @@
 #include <fmt/format.h>
 
 #include "app/bend_command.hpp"
+#include "app/bend_config.hpp"
+#include "app/generated_specimen.hpp"
 #include "app/interrupt.hpp"
 #include "app/output_dir.hpp"
 #include "app/plots.hpp"

@@ -1,5 +1,6 @@
 #include "tests_virtual/bend_run.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -8,8 +9,13 @@
 
 #include <fmt/format.h>
 
+#include "analysis/energy_guard.hpp"
+#include "analysis/voigt.hpp"
 #include "core/errors.hpp"
+#include "core/version.hpp"
+#include "io/checkpoint_state.hpp"
 #include "io/json_writer.hpp"
+#include "tests_virtual/bend_outputs.hpp"
 
 namespace flexdem::bending {
 
@@ -243,5 +249,178 @@ Result read_result(const std::string& path) {
   }
   return r;
 }
+
+BendRun::BendRun(const RunSpec& spec, std::string dir,
+                 std::chrono::steady_clock::time_point started)
+    : spec_(spec), dir_(std::move(dir)), started_(started), solver_(make_solver(spec_)) {
+  virtual_test::configure_model(spec_.specimen, m_);
+}
+
+BendRun::~BendRun() = default;
+
+void BendRun::resume(const io::CheckpointReader& r) {
+  // Everything that depends on the specimen as it was at the start comes from the checkpoint.
+  io::load_state(r, s_);
+  run_.load(r, s_.particles.size());
+  m_.dt_s = run_.dt_s;
+  add_support_shapes(spec_.test, m_, run_.support_length_m);
+  if (m_.bodies.size() != s_.bodies.size())
+    throw io::CheckpointError(r.name() + ": the checkpoint's supports do not match test.a");
+  resumed_ = true;
+}
+
+void BendRun::load(const std::string& generated) {
+  const double L = spec_.test.span_m;
+  run_.box_m = virtual_test::load_specimen(spec_.specimen, m_, s_, generated).box_m;
+  const auto [xmin, xmax] = virtual_test::x_extent(s_);
+  if (-0.5 * L < xmin || 0.5 * L > xmax)
+    throw InputError(fmt::format("{}: key 'test.span' = {:g} m is longer than the beam (particle "
+                                 "centres span x = {:g} .. {:g} m)",
+                                 spec_.specimen.source_name, L, xmin, xmax));
+  virtual_test::scale_density(s_, spec_.density_scale);
+  // Affine upper bound from the specimen's own bond list, before the supports touch it.
+  const auto& box = run_.box_m;
+  run_.E_voigt_Pa = voigt_bound(m_, s_, box[0] * box[1] * box[2]).E_x_Pa;
+  run_.support_length_m = add_supports(spec_.test, m_, s_);
+  run_.ux0.resize(s_.particles.size()), run_.uz0.resize(s_.particles.size());
+  for (std::size_t k = 0; k < s_.particles.size(); ++k)
+    run_.ux0[k] = s_.particles.x[k], run_.uz0[k] = s_.particles.z[k];
+}
+
+std::optional<TimeStepEstimate> BendRun::start() {
+  run_.fit.window = spec_.fit_window;
+  m_.finalize_pairs(spec_.specimen.restitution, spec_.specimen.friction);
+  m_.viscous_damping_per_s = spec_.viscous_damping_per_s;
+  double rmin = 1e300;
+  for (double r : s_.particles.radius) rmin = std::min(rmin, r);
+  m_.neighbor_skin_m = 0.1 * rmin;
+  return solver_->start(m_, s_, run_.dt_s, run_.energy0_J, resumed_);
+}
+
+void BendRun::open_outputs(const io::CheckpointReader* resume) {
+  std::vector<std::string> cols = {"time_s", "dz_m"};
+  for (const auto& b : m_.bodies) cols.push_back(b.name + "_fz_N");
+  for (const char* q : {"F_upper_N", "flexural_stress_Pa", "flexural_strain", "kinetic_J",
+                        "elastic_J"})
+    cols.push_back(q);
+  // With failure: the bonds broken so far, and the energy they took with them.
+  run_.failure = solver_->checks_failure() || s_.bonds.broken() > 0;
+  if (run_.failure) cols.push_back("broken_bonds"), cols.push_back("fracture_J");
+  out_ = std::make_unique<BendOutputs>(dir_, cols, run_.failure, run_, resume);
+}
+
+bool BendRun::snapshot_due(double dz) const {
+  const std::vector<double>& snaps = spec_.snapshots;
+  return run_.next_snap < snaps.size() &&
+         dz >= snaps[run_.next_snap] * spec_.test.dz_max_m * (1 - 1e-9);
+}
+
+void BendRun::on_record(const Record& r) {
+  const double w = run_.box_m[1], h = run_.box_m[2];
+  // Flexural stress and strain as materials testers report them (tests_virtual/bending.hpp).
+  const double sigma = flexural_stress(spec_.test, r.f_upper_N, w, h);
+  const double eps = flexural_strain(spec_.test, r.dz_m, h);
+  std::vector<double> row = {r.time_s, r.dz_m};
+  for (double f : r.support_fz_N) row.push_back(f);
+  for (double q : {r.f_upper_N, sigma, eps, r.kinetic_J, r.elastic_J}) row.push_back(q);
+  if (run_.failure) {
+    row.push_back(static_cast<double>(solver_->broken_bonds(s_)));
+    row.push_back(s_.energy.fracture);
+  }
+  out_->row(row);
+  // Force network and VTK snapshots at the requested displacements (spec §5).
+  if (snapshot_due(r.dz_m)) {
+    out_->snapshot(m_, s_, r.dz_m);
+    while (snapshot_due(r.dz_m)) ++run_.next_snap;
+  }
+  if (run_.failure) run_.fracture.on_record(r);
+  run_.fit.add(r, spec_.test.dz_max_m, run_.failure && run_.fracture.n_broken > 0);
+  if (each_) each_(r);
+}
+
+void BendRun::write_checkpoint() {
+  io::CheckpointWriter cw;
+  cw.put_text("run.kind", "bend");
+  cw.put_text("run.flexdem_version", version());
+  io::save_state(cw, s_);
+  out_->sync();
+  run_.wall_s = wall_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() -
+                                                             started_).count();
+  run_.save(cw);
+  cw.write_atomic(dir_ + "/checkpoint.bin");
+}
+
+SolverEnd BendRun::run(const std::function<SafePoint(std::int64_t step)>& safe_point,
+                       const std::function<void(const Record&)>& each) {
+  each_ = each;
+  t_load_ = std::chrono::steady_clock::now();
+  step_at_start_ = s_.step;
+  wall_before_ = run_.wall_s;
+  // Stops an unstable integration (analysis/energy_guard.hpp); the supports do the work.
+  const EnergyGuard guard{run_.energy0_J, m_.dt_s, "supports",
+                          ", or overlapping input. The last checkpoint, if any, is kept"};
+  SolverHooks hooks;
+  hooks.record = [&](const Record& r) {
+    guard.check(r.step, r.kinetic_J, s_.energy.body_work);
+    on_record(r);
+  };
+  hooks.after_step = [&](const Progress& pr, const std::vector<BondBreak>& breaks) {
+    if (run_.failure && !breaks.empty()) {
+      out_->breaks(breaks);
+      run_.fracture.on_breaks(breaks, upper_dz_m(pr, s_));
+    }
+    if (pr.phase == Progress::done) return true;
+    // Checkpoints: every N steps and/or every so much wall time; a stop (at a step, after a
+    // wall time, on SIGINT / SIGTERM) writes one first.
+    const SafePoint act = safe_point(s_.step);
+    if (act != SafePoint::go_on) write_checkpoint();
+    return act != SafePoint::checkpoint_and_stop;
+  };
+  hooks.finished = [&] {
+    if (!run_.failure) return false;
+    return run_.fracture.after_loading_step(upper_force_N(s_), upper_dz_m(run_.progress, s_),
+                                            spec_.stop_drop, spec_.stop_hold);
+  };
+  hooks.wants_state = [&](double dz) { return snapshot_due(dz); };
+  const SolverEnd end = solver_->run(m_, s_, run_.progress, hooks);
+  // A beam broken through before dz_max gets a last snapshot (force network and VTK) of its
+  // broken state, where the remaining test.snapshots would have come.
+  if (end.kind == SolverEnd::done && run_.fracture.stopped_by_drop > 0 &&
+      run_.next_snap < spec_.snapshots.size()) {
+    out_->snapshot(m_, s_, upper_dz_m(run_.progress, s_));
+    run_.next_snap = spec_.snapshots.size();
+  }
+  out_->close();
+  t_end_ = std::chrono::steady_clock::now();
+  return end;
+}
+
+double BendRun::wall_s() const {
+  return wall_before_ + std::chrono::duration<double>(t_end_ - started_).count();
+}
+
+RunFacts BendRun::facts(bool huge_pages) const {
+  RunFacts f;
+  f.loop_wall_s = std::chrono::duration<double>(t_end_ - t_load_).count();
+  f.loop_steps = std::max<std::int64_t>(1, s_.step - step_at_start_);
+  f.huge_pages = huge_pages;
+  return f;
+}
+
+Summary BendRun::summarize(double wall_s, bool huge_pages, const std::string& version,
+                           const std::string& commit) const {
+  const virtual_test::SpecimenSpec& sp = spec_.specimen;
+  // The bonds broken by the end (a specimen file may bring broken ones too).
+  const SummaryInput in{&spec_.test, &run_, &sp.strength, sp.kn_N_m3, sp.kt_N_m3, sp.rb_m,
+                        spec_.density_scale, s_.step,
+                        static_cast<std::int64_t>(s_.bonds.broken()), s_.energy.fracture, wall_s,
+                        version, commit, solver_->result_keys(s_, facts(huge_pages))};
+  return bending::summarize(in);
+}
+
+std::int64_t BendRun::steps() const { return solver_->steps(m_); }
+std::string BendRun::describe() const { return solver_->describe(m_, s_); }
+std::string BendRun::report() const { return solver_->report(s_, facts(false)); }
+const char* BendRun::step_name() const { return solver_->step_name(); }
 
 }  // namespace flexdem::bending

@@ -1,22 +1,49 @@
 #pragma once
-// What a bending run (tests_virtual/bending.hpp) keeps besides the engine State: the observers
-// (fit-window points, fracture), everything a resumed run needs (its checkpoint sections) and
-// the result record (result.json). `flexdem bend` (app/bend_command.cpp) is a thin command over
-// these: it sources the specimen (tests_virtual/specimen.hpp), runs the protocol, and writes the
-// files.
+// A bending run (tests_virtual/bending.hpp): the spec it is told (app/bend_config.hpp reads it
+// from the config), and what it keeps besides the engine State: the observers (fit-window points,
+// fracture), everything a resumed run needs (its checkpoint sections), the outputs it writes as
+// it goes (tests_virtual/bend_outputs.hpp), and the result record (result.json). The loading is
+// solved by the solver test.solver names (tests_virtual/bend_solver.hpp). `flexdem bend`
+// (app/bend_command.cpp) is a thin command over BendRun: it prepares the output directory,
+// generates the specimen when asked to, writes the checkpoints the policy asks for, and prints.
 #include <array>
+#include <chrono>
 #include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "analysis/line_fit.hpp"
+#include "core/model.hpp"
+#include "core/state.hpp"
+#include "integrate/time_step.hpp"
 #include "io/checkpoint.hpp"
 #include "io/json_writer.hpp"
 #include "scene/bond_strength.hpp"
-#include "analysis/line_fit.hpp"
 #include "step/bond_breaks.hpp"
+#include "tests_virtual/bend_solver.hpp"
 #include "tests_virtual/bending.hpp"
+#include "tests_virtual/bending_static.hpp"
+#include "tests_virtual/specimen.hpp"
+#include "tests_virtual/time_stepping.hpp"
 
 namespace flexdem::bending {
+
+/// Everything a bending run is told.
+struct RunSpec {
+  Spec test;
+  bool is_static = false;        // test.solver = "static"
+  StaticSpec static_solve;       // its increments, tolerances, linear solver, stop request
+  virtual_test::SpecimenSpec specimen;
+  std::array<double, 2> fit_window{0.3, 1.0};  // fractions of test.dz_max
+  std::vector<double> snapshots{0.5, 1.0};     // fractions of test.dz_max, in increasing order
+  double stop_drop = 0.3, stop_hold = 0.1;     // the end at a held force drop (FractureObserver)
+  double density_scale = 1;
+  double viscous_damping_per_s = 0;
+  virtual_test::TimeStepping stepping;  // the explicit solver's
+};
 
 /// The points of the fit window and the quasi-static indicator over them.
 struct FitObserver {
@@ -112,5 +139,87 @@ Summary summarize(const SummaryInput& in);
 /// The values of a result.json that summarize wrote (a finished case of a resumed sweep).
 /// Throws InputError when a key is missing.
 Result read_result(const std::string& path);
+
+class BendOutputs;
+
+/// One bending run in an output directory, from the beam to the result record.
+///
+///   BendRun run(spec, dir, started);
+///   resume ? run.resume(checkpoint) : run.load(generated);
+///   run.start();                  // the model, the solver's time step
+///   run.open_outputs(resume);
+///   const SolverEnd end = run.run(safe_point, each);
+///   const Summary sum = run.summarize(...);
+class BendRun {
+ public:
+  /// `started`: when this process began the run (the wall time a checkpoint records counts from
+  /// it).
+  BendRun(const RunSpec& spec, std::string dir, std::chrono::steady_clock::time_point started);
+  ~BendRun();
+  BendRun(const BendRun&) = delete;
+  BendRun& operator=(const BendRun&) = delete;
+
+  /// A fresh run: the beam of the spec (`generated`: the file made for a specimen of source
+  /// "generate"), density scaled, its Voigt bound, the supports, and the references of the
+  /// displacements. Throws InputError, naming the config's file, for a span longer than the beam.
+  void load(const std::string& generated);
+  /// A resumed run: the State and the run's sections from its checkpoint, and the supports' shapes.
+  /// Throws io::CheckpointError when they do not match the spec.
+  void resume(const io::CheckpointReader& r);
+  /// The model's contacts, damping and Verlet skin, and the solver's start (time step, engine).
+  /// Returns the estimate when dt = "auto" was estimated now.
+  std::optional<TimeStepEstimate> start();
+  /// The outputs in the directory: new, or with `resume` cut back to the checkpoint and appended.
+  void open_outputs(const io::CheckpointReader* resume);
+
+  /// What to do at a safe point (a step boundary of the explicit loop).
+  enum class SafePoint { go_on, checkpoint, checkpoint_and_stop };
+  /// Runs approach and loading to the end of the test, a stop, or (on an MPI rank other than 0
+  /// of a distributed static solve) the end of its share. `safe_point(step)` is asked after every
+  /// explicit step; `each` (if set) sees every record after the run has handled it. Every file is
+  /// closed when it returns. Throws NumericalError when the integration turns unstable.
+  SolverEnd run(const std::function<SafePoint(std::int64_t step)>& safe_point,
+                const std::function<void(const Record&)>& each);
+  /// The result of the finished run; `wall_s` is its wall time in this process.
+  Summary summarize(double wall_s, bool huge_pages, const std::string& version,
+                    const std::string& commit) const;
+
+  const RunSpec& spec() const { return spec_; }
+  const Model& model() const { return m_; }
+  const State& state() const { return s_; }
+  const RunState& run_state() const { return run_; }
+  const Progress& progress() const { return run_.progress; }
+  /// Loading steps or increments of the whole test.
+  std::int64_t steps() const;
+  /// The command's first line (the beam, how it is loaded).
+  std::string describe() const;
+  /// The command's line on where the time went (after run).
+  std::string report() const;
+  /// "steps" or "increments".
+  const char* step_name() const;
+  /// The run's wall time by the end of run(), the time before a resume included.
+  double wall_s() const;
+
+ private:
+  void on_record(const Record& r);
+  /// Whether the record at dz is the first at or past the next of test.snapshots.
+  bool snapshot_due(double dz_m) const;
+  void write_checkpoint();
+  RunFacts facts(bool huge_pages) const;
+
+  RunSpec spec_;
+  std::string dir_;
+  std::chrono::steady_clock::time_point started_;
+  Model m_;
+  State s_;
+  RunState run_;
+  std::unique_ptr<Solver> solver_;
+  std::unique_ptr<BendOutputs> out_;
+  bool resumed_ = false;
+  double wall_before_ = 0;  // wall time of the run before this process
+  std::chrono::steady_clock::time_point t_load_, t_end_;
+  std::int64_t step_at_start_ = 0;
+  std::function<void(const Record&)> each_;
+};
 
 }  // namespace flexdem::bending

@@ -41,12 +41,7 @@ CompressRun::CompressRun(const RunSpec& spec) : spec_(spec) {
   for (double r : s_.particles.radius) rmin = std::min(rmin, r);
   m_.neighbor_skin_m = 0.1 * rmin;
   engine_.emplace(m_, s_);
-  if (spec_.dt_auto) {
-    estimate_ = estimate_time_step(m_, s_, spec_.dt_safety, 0.01);
-    m_.dt_s = estimate_->dt_s;
-  } else {
-    m_.dt_s = spec_.dt_s;
-  }
+  estimate_ = virtual_test::set_time_step(spec_.stepping, m_, s_);
   // Energy the beam holds before the test, which the energy guard allows for.
   update_energy(m_, s_);
   energy0_J_ = s_.energy.total();
@@ -60,7 +55,7 @@ void CompressRun::run(const std::string& dir, const std::function<void(const Rec
   // Stops an unstable integration; the grips do the work.
   const EnergyGuard guard{energy0_J_, m_.dt_s, "grips", ""};
   Progress pr;
-  compression::run(spec_.test, lay_, m_, s_, *engine_, spec_.record_every,
+  compression::run(spec_.test, lay_, m_, s_, *engine_, spec_.stepping.record_every,
                    [&](const Record& r) {
                      guard.check(r.step, r.kinetic_J, s_.energy.body_work);
                      csv.row({r.time_s, r.strain_nominal, r.strain_gauge, r.stress_Pa, r.f_left_N,

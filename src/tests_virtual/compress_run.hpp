@@ -18,6 +18,7 @@
 #include "step/engine.hpp"
 #include "tests_virtual/compression.hpp"
 #include "tests_virtual/specimen.hpp"
+#include "tests_virtual/time_stepping.hpp"
 
 namespace flexdem::compression {
 
@@ -28,10 +29,7 @@ struct RunSpec {
   std::array<double, 2> fit_window{0.3, 1.0};  // fractions of test.strain_max (nominal strain)
   double density_scale = 1;
   double viscous_damping_per_s = 0;
-  bool dt_auto = true;
-  double dt_s = 0;          // with dt_auto false
-  double dt_safety = 0.7;
-  std::int64_t record_every = 100;
+  virtual_test::TimeStepping stepping;
 };
 
 /// The points of the fit window (stress over extensometer strain, taken where the nominal strain

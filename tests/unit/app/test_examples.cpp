@@ -10,6 +10,7 @@
 #include <string>
 
 #include "app/bend_command.hpp"
+#include "app/bend_config.hpp"
 #include "app/compress_command.hpp"
 #include "app/compress_config.hpp"
 #include "app/generate_command.hpp"

@@ -1,12 +1,14 @@
 // The bending run's library parts (tests_virtual/bend_run.hpp): the fracture observer's stop at a
-// held force drop, the fit window, the checkpoint sections round trip, and a result record that
-// read_result reads back.
+// held force drop, the fit window, the checkpoint sections round trip, a result record that
+// read_result reads back, and the run object on a small lattice beam with either solver
+// (tests_virtual/bend_solver.hpp): its files, its result, and a stop at a safe point.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 
+#include "io/checkpoint_state.hpp"
 #include "support/temp_dir.hpp"
 #include "tests_virtual/bend_run.hpp"
 
@@ -110,6 +112,84 @@ TEST(BendRun, the_result_record_reads_back_with_its_modulus_and_strength) {
   EXPECT_NEAR(r.flexural_strength_Pa, sum.sigma_f_Pa, 1e-9 * r.flexural_strength_Pa);
   EXPECT_NEAR(r.work_of_fracture_J_per_m2, 4e-8 / 0.25e-6, 1e-9);
   EXPECT_EQ(r.steps, 1234);
+  std::filesystem::remove_all(dir);
+}
+
+// A 41 x 4 x 4 simple-cubic lattice beam, 3-point bending over 1.1 mm to 0.5 um: a fraction of a
+// second with either solver (a smooth start: the explicit curve rings less).
+RunSpec small_lattice_run(bool is_static) {
+  RunSpec r;
+  r.test.span_m = 1.1e-3, r.test.a_m = 0.55e-3, r.test.dz_max_m = 0.5e-6, r.test.ramp = 0.2;
+  r.test.v_load_m_s = r.test.v_approach_m_s = 20e-3;
+  r.is_static = is_static;
+  r.static_solve.increments = 4;
+  r.specimen.source = virtual_test::SpecimenSpec::Source::lattice;
+  r.specimen.lattice.n = {41, 4, 4};
+  r.specimen.source_name = "test.toml";
+  r.density_scale = 100;
+  r.viscous_damping_per_s = 1e5;
+  r.stepping.record_every = 20;
+  r.snapshots = {1.0};
+  return r;
+}
+
+std::filesystem::path fresh_dir(const std::string& name) {
+  const auto d = test::temp_dir(name);
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+TEST(BendRun, either_solver_runs_a_lattice_beam_to_its_files_and_result) {
+  for (const bool is_static : {false, true}) {
+    const auto dir = fresh_dir(is_static ? "bend_run_static" : "bend_run_explicit");
+    BendRun run(small_lattice_run(is_static), dir.string(), std::chrono::steady_clock::now());
+    run.load("");
+    const auto est = run.start();
+    EXPECT_EQ(est.has_value(), !is_static);  // dt = "auto" is the explicit solver's
+    run.open_outputs(nullptr);
+    const SolverEnd end =
+        run.run([](std::int64_t) { return BendRun::SafePoint::go_on; }, nullptr);
+    EXPECT_EQ(end.kind, SolverEnd::done);
+    const Summary sum = run.summarize(run.wall_s(), false, "v", "c");
+    EXPECT_GE(sum.fit.n, 3u);
+    EXPECT_GT(sum.result.E_Pa, 0.0);
+    EXPECT_NE(sum.json.find(is_static ? "\"solver\": \"static\"" : "\"solver\": \"explicit\""),
+              std::string::npos);
+    EXPECT_STREQ(run.step_name(), is_static ? "increments" : "steps");
+    for (const char* f : {"force_displacement.csv", "force_network.csv", "particles.pvd",
+                          "bonds.pvd", "particles_0000500nm.vtp"})
+      EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+    std::filesystem::remove_all(dir);
+  }
+}
+
+TEST(BendRun, a_stop_at_a_safe_point_leaves_a_checkpoint_the_run_resumes_from) {
+  const auto dir = fresh_dir("bend_run_stop");
+  std::int64_t stopped_at = 0;
+  {
+    BendRun run(small_lattice_run(false), dir.string(), std::chrono::steady_clock::now());
+    run.load("");
+    run.start();
+    run.open_outputs(nullptr);
+    const SolverEnd end = run.run(
+        [](std::int64_t step) {
+          return step == 50 ? BendRun::SafePoint::checkpoint_and_stop : BendRun::SafePoint::go_on;
+        },
+        nullptr);
+    EXPECT_EQ(end.kind, SolverEnd::stopped);
+    EXPECT_TRUE(end.checkpointed);
+    stopped_at = run.state().step;
+  }
+  const io::CheckpointReader r = io::CheckpointReader::read((dir / "checkpoint.bin").string());
+  BendRun again(small_lattice_run(false), dir.string(), std::chrono::steady_clock::now());
+  again.resume(r);
+  EXPECT_FALSE(again.start().has_value());  // the checkpoint's dt
+  EXPECT_EQ(again.state().step, stopped_at);
+  again.open_outputs(&r);
+  EXPECT_EQ(again.run([](std::int64_t) { return BendRun::SafePoint::go_on; }, nullptr).kind,
+            SolverEnd::done);
+  EXPECT_GT(again.state().step, stopped_at);
   std::filesystem::remove_all(dir);
 }
 
