@@ -19,9 +19,6 @@ struct GenerateOptions {
   std::string command_line;
 };
 
-/// Schema of the generator config (docs/generator-config.md is generated from it).
-cfg::Schema generate_schema();
-
 /// Loads the config and runs the generator (installs the SIGINT / SIGTERM handlers). Returns 0, or
 /// 4 when the specimen misses the bounds (it is then written as specimen.rejected.state).
 int generate_command(const GenerateOptions& opt);

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "app/generate_command.hpp"
+#include "app/generate_config.hpp"
 #include "app/resume_command.hpp"
 #include "core/errors.hpp"
 

@@ -8,6 +8,7 @@
 #include "app/bend_command.hpp"
 #include "app/bend_config.hpp"
 #include "app/generate_command.hpp"
+#include "app/generate_config.hpp"
 #include "app/interrupt.hpp"
 #include "app/sweep_command.hpp"
 #include "core/errors.hpp"

@@ -73,7 +73,7 @@ struct CompactionReport {
 };
 
 /// Where a compaction stands: enough, with the State, to continue it exactly (a checkpoint holds
-/// it; app/generate_command.cpp).
+/// it; specimen/generation_checkpoint.hpp).
 struct CompactionProgress {
   // soft_cores (Procedure::dynamic only) runs between final_shells and cores; its number is 5 so
   // that checkpoints written before it existed keep their phase numbers.

@@ -14,6 +14,7 @@
 #include "app/compress_command.hpp"
 #include "app/compress_config.hpp"
 #include "app/generate_command.hpp"
+#include "app/generate_config.hpp"
 #include "io/config.hpp"
 
 namespace flexdem {
