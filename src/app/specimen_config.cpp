@@ -67,13 +67,15 @@ virtual_test::SpecimenSpec read_specimen(const cfg::Config& c) {
   sp.source = source == "lattice" ? Src::lattice : source == "generate" ? Src::generate : Src::file;
   if (sp.source == Src::lattice) {
     sp.lattice = read_lattice(c);
-    if (c.present("seed")) sp.lattice.seed = static_cast<std::uint64_t>(c.integer("seed"));  // jitter
+    // The test's seed, when given, seeds a lattice's jitter too.
+    if (c.present("seed")) sp.lattice.seed = static_cast<std::uint64_t>(c.integer("seed"));
     sp.lattice_max_gap_m = c.real("bond.lattice_max_gap");
   } else if (sp.source == Src::file) {
     sp.file = cfg::required_path(c, "specimen.file", "specimen.source = \"file\"");
   }
-  sp.strength_seed =
-      static_cast<std::uint64_t>(c.present("seed") ? c.integer("seed") : c.integer("strength.seed"));
+  const std::int64_t strength_seed =
+      c.present("seed") ? c.integer("seed") : c.integer("strength.seed");
+  sp.strength_seed = static_cast<std::uint64_t>(strength_seed);
   const auto box = c.vec3("specimen.box");
   sp.box_m = {box[0], box[1], box[2]};
   return sp;

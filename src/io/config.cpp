@@ -1247,7 +1247,8 @@ std::string required_path(const Config& c, std::string_view key, std::string_vie
   std::string path = c.string(key);
   const std::string& src = c.source_name();
   if (path.empty())
-    throw ConfigError(src + ": key '" + std::string(key) + "' is required when " + std::string(when));
+    throw ConfigError(src + ": key '" + std::string(key) + "' is required when " +
+                      std::string(when));
   const auto slash = src.find_last_of('/');
   if (path[0] != '/' && slash != std::string::npos) path = src.substr(0, slash + 1) + path;
   return path;

@@ -12,7 +12,8 @@ std::string json_number(double v, int digits) {
 
 std::string json_reals(const std::vector<double>& v, int digits) {
   std::string s = "[";
-  for (std::size_t k = 0; k < v.size(); ++k) s += fmt::format("{}{:.{}g}", k ? ", " : "", v[k], digits);
+  for (std::size_t k = 0; k < v.size(); ++k)
+    s += fmt::format("{}{:.{}g}", k ? ", " : "", v[k], digits);
   return s + "]";
 }
 

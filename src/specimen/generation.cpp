@@ -128,7 +128,8 @@ void Generation::check() {
   if (!fr.empty()) {
     cuboids_.clear();
     for (double f : fr)
-      cuboids_.push_back({f * (box[0] - 4 * d50_), f * (box[1] - 4 * d50_), f * (box[2] - 4 * d50_)});
+      cuboids_.push_back(
+          {f * (box[0] - 4 * d50_), f * (box[1] - 4 * d50_), f * (box[2] - 4 * d50_)});
   }
 }
 
@@ -215,12 +216,14 @@ void Generation::measure_and_bond() {
     pd_.mean = ck_.pd_f64[0];
     pd_.density.assign(ck_.pd_f64.begin() + 1, ck_.pd_f64.end());
     const std::vector<double>& c = ck_.pd_cuboids;
-    for (std::size_t k = 0; k + 2 < c.size(); k += 3) pd_.cuboids_m.push_back({c[k], c[k + 1], c[k + 2]});
+    for (std::size_t k = 0; k + 2 < c.size(); k += 3)
+      pd_.cuboids_m.push_back({c[k], c[k + 1], c[k + 2]});
   }
   ck_.pd_f64.assign(1, pd_.mean);
   ck_.pd_f64.insert(ck_.pd_f64.end(), pd_.density.begin(), pd_.density.end());
   ck_.pd_cuboids.clear();
-  for (const auto& q : pd_.cuboids_m) ck_.pd_cuboids.insert(ck_.pd_cuboids.end(), q.begin(), q.end());
+  for (const auto& q : pd_.cuboids_m)
+    ck_.pd_cuboids.insert(ck_.pd_cuboids.end(), q.begin(), q.end());
 }
 
 void Generation::relax(const std::function<void()>& safe_point) {

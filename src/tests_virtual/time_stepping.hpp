@@ -17,9 +17,10 @@ struct TimeStepping {
   std::int64_t record_every = 100;  // loading steps between recorded points
 };
 
-/// Sets m.dt_s: for dt = "auto" dt_safety times the critical step of (m, s) (integrate/time_step.hpp,
-/// Hertz stiffnesses at 1 % of the radius at least), whose estimate it returns; else the given dt.
-/// Call after an Engine was built on (m, s): the estimate reads its contact list.
+/// Sets m.dt_s: for dt = "auto" dt_safety times the critical step of (m, s)
+/// (integrate/time_step.hpp, Hertz stiffnesses at 1 % of the radius at least), whose estimate it
+/// returns; else the given dt. Call after an Engine was built on (m, s): the estimate reads its
+/// contact list.
 std::optional<TimeStepEstimate> set_time_step(const TimeStepping& t, Model& m, const State& s);
 
 }  // namespace flexdem::virtual_test
