@@ -10,6 +10,7 @@
 #include <sys/resource.h>
 
 #include "engine_bench.hpp"
+#include "analysis/line_fit.hpp"
 #include "quasi_static/petsc_env.hpp"
 #include "tests_virtual/bending.hpp"
 #include "tests_virtual/bending_static.hpp"
@@ -94,7 +95,7 @@ int run_static_bench(const StaticBenchOptions& opt) {
 
     bending::StaticSpec ss;
     ss.increments = opt.increments;
-    ss.linear_solver = opt.linear_solver;
+    ss.solve.linear_solver = opt.linear_solver;
     bending::Progress pr;
     std::vector<double> dz, f;
     const auto t1 = std::chrono::steady_clock::now();
@@ -104,7 +105,7 @@ int run_static_bench(const StaticBenchOptions& opt) {
     });
     run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     if (root) {  // (only rank 0 records, bending_static.hpp)
-      const bending::Fit fit = bending::fit_line(dz, f);
+      const LineFit fit = fit_line(dz, f);
       run.E_Pa = bending::modulus_from_slope(spec, fit.slope, y1 - y0, z1 - z0);
       run.r2 = fit.r2;
     }

@@ -141,17 +141,10 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
   const double h = protocol.step_m();
   double rmin = 1e300;
   for (double r : s.particles.radius) rmin = std::min(rmin, r);
-  qs::StaticOptions opt;
-  opt.linear_solver = ss.linear_solver;
-  opt.linear_rtol = ss.linear_rtol;
-  opt.direct_max_particles = ss.direct_max_particles;
-  opt.petsc_options = ss.petsc_options;
-  opt.tolerance = ss.tolerance;
-  opt.max_iterations = ss.max_iterations;
+  qs::StaticOptions opt = ss.solve;
   opt.remove_drift = spec.remove_drift;
   opt.contact_margin_m = std::max(10.0 * h, 0.05 * rmin);
   opt.max_approach_m = h;
-  opt.stop_requested = ss.stop_requested;
   qs::StaticRun run(m, s, opt);
   const StaticStats st = run.run(protocol);
   pr.phase = Progress::done;

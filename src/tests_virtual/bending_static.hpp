@@ -13,6 +13,7 @@
 // Each Newton solve starts from the previous increment's displacements scaled to the new step
 // (the linear predictor). The protocol on quasi_static/static_run.hpp, which owns the solve and
 // its distribution over MPI ranks.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
@@ -28,15 +29,11 @@ namespace flexdem::bending {
 struct StaticSpec {
   int increments = 10;              // load increments over the fit window
   std::array<double, 2> fit_window = {0.3, 1.0};
-  double tolerance = 1e-8;          // Newton residual over the support force
-  int max_iterations = 60;          // Newton iterations per increment
-  std::string linear_solver = "auto";
-  double linear_rtol = 1e-6;        // relative residual of an iterative linear solve
-  std::size_t direct_max_particles = 2000;  // "auto": direct Cholesky up to this size (docs/static-solver.md)
-  std::string petsc_options;        // extra PETSc options ("-ksp_monitor ...")
-  // Asked before each Newton iteration (a run's SIGINT / SIGTERM flag); run_static then throws
-  // StaticStopped.
-  std::function<bool()> stop_requested;
+  // The solve's options (quasi_static/static_run.hpp): tolerance (against the support force),
+  // iterations, linear method, PETSc options, the stop request (a run's SIGINT / SIGTERM flag;
+  // run_static then throws StaticStopped). Drift removal, the contact margin and the step limit
+  // are set by run_static from the test.
+  quasi_static::StaticOptions solve;
   // With MPI (a distributed run: each rank holds only its slab, quasi_static/slab.hpp): whether
   // the record of the increment at the upper support's displacement dz [m] needs the whole
   // state in `s` on rank 0 (a snapshot of the force network or the VTK files). Empty: never.

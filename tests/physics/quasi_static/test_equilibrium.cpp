@@ -53,7 +53,7 @@ TEST(QuasiStaticEquilibrium, every_particle_is_in_equilibrium_after_the_last_inc
   const bending::StaticStats st = bending::run_static(
       spec, ss, m, s, pr, [&](const bending::Record& r) { f_support = r.f_upper_N; });
   ASSERT_GT(f_support, 0.0);
-  EXPECT_LE(st.residual_rel, ss.tolerance);
+  EXPECT_LE(st.residual_rel, ss.solve.tolerance);
 
   // The explicit engine evaluates the forces of the final state (no step taken).
   Engine e(m, s);
@@ -78,7 +78,7 @@ TEST(QuasiStaticEquilibrium, every_particle_is_in_equilibrium_after_the_last_inc
               p.size(), f_support, worst, worst / f_support, st.newton_iterations);
   // The support force the test measures against is the mean of the lower and upper totals,
   // which are equal at equilibrium.
-  EXPECT_LT(worst, 2 * ss.tolerance * f_support);
+  EXPECT_LT(worst, 2 * ss.solve.tolerance * f_support);
   fs::remove_all(dir);
 }
 

@@ -8,6 +8,7 @@
 #include <numbers>
 #include <vector>
 
+#include "analysis/line_fit.hpp"
 #include "integrate/time_step.hpp"
 #include "step/engine.hpp"
 #include "support/scenes.hpp"
@@ -62,14 +63,14 @@ StaticOutcome bend_static(double a_over_L, const std::string& linear = "auto", i
   Beam b;
   make_beam(b, a_over_L, nx, nw);
   bending::StaticSpec ss;
-  ss.linear_solver = linear;
+  ss.solve.linear_solver = linear;
   bending::Progress pr;
   StaticOutcome o;
   o.stats = bending::run_static(b.spec, ss, b.m, b.s, pr, [&](const bending::Record& r) {
     if (r.dz_m < 0.3 * b.spec.dz_max_m * (1 - 1e-9)) return;
     o.dz.push_back(r.dz_m), o.f.push_back(r.f_upper_N);
   });
-  const bending::Fit fit = bending::fit_line(o.dz, o.f);
+  const LineFit fit = fit_line(o.dz, o.f);
   o.E = bending::modulus_from_slope(b.spec, fit.slope, nw * kL, nw * kL);
   o.r2 = fit.r2;
   return o;

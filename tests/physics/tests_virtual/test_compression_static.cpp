@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "analysis/energy.hpp"
+#include "analysis/line_fit.hpp"
 #include "core/parallel.hpp"
 #include "support/scenes.hpp"
-#include "tests_virtual/bending.hpp"
 #include "tests_virtual/compression_static.hpp"
 
 namespace flexdem {
@@ -46,7 +46,7 @@ Outcome compress_static(const std::string& method, bool tension) {
     if (r.strain_nominal < 0.3 * spec.strain_max) return;  // fit window 30-100 %
     eps.push_back(r.strain_gauge), sig.push_back(r.stress_Pa);
   });
-  const bending::Fit fit = bending::fit_line(eps, sig);
+  const LineFit fit = fit_line(eps, sig);
   o.E = fit.slope, o.r2 = fit.r2, o.hash = state_hash(s);
   return o;
 }

@@ -10,8 +10,11 @@
 #include <string>
 
 #include "app/bend_command.hpp"
+#include "app/bend_config.hpp"
 #include "app/compress_command.hpp"
+#include "app/compress_config.hpp"
 #include "app/generate_command.hpp"
+#include "app/generate_config.hpp"
 #include "io/config.hpp"
 
 namespace flexdem {
