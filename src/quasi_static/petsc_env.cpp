@@ -2,10 +2,6 @@
 
 #include <cstdlib>
 
-#if defined(__SANITIZE_ADDRESS__)
-#include <sanitizer/lsan_interface.h>
-#endif
-
 #include <petscmat.h>
 
 #include "quasi_static/petsc_call.hpp"
@@ -17,18 +13,10 @@ namespace {
 bool g_initialised = false;
 PetscLogEvent g_pair_product_event = 0;
 
-// OpenMPI keeps (and never frees) what MPI_Init and MPI_Finalize allocate; under
-// AddressSanitizer those allocations are left out of the leak report, ours are not.
-struct LeakCheckOff {
-#if defined(__SANITIZE_ADDRESS__)
-  LeakCheckOff() { __lsan_disable(); }
-  ~LeakCheckOff() { __lsan_enable(); }
-#endif
-};
-
 void finalize_at_exit() {
   PetscBool fin = PETSC_FALSE;
   PetscFinalized(&fin);
+  // OpenMPI keeps (and never frees) what MPI_Init and MPI_Finalize allocate.
   [[maybe_unused]] const LeakCheckOff off;
   if (!fin) PetscFinalize();
 }

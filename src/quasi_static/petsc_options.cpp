@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "quasi_static/petsc_call.hpp"
 #include "quasi_static/petsc_env.hpp"
 
 namespace flexdem::quasi_static {
@@ -29,8 +30,11 @@ std::string reason(PetscErrorCode rc) {
   return text ? text : fmt::format("error code {}", static_cast<int>(rc));
 }
 
-/// Makes the KSP and PC of `method` from `opts`; "" or PETSc's reason for refusing.
+/// Makes the KSP and PC of `method` from `opts`; "" or PETSc's reason for refusing. (A refused
+/// value makes PETSc return from inside a SetFromOptions without freeing what it had allocated
+/// there, some 32 bytes: that is PETSc's, and kept out of the leak report.)
 std::string configure(const std::string& method, PetscOptions opts) {
+  [[maybe_unused]] const LeakCheckOff off;
   KSP ksp = nullptr;
   PC pc = nullptr;
   PetscErrorCode rc = KSPCreate(PETSC_COMM_SELF, &ksp);
