@@ -214,6 +214,9 @@ void FactoredTangent::begin(const std::vector<std::vector<double>>& C, const Dot
   Z_.assign(C.size(), {});
   dot_ = dot;
   secants_.forget_point();  // a new system: its residuals start afresh
+  // A new system starts on the kept factor, whatever the last step of the previous one asked.
+  refactor_ = false;
+  since_factor_ = 0;
 }
 
 void FactoredTangent::prepare(Evaluation& ev, const std::vector<double>& ground, TangentStats& st) {

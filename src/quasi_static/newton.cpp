@@ -155,7 +155,8 @@ void Newton::ground_stiffness(const Evaluation& ev) {
                                  : opt_.ground * std::max(kr_mean, 1e-300) * p_.inertia(a) / imean;
   for (std::size_t a = 0; a < p_.size(); ++a)
     if (fixed(a))
-      for (int c = 0; c < 6; ++c) ground_[6 * a + c] = kPrescribedStiffness * (c < 3 ? kt_mean : kr_mean);
+      for (int c = 0; c < 6; ++c)
+        ground_[6 * a + c] = kPrescribedStiffness * (c < 3 ? kt_mean : std::max(kr_mean, 1e-300));
 }
 
 const std::vector<double>& Newton::rhs(const std::vector<double>& f) {
