@@ -5,16 +5,12 @@
 
 #include <fmt/format.h>
 
+#include "core/stopwatch.hpp"
 #include "quasi_static/petsc_call.hpp"
 #include "quasi_static/petsc_env.hpp"
 
 namespace flexdem::quasi_static {
 
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 // ---- The kept hierarchy's support columns ----
 

@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "core/dense_lu.hpp"
+#include "core/stopwatch.hpp"
 #include "quasi_static/pair_operator.hpp"
 #include "quasi_static/petsc_call.hpp"
 #include "quasi_static/petsc_env.hpp"
@@ -14,11 +15,6 @@
 
 namespace flexdem::quasi_static {
 
-namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 // ---- The factor's support columns ----
 

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/parallel.hpp"
+#include "core/stopwatch.hpp"
 #include "quasi_static/petsc_call.hpp"
 #include "quasi_static/petsc_env.hpp"
 #include "quasi_static/support_update.hpp"
@@ -16,10 +17,6 @@
 namespace flexdem::quasi_static {
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 PetscErrorCode operator_mult(Mat M, Vec x, Vec y) {
   void* ctx = nullptr;

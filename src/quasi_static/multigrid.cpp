@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "core/stopwatch.hpp"
 #include "quasi_static/petsc_call.hpp"
 #include "quasi_static/petsc_env.hpp"
 #include "quasi_static/threaded_operator.hpp"
@@ -19,9 +20,6 @@ namespace {
 // microseconds.
 constexpr std::size_t kThreadedRows = 4096;
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// Sets a PETSc option unless the user gave it.
 void default_option(const char* name, const char* value) {

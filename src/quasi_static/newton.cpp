@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "core/errors.hpp"
+#include "core/stopwatch.hpp"
 #include "quasi_static/petsc_env.hpp"
 
 namespace flexdem::quasi_static {
@@ -30,9 +31,6 @@ constexpr double kPrescribedStiffness = 1e3;
 // this factor: the fallback is tried too, and the better taken.
 constexpr double kPoorContraction = 0.25;
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 /// A point of the line search: the iterate, its evaluation and its residual's norms.
 struct Point {

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/parallel.hpp"
+#include "core/stopwatch.hpp"
 #include "quasi_static/petsc_call.hpp"
 
 namespace flexdem::quasi_static {
@@ -133,9 +134,6 @@ void make_row(const RowIndex& ix, const std::vector<PairTangent>& pairs, const D
   }
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 }  // namespace
 
