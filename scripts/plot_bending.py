@@ -11,7 +11,8 @@ snapshot of DIR/particles.pvd, and writes into DIR:
   positions_xz.png        particle centres in the x-z plane before and during loading, the
                           displacement magnified M times (default: so the largest is 2 diameters)
   crack_path.png          with bond failure on (DIR/breaks.csv): the broken bonds in the x-z
-                          plane, coloured by the step at which they broke (docs/failure.md)
+                          plane, coloured by the step at which they broke (docs/failure.md), or
+                          by the break event of a static run (docs/static-fracture.md)
 With bond failure on, force_displacement.png also marks the peak force and the first break.
 """
 import argparse
@@ -63,7 +64,22 @@ def main():
     F = fd["F_upper_N"]
     lo, hi = (v * 1e6 for v in res["fit_window_m"])
     fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(dz, F * 1e3, lw=1.2, label="simulation")
+    static = res.get("solver") == "static"
+    traced = static and "break_events" in fd.dtype.names
+    if traced:
+        # A static run to fracture (docs/static-fracture.md): the equilibrium path in the order it
+        # was traced, the break events on it, and the snap-back branch apart.
+        ax.plot(dz, F * 1e3, lw=1.0, color="tab:blue", label="equilibrium path")
+        back = fd["snap_back"] > 0
+        if back.any():
+            ax.plot(dz[back], F[back] * 1e3, ".", ms=3, color="tab:purple",
+                    label=f"snap-back branch ({int(back.sum())} points)")
+        at = fd["point"] == 1
+        if at.any():
+            ax.plot(dz[at], F[at] * 1e3, "x", ms=3.5, color="tab:red", mew=0.8,
+                    label=f"break events ({int(at.sum())})")
+    else:
+        ax.plot(dz, F * 1e3, lw=1.2, label="simulation")
     # The same least-squares line as flexdem's fit, over the same window.
     win = (dz >= lo * (1 - 1e-9)) & (dz <= hi * (1 + 1e-9))
     first_break = res.get("first_break_m")
@@ -83,8 +99,11 @@ def main():
     if first_break is not None:
         ax.axvline(first_break * 1e6, color="tab:orange", lw=1, ls=":",
                    label=f"first break ({res['n_broken_bonds']} broken in all)")
+    # A static solve has no loading speed: it says how it was solved instead.
+    how = (f"quasi-static ({res.get('linear_solver', 'static')})" if static
+           else f"v = {res['v_load_m_per_s'] * 1e3:g} mm/s")
     style(ax, r"displacement $dz$ [µm]", r"force $F_\mathrm{tot}$ [mN]",
-          f"{res['test']} bending, v = {res['v_load_m_per_s'] * 1e3:g} mm/s")
+          f"{res['test']} bending, {how}, kn = {res['kn_N_per_m3']:.3g} N/m³")
     ax.legend(fontsize=9)
     fig.tight_layout()
     fig.savefig(os.path.join(d, "force_displacement.png"))
@@ -156,15 +175,18 @@ def main():
                 color="0.6", lw=0.8, label="span x nominal height")
         if br.size > 0 and "x_m" in br.dtype.names:
             sc = None
+            # A static run's breaks are ordered by their event (the load level can fall between
+            # events, on the snap-back branch); an explicit run's by the step.
+            key, what = ("event", "break event") if "event" in br.dtype.names else ("step", "step of the break")
             for mode, marker in (("tension", "o"), ("shear", "^")):
                 sel = br[br["mode"] == mode]
                 if sel.size == 0:
                     continue
-                sc = ax.scatter(sel["x_m"] * 1e3, sel["z_m"] * 1e3, c=sel["step"], s=10,
-                                marker=marker, cmap="viridis", vmin=br["step"].min(),
-                                vmax=br["step"].max(), label=f"{mode} ({sel.size})")
+                sc = ax.scatter(sel["x_m"] * 1e3, sel["z_m"] * 1e3, c=sel[key], s=10,
+                                marker=marker, cmap="viridis", vmin=br[key].min(),
+                                vmax=br[key].max(), label=f"{mode} ({sel.size})")
             if sc is not None:
-                fig.colorbar(sc, ax=ax, label="step of the break", fraction=0.04, pad=0.01)
+                fig.colorbar(sc, ax=ax, label=what, fraction=0.04, pad=0.01)
         # True aspect for a short beam; a long one is stretched in z to show the crack.
         stretch = max(1.0, (L / h) / 4.0)
         ax.set_aspect(stretch)

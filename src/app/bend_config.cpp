@@ -45,12 +45,21 @@ cfg::Schema bend_schema() {
   s.real("test.stop_drop", Dim::none).def(0.3).ge(0).lt(1)
       .doc("With bond failure on ([strength]): the test ends once bonds have broken and the "
            "force has stayed below this fraction of its peak over a further test.stop_hold times "
-           "the displacement at the peak, or at test.dz_max; 0 always runs to test.dz_max.");
+           "the displacement at the peak, or at test.dz_max; 0 always runs to test.dz_max. A "
+           "static run (test.solver = \"static\") ends at the first equilibrium below it "
+           "(docs/static-fracture.md).");
   s.real("test.stop_hold", Dim::none).def(0.1).ge(0)
       .doc("See test.stop_drop: how long (as a fraction of the displacement at the peak force) "
            "the force must stay low, so that a momentary dip (the beam springing off a support "
-           "as a break releases a stress wave) does not end the test.");
+           "as a break releases a stress wave) does not end the test. Explicit runs only.");
   add_static_keys(s, "the support force");
+  s.real("test.break_tolerance", Dim::none).def(1e-6).gt(0).lt(0.1)
+      .doc("test.solver = \"static\" with [strength]: a break event's level is found where the "
+           "largest failure ratio is 1 within this, and the bonds at ratio >= 1 - this break "
+           "there together (docs/static-fracture.md).");
+  s.integer("test.max_break_solves").def(60).ge(2)
+      .doc("test.solver = \"static\" with [strength]: equilibria solved to find one break "
+           "event's level before the run stops with an error.");
   s.real("test.density_scale", Dim::none).def(1.0).gt(0)
       .doc("Multiplies every particle's mass and inertia (density scaling for quasi-static "
            "runs); the result records it.");
@@ -119,11 +128,23 @@ bending::RunSpec read_bend(const cfg::Config& c) {
   // (SIGINT / SIGTERM: the static solve stops before its next Newton iteration; it keeps no
   // checkpoint, the explicit run stops at its next step with one.)
   ss.solve = read_static_options(c);
-  if (r.is_static && strength.failure())
-    throw InputError(fmt::format("{}: test.solver = \"static\" does not model bond failure yet: "
-                                 "leave out [strength] (or set strength.distribution = \"none\"), "
-                                 "or use test.solver = \"explicit\"",
-                                 src));
+  ss.solve.break_tolerance = c.real("test.break_tolerance");
+  ss.solve.max_break_solves = static_cast<int>(c.integer("test.max_break_solves"));
+  if (r.is_static && strength.failure()) {
+    // What the static fracture solve does not do (yet): name the key rather than ignore it.
+    for (const char* key : {"checkpoint.every_steps", "checkpoint.stop_at_step",
+                            "checkpoint.stop_after_wall", "checkpoint.every_wall"})
+      if (c.present(key))
+        throw InputError(fmt::format("{}: key '{}': a static run to fracture (test.solver = "
+                                     "\"static\" with [strength]) keeps no checkpoints; leave the "
+                                     "key out, or use test.solver = \"explicit\"",
+                                     src, key));
+    if (c.present("damping.viscous_rate") && c.real("damping.viscous_rate") != 0)
+      throw InputError(fmt::format("{}: key 'damping.viscous_rate' = {:g} 1/s: a static run has "
+                                   "no velocities to damp; leave the key out (the energy a "
+                                   "break releases is booked as dissipated, docs/static-fracture.md)",
+                                   src, c.real("damping.viscous_rate")));
+  }
   r.specimen = read_specimen(c);
   r.stop_drop = c.real("test.stop_drop");
   r.stop_hold = c.real("test.stop_hold");

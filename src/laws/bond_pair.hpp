@@ -33,6 +33,15 @@ struct FailureMeasures {
   double normal, shear;
 };
 
+/// How far a bond is from breaking, as the quasi-static solver's event search needs it
+/// (quasi_static/break_events.hpp): the largest ratio of a failure measure to its strength
+/// (>= 1: the law's failure check holds; 0 for an unbreakable bond, negative in compression) and
+/// the mode a break at that ratio has.
+struct FailureRatio {
+  double ratio;
+  BondFailure mode;
+};
+
 /// Arms from the centres to the bond point in the middle of the gap [m] (spec §3 geometry): the
 /// point where every law of two spheres acts.
 inline void bond_arms(double dist, double ri, double rj, double& li, double& lj) {
@@ -67,5 +76,8 @@ inline void bond_arms(double dist, double ri, double rj, double& li, double& lj)
 //   static double compressive_force_at(c, k, double ov, const Context&);  normal force [N],
 //                     positive in compression (force network, particle loads)
 //   static FailureMeasures failure_measures_at(c, k);  what the failure check compared
+//   static FailureRatio failure_ratio_at(c, k);  the largest measure over its strength, and
+//                     the mode: ratio >= 1 exactly where failure_mode gives a break (up to the
+//                     rounding of the division)
 
 }  // namespace flexdem::laws

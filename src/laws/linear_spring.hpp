@@ -131,6 +131,11 @@ struct LinearSpring {
   static FailureMeasures failure_measures_at(const Cols& c, std::size_t k) {
     return {c[col_tension][k], 0.0};
   }
+  /// The tension over its strength T/F_c (0 for an infinite F_c).
+  template <class Cols>
+  static FailureRatio failure_ratio_at(const Cols& c, std::size_t k) {
+    return {c[col_tension][k] / c[col_f_c][k], Failure::tension};
+  }
 };
 
 }  // namespace flexdem::laws

@@ -393,6 +393,17 @@ struct ParallelBond {
     const RimStress r = rim_stress(params_at(c, k), history_at(c, k));
     return {r.sigma_max, r.tau_max};
   }
+  /// The failure ratio (spec §8 as a ratio): r = max(sigma_max/sigma_c, tau_max/tau_c); the
+  /// mode is tension when the normal ratio is the larger (failure() calls a bond past both
+  /// strengths broken in tension). An infinite strength gives a ratio of 0.
+  static inline FailureRatio failure_ratio(const RimStress& r, const Strength& c) {
+    const double rn = r.sigma_max / c.sigma_c, rs = r.tau_max / c.tau_c;
+    return rn >= rs ? FailureRatio{rn, Failure::tension} : FailureRatio{rs, Failure::shear};
+  }
+  template <class Cols>
+  static FailureRatio failure_ratio_at(const Cols& c, std::size_t k) {
+    return failure_ratio(rim_stress(params_at(c, k), history_at(c, k)), strength_of(c, k));
+  }
 };
 
 }  // namespace flexdem::laws

@@ -68,4 +68,17 @@ double mpi_max(double v) {
   return out;
 }
 
+std::vector<double> mpi_allgather(const std::vector<double>& mine) {
+  const int size = mpi_size();
+  if (size == 1) return mine;
+  const int count = static_cast<int>(mine.size());
+  std::vector<int> counts(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size), 0);
+  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, PETSC_COMM_WORLD);
+  for (std::size_t r = 1; r < counts.size(); ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+  std::vector<double> all(static_cast<std::size_t>(offsets.back() + counts.back()));
+  MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                 MPI_DOUBLE, PETSC_COMM_WORLD);
+  return all;
+}
+
 }  // namespace flexdem::quasi_static

@@ -4,6 +4,7 @@
 // solver's parts share. Nothing here includes PETSc's headers; quasi_static/petsc_call.hpp is
 // for the files that call PETSc.
 #include <string>
+#include <vector>
 
 namespace flexdem::quasi_static {
 
@@ -17,5 +18,7 @@ int mpi_size();
 double mpi_sum(double v);
 /// Largest value over the ranks.
 double mpi_max(double v);
+/// Every rank's `mine`, concatenated in rank order, on every rank.
+std::vector<double> mpi_allgather(const std::vector<double>& mine);
 
 }  // namespace flexdem::quasi_static

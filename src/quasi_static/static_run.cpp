@@ -72,125 +72,394 @@ void StaticRun::sync() {  // what `s` keeps of the slab's state
   s_.energy = w.energy;
 }
 
-StaticStats StaticRun::run(StaticProtocol& protocol) {
-  State& w = working();
-  const std::size_t nw = w.particles.size();
-  NewtonOptions no;
-  no.tolerance = opt_.tolerance;
-  no.max_iterations = opt_.max_iterations;
-  no.remove_drift = opt_.remove_drift;
-  no.linear_rtol = opt_.linear_rtol;
-  no.max_approach_m = opt_.max_approach_m;
-  no.stop_requested = opt_.stop_requested;
-  SystemOptions so;
-  so.contact_margin_m = opt_.contact_margin_m;
-  auto reference = [&](const Evaluation& ev) { return protocol.reference_N(ev, *this); };
-  const int total = protocol.increments();
-  std::vector<double> q(6 * nw, 0.0), q_prev(6 * nw, 0.0);
-  const bool debug = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
-  for (int k = 0; k <= total; ++k) {
-    protocol.move(k, *this);
-    sync();
-    // Predictor: the last increment's displacements scaled to this step.
-    std::fill(q.begin(), q.end(), 0.0);
-    if (k > 1) {
-      const double ratio = protocol.predictor_ratio(k);
-      for (std::size_t c = 0; c < q.size(); ++c) q[c] = ratio * q_prev[c];
-    }
-    const auto T0 = std::chrono::steady_clock::now();
-    if (slab_) {
-      const double drift = max_drift_m(*slab_);
-      if (drift > 0.5 * slack_m_)
-        throw NumericalError(fmt::format(
-            "increment {} of {}: a particle has moved {:.3g} um along x since the slabs were "
-            "made, more than the ghosts' slack of {:.3g} um allows (quasi_static/slab.hpp); run "
-            "on one process",
-            k, total, drift * 1e6, 0.5 * slack_m_ * 1e6));
-    }
-    sys_.emplace(m_, w, so);
-    const System& sys = *sys_;
-    const auto T1 = std::chrono::steady_clock::now();
-    protocol.start(k, *this, q);
-    const auto T2 = std::chrono::steady_clock::now();
-    if (k == 0) {
-      // Before the supports carry force: the stiffness one pair of mean stiffness has (a
-      // protocol's force scale).
-      Evaluation ev;
-      sys.evaluate(q, true, ev, layout().owned);
-      stiffness_ = mean_pair_stiffness(ev.pairs);
-    }
-    NewtonResult nr;
-    try {
-      if (protocol.solved(k)) nr = equilibrate(w, sys, layout(), *inverse_, no, reference, q);
-    } catch (const NumericalError& e) {
-      throw NumericalError(fmt::format("increment {} of {} ({}): {}", k, total, protocol.where(k), e.what()));
-    } catch (const Stopped&) {
-      throw StaticStopped(k, total);
-    }
-    const auto T3 = std::chrono::steady_clock::now();
-    if (slab_) {
-      sys.commit(q, w, layout().owned);
-      for (BodyState& b : w.bodies) {  // the owned particles' reactions, added over the ranks
-        b.force = Vec3{mpi_sum(b.force.x), mpi_sum(b.force.y), mpi_sum(b.force.z)};
-        b.torque = Vec3{mpi_sum(b.torque.x), mpi_sum(b.torque.y), mpi_sum(b.torque.z)};
-      }
-      // Each candidate counted by the rank of its first end.
-      double owned_candidates = 0;
-      for (std::size_t c = 0; c < w.contacts.size(); ++c) owned_candidates += layout().owned[w.contacts.i[c]];
-      stats_.contact_candidates = static_cast<std::size_t>(mpi_sum(owned_candidates));
-    } else {
-      sys.commit(q, w);
-      stats_.contact_candidates = w.contacts.size();
-    }
-    const auto T4 = std::chrono::steady_clock::now();
-    q_prev = q;
-    stats_.increments = k + 1;
-    stats_.newton_iterations += nr.iterations;
-    stats_.linear_iterations += nr.linear_iterations;
-    stats_.factorizations += nr.factorizations;
-    stats_.residual_rel = std::max(stats_.residual_rel, nr.residual_rel);
-    stats_.assembly_s += nr.seconds_assembly;
-    stats_.linear_s += nr.seconds_linear;
-    stats_.evaluation_s += nr.seconds_evaluation;
-    w.step = k;
-    w.time_s = protocol.time_s(k);
-    const auto T5 = std::chrono::steady_clock::now();
-    if (slab_) {
-      update_energy(m_, w, layout().owned);
-      w.energy.bond_elastic = mpi_sum(w.energy.bond_elastic);
-      w.energy.contact_elastic = mpi_sum(w.energy.contact_elastic);
-      w.energy.kinetic_translational = mpi_sum(w.energy.kinetic_translational);
-      w.energy.kinetic_rotational = mpi_sum(w.energy.kinetic_rotational);
-    } else {
-      update_energy(m_, w);
-    }
-    sync();
-    const auto T6 = std::chrono::steady_clock::now();
-    if (debug) {  // where an increment's time goes (FLEXDEM_NEWTON_DEBUG)
-      auto D = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-      fmt::print(stderr,
-                 "increment {}: {:.3f} s: system {:.3f}, start {:.3f}, solve {:.3f} (evaluation "
-                 "{:.3f}, assembly {:.3f}, linear {:.3f}), commit {:.3f}, energies {:.3f}\n",
-                 k, D(T0, T6), D(T0, T1), D(T1, T2), D(T2, T3), nr.seconds_evaluation,
-                 nr.seconds_assembly, nr.seconds_linear, D(T3, T4), D(T5, T6));
-    }
-    if (k == total) break;  // recorded below, with the whole state
-    // (Rank 0 decides: only it records, so only its snapshots are current.)
-    const bool whole = slab_ && mpi_max(writes() && protocol.wants_state(k) ? 1.0 : 0.0) > 0;
-    if (whole) s_ = gather_whole(*slab_);
-    protocol.record(k, *this);
-    if (whole) s_ = without_particles(s_);  // back to the bodies, step, time and energies
+const char* to_string(StaticPoint::Kind k) {
+  switch (k) {
+    case StaticPoint::at_increment: return "increment";
+    case StaticPoint::at_break: return "break";
+    case StaticPoint::after_break: return "after_break";
   }
-  // The last increment: the solver's memory freed first, so that rank 0's whole state does not
-  // come on top of it.
+  return "?";
+}
+const char* to_string(StaticPoint::Branch b) { return b == StaticPoint::loading ? "loading" : "snap_back"; }
+
+NewtonResult StaticRun::solve_at(StaticProtocol& protocol, int k, double from, double to,
+                                 std::vector<double>& q, bool solve) {
+  State& w = working();
+  protocol.move(to, *this);
+  sync();
+  const int total = protocol.increments();
+  const auto T0 = std::chrono::steady_clock::now();
+  if (slab_) {
+    const double drift = max_drift_m(*slab_);
+    if (drift > 0.5 * slack_m_)
+      throw NumericalError(fmt::format(
+          "increment {} of {}: a particle has moved {:.3g} um along x since the slabs were "
+          "made, more than the ghosts' slack of {:.3g} um allows (quasi_static/slab.hpp); run "
+          "on one process",
+          k, total, drift * 1e6, 0.5 * slack_m_ * 1e6));
+  }
+  sys_.emplace(m_, w, so_);
+  const System& sys = *sys_;
+  const auto T1 = std::chrono::steady_clock::now();
+  protocol.start(k, from, to, *this, q);
+  const auto T2 = std::chrono::steady_clock::now();
+  if (stats_.increments == 0 && stiffness_.pairs == 0) {
+    // Before the supports carry force: the stiffness one pair of mean stiffness has (a
+    // protocol's force scale).
+    Evaluation ev;
+    sys.evaluate(q, true, ev, layout().owned);
+    stiffness_ = mean_pair_stiffness(ev.pairs);
+  }
+  auto reference = [&](const Evaluation& ev) { return protocol.reference_N(ev, *this); };
+  NewtonResult nr;
+  try {
+    if (solve) nr = equilibrate(w, sys, layout(), *inverse_, no_, reference, q);
+  } catch (const NumericalError& e) {
+    throw NumericalError(fmt::format("increment {} of {} ({}): {}", k, total, protocol.where(to), e.what()));
+  } catch (const Stopped&) {
+    throw StaticStopped(k, total);
+  }
+  // Every solve counts, also the trial levels of a break's search that are not committed.
+  if (solve) ++stats_.equilibria;
+  stats_.newton_iterations += nr.iterations;
+  stats_.linear_iterations += nr.linear_iterations;
+  stats_.factorizations += nr.factorizations;
+  stats_.assembly_s += nr.seconds_assembly;
+  stats_.linear_s += nr.seconds_linear;
+  stats_.evaluation_s += nr.seconds_evaluation;
+  const auto T3 = std::chrono::steady_clock::now();
+  if (debug_) {  // where an increment's time goes (FLEXDEM_NEWTON_DEBUG)
+    auto D = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+    fmt::print(stderr,
+               "increment {} ({}): system {:.3f} s, start {:.3f}, solve {:.3f} (evaluation {:.3f}, "
+               "assembly {:.3f}, linear {:.3f}), {} Newton iterations\n",
+               k, protocol.where(to), D(T0, T1), D(T1, T2), D(T2, T3), nr.seconds_evaluation,
+               nr.seconds_assembly, nr.seconds_linear, nr.iterations);
+  }
+  return nr;
+}
+
+void StaticRun::commit_at(StaticProtocol& protocol, int k, double level,
+                          const std::vector<double>& q, const NewtonResult& nr) {
+  State& w = working();
+  const System& sys = *sys_;
+  if (slab_) {
+    sys.commit(q, w, layout().owned);
+    for (BodyState& b : w.bodies) {  // the owned particles' reactions, added over the ranks
+      b.force = Vec3{mpi_sum(b.force.x), mpi_sum(b.force.y), mpi_sum(b.force.z)};
+      b.torque = Vec3{mpi_sum(b.torque.x), mpi_sum(b.torque.y), mpi_sum(b.torque.z)};
+    }
+    // Each candidate counted by the rank of its first end.
+    double owned_candidates = 0;
+    for (std::size_t c = 0; c < w.contacts.size(); ++c) owned_candidates += layout().owned[w.contacts.i[c]];
+    stats_.contact_candidates = static_cast<std::size_t>(mpi_sum(owned_candidates));
+  } else {
+    sys.commit(q, w);
+    stats_.contact_candidates = w.contacts.size();
+  }
+  stats_.increments = std::max(stats_.increments, k + 1);
+  stats_.residual_rel = std::max(stats_.residual_rel, nr.residual_rel);
+  w.step = k;
+  w.time_s = protocol.time_s(level);
+  if (slab_) {
+    update_energy(m_, w, layout().owned);
+    w.energy.bond_elastic = mpi_sum(w.energy.bond_elastic);
+    w.energy.contact_elastic = mpi_sum(w.energy.contact_elastic);
+    w.energy.kinetic_translational = mpi_sum(w.energy.kinetic_translational);
+    w.energy.kinetic_rotational = mpi_sum(w.energy.kinetic_rotational);
+  } else {
+    update_energy(m_, w);
+  }
+  sync();
+}
+
+void StaticRun::record_at(StaticProtocol& protocol, const StaticPoint& point) {
+  // (Rank 0 decides: only it records, so only its snapshots are current.)
+  const bool whole = slab_ && mpi_max(writes() && protocol.wants_state(point.level) ? 1.0 : 0.0) > 0;
+  if (whole) s_ = gather_whole(*slab_);
+  protocol.record(point, *this);
+  if (whole) s_ = without_particles(s_);  // back to the bodies, step, time and energies
+}
+
+void StaticRun::finish(StaticProtocol& protocol, const StaticPoint& point, bool record) {
+  // The last record: the solver's memory freed first, so that rank 0's whole state does not come
+  // on top of it.
   sys_.reset();
   inverse_.reset();
   if (slab_) {
     s_ = gather_whole(*slab_);
     slab_.reset();
   }
-  protocol.record(total, *this);
+  if (record) protocol.record(point, *this);
   stats_.solve_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+}
+
+void StaticRun::set_up_solve() {
+  no_ = NewtonOptions{};
+  no_.tolerance = opt_.tolerance;
+  no_.max_iterations = opt_.max_iterations;
+  no_.remove_drift = opt_.remove_drift;
+  no_.linear_rtol = opt_.linear_rtol;
+  no_.max_approach_m = opt_.max_approach_m;
+  no_.stop_requested = opt_.stop_requested;
+  so_ = SystemOptions{};
+  so_.contact_margin_m = opt_.contact_margin_m;
+  debug_ = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
+}
+
+StaticStats StaticRun::run(StaticProtocol& protocol) {
+  set_up_solve();
+  if (protocol.breaks_bonds()) return run_breaking(protocol);
+  const std::size_t nw = working().particles.size();
+  const int total = protocol.increments();
+  std::vector<double> q(6 * nw, 0.0), q_prev(6 * nw, 0.0);
+  for (int k = 0; k <= total; ++k) {
+    // Predictor: the last increment's displacements scaled to this step.
+    std::fill(q.begin(), q.end(), 0.0);
+    if (k > 1) {
+      const double ratio = protocol.predictor_ratio(k);
+      for (std::size_t c = 0; c < q.size(); ++c) q[c] = ratio * q_prev[c];
+    }
+    const double from = protocol.level(std::max(k - 1, 0)), to = protocol.level(k);
+    const NewtonResult nr = solve_at(protocol, k, from, to, q, protocol.solved(k));
+    commit_at(protocol, k, to, q, nr);
+    q_prev = q;
+    StaticPoint pt;
+    pt.increment = k, pt.level = to, pt.equilibria = stats_.equilibria;
+    if (k == total) {
+      finish(protocol, pt);
+      break;
+    }
+    record_at(protocol, pt);
+  }
+  return stats_;
+}
+
+StaticRun::Trial StaticRun::trial_at(StaticProtocol& protocol, int k, double from, double level,
+                                     std::vector<double> q) {
+  Trial t;
+  t.level = level;
+  t.nr = solve_at(protocol, k, from, level, q, true);
+  t.q = std::move(q);
+  sys_->bond_ratios(t.q, layout().owned, t.ratios);
+  t.max_ratio = max_ratio(t.ratios);
+  return t;
+}
+
+StaticRun::Trial StaticRun::find_break(StaticProtocol& protocol, int k, double from, Trial lo,
+                                       Trial hi) {
+  // Regula falsi on the largest ratio, each bond's ratio interpolated between the bracket's
+  // ends (break_events.hpp), with the Illinois step against a stalled end; every trial is an
+  // equilibrium from the committed state, its predictor interpolated between the ends.
+  const double tol = opt_.break_tolerance;
+  int stalled_lo = 0, stalled_hi = 0;
+  for (int it = 0; it < opt_.max_break_solves; ++it) {
+    double level = crossing_level(lo.level, lo.ratios, hi.level, hi.ratios);
+    // Illinois: after two steps on the same side, aim at the midpoint of the other's share.
+    if (stalled_lo >= 2 || stalled_hi >= 2) level = 0.5 * (lo.level + hi.level);
+    const double span = hi.level - lo.level;
+    if (!(std::fabs(level - lo.level) > 1e-15 * std::fabs(span)) ||
+        !(std::fabs(hi.level - level) > 1e-15 * std::fabs(span)))
+      return hi;  // the bracket is as narrow as the levels' rounding: hi is at the break
+    const double f = (level - lo.level) / span;
+    std::vector<double> q(lo.q.size());
+    for (std::size_t c = 0; c < q.size(); ++c) q[c] = lo.q[c] + f * (hi.q[c] - lo.q[c]);
+    Trial t = trial_at(protocol, k, from, level, std::move(q));
+    if (std::fabs(t.max_ratio - 1.0) <= tol) return t;
+    if (t.max_ratio < 1.0) {
+      lo = std::move(t);
+      ++stalled_lo, stalled_hi = 0;
+    } else {
+      hi = std::move(t);
+      ++stalled_hi, stalled_lo = 0;
+    }
+  }
+  throw NumericalError(fmt::format(
+      "increment {}: the level of the next bond break was not found within {} solves (largest "
+      "failure ratio {:.9g} at {}, {:.9g} at {}); raise test.max_break_solves or "
+      "test.break_tolerance",
+      k, opt_.max_break_solves, lo.max_ratio, protocol.where(lo.level), hi.max_ratio,
+      protocol.where(hi.level)));
+}
+
+void StaticRun::system_at(StaticProtocol& protocol, double level) {
+  protocol.move(level, *this);
+  sync();
+  sys_.emplace(m_, working(), so_);
+}
+
+void StaticRun::commit_with_work(StaticProtocol& protocol, int k, double level,
+                                 const std::vector<double>& q, const NewtonResult& nr) {
+  // The work of the supports on the beam, by the trapezoid rule between committed equilibria
+  // (a static solve has no path between them): W += 1/2 (F_before + F_after) . (x_after -
+  // x_before), F the supports' force on the beam (minus the particles' force on them).
+  State& w = working();
+  commit_at(protocol, k, level, q, nr);
+  double work = 0;
+  for (std::size_t b = 0; b < w.bodies.size(); ++b) {
+    const Vec3 f = (bodies_c_[b].force + w.bodies[b].force) * -0.5;
+    const Vec3 dx = w.bodies[b].position - bodies_c_[b].position;
+    work += f.x * dx.x + f.y * dx.y + f.z * dx.z;
+  }
+  w.energy.body_work += work;
+  bodies_c_ = w.bodies;
+  sync();
+}
+
+StaticStats StaticRun::run_breaking(StaticProtocol& protocol) {
+  State& w = working();
+  const std::size_t nq = 6 * w.particles.size();
+  const int total = protocol.increments();
+  const double tol = opt_.break_tolerance;
+  const double l0 = protocol.level(0);
+  // Increment 0: the specimen as given.
+  double lc = l0;  // the committed level
+  {
+    std::vector<double> q(nq, 0.0);
+    const NewtonResult nr = solve_at(protocol, 0, lc, lc, q, protocol.solved(0));
+    commit_at(protocol, 0, lc, q, nr);
+    bodies_c_ = w.bodies;
+  }
+  double l_max = lc;            // the highest level reached (the branch)
+  std::vector<double> dq_last;  // the last loading step's displacements
+  double dl_last = 0;           // and its change of level
+  auto point = [&](int k, double level, StaticPoint::Kind kind) {
+    StaticPoint p;
+    p.increment = k, p.level = level, p.kind = kind;
+    p.events = stats_.break_events;
+    p.broken = broken_;
+    p.branch = level < l_max - 1e-12 * std::fabs(l_max) ? StaticPoint::snap_back : StaticPoint::loading;
+    p.equilibria = stats_.equilibria;
+    l_max = std::max(l_max, level);
+    return p;
+  };
+  // The predictor for a solve from the committed level to `level`: the last loading step scaled.
+  auto predictor = [&](double level) {
+    std::vector<double> q(nq, 0.0);
+    if (dl_last != 0)
+      for (std::size_t c = 0; c < nq; ++c) q[c] = dq_last[c] * ((level - lc) / dl_last);
+    return q;
+  };
+  // The committed state's own ratios.
+  auto committed_trial = [&]() {
+    Trial t;
+    t.level = lc;
+    t.q.assign(nq, 0.0);
+    system_at(protocol, lc);
+    sys_->bond_ratios(t.q, layout().owned, t.ratios);
+    t.max_ratio = max_ratio(t.ratios);
+    return t;
+  };
+  StaticPoint last = point(0, lc, StaticPoint::at_increment);
+  record_at(protocol, last);
+  bool done = protocol.finished(last, *this);
+  int k = 1;
+  while (k <= total && !done) {
+    const double to = protocol.level(k);
+    Trial hi = trial_at(protocol, k, lc, to, predictor(to));
+    if (hi.max_ratio < 1.0 - tol) {  // no break in this increment
+      dq_last = hi.q, dl_last = to - lc;
+      commit_with_work(protocol, k, to, hi.q, hi.nr);
+      lc = to;
+      last = point(k, to, StaticPoint::at_increment);
+      if (k == total) {  // the last record, with the whole state
+        finish(protocol, last);
+        protocol.finished(last, *this);
+        return stats_;
+      }
+      record_at(protocol, last);
+      done = protocol.finished(last, *this);
+      ++k;
+      continue;
+    }
+    // A break lies between the committed level and this increment's: its level.
+    Trial lo = committed_trial();
+    bool committed = false;  // whether ev is the committed state
+    Trial ev;
+    if (lo.max_ratio >= 1.0 - tol) {
+      ev = std::move(lo), committed = true;
+    } else if (hi.max_ratio <= 1.0 + tol) {
+      ev = std::move(hi);
+    } else {
+      ev = find_break(protocol, k, lc, std::move(lo), std::move(hi));
+    }
+    // The cascade: break, solve again at the same level, and while bonds stand past their
+    // strength there lower the level to the next break.
+    for (;;) {
+      if (!committed) {
+        if (ev.level > lc) dq_last = ev.q, dl_last = ev.level - lc;
+        system_at(protocol, ev.level);  // (the search's last System may be another level's)
+        commit_with_work(protocol, k, ev.level, ev.q, ev.nr);
+        lc = ev.level;
+      }
+      stats_.break_ratio_error = std::max(stats_.break_ratio_error, std::fabs(ev.max_ratio - 1.0));
+      ++stats_.break_events;
+      last = point(k, lc, StaticPoint::at_break);
+      record_at(protocol, last);
+      if (protocol.finished(last, *this)) {  // (a snap-back below the stop level)
+        done = true;
+        break;
+      }
+      // Every bond at ratio >= 1 - tol breaks (at least the most critical).
+      Trial c = committed_trial();
+      const BreakPlace at{k, protocol.time_s(lc), stats_.break_events, lc, protocol.force_N(*this)};
+      const double fracture0 = w.energy.fracture;
+      const std::vector<StaticBreak> br =
+          break_bonds_at(w, *sys_, c.ratios, std::min(1.0 - tol, c.max_ratio), at);
+      broken_ += br.size();
+      sync();
+      protocol.broke(br, *this);
+      // Solved again at the same level without them. The elastic energy the beam releases beyond
+      // the broken springs' own is what a dynamic run would carry away as a stress wave:
+      // booked as dissipated, so that the balance closes at every equilibrium.
+      const double elastic0 = w.energy.bond_elastic + w.energy.contact_elastic;
+      Trial a = trial_at(protocol, k, lc, lc, std::vector<double>(nq, 0.0));
+      commit_with_work(protocol, k, lc, a.q, a.nr);
+      const double released = elastic0 - (w.energy.bond_elastic + w.energy.contact_elastic);
+      w.energy.dissipated += released - (w.energy.fracture - fracture0);
+      sync();
+      last = point(k, lc, StaticPoint::after_break);
+      record_at(protocol, last);
+      if (protocol.finished(last, *this)) {
+        done = true;
+        break;
+      }
+      if (a.max_ratio < 1.0 - tol) break;  // arrested: loading resumes
+      if (a.max_ratio <= 1.0 + tol) {      // the next bonds are at their strength here
+        ev = std::move(a), committed = true;
+        continue;
+      }
+      // Past their strength: lower the level until the most critical is at ratio 1. The first
+      // guess scales the level from the test's start by the largest ratio (exact for a linear
+      // network loaded from zero), then secants through the largest ratio until it is below 1.
+      Trial up = committed_trial();
+      Trial down;
+      double guess = l0 + (lc - l0) / up.max_ratio;
+      for (int it = 0;; ++it) {
+        if (it >= opt_.max_break_solves)
+          throw NumericalError(fmt::format(
+              "increment {}: no level below {} found at which the beam holds after break event "
+              "{} ({} solves)",
+              k, protocol.where(lc), stats_.break_events, it));
+        down = trial_at(protocol, k, lc, guess, predictor(guess));
+        if (down.max_ratio < 1.0 + tol) break;
+        const double slope = (up.max_ratio - down.max_ratio) / (up.level - guess);
+        const double floor = l0 + 0.5 * (guess - l0);
+        const double next = slope > 0 ? guess - (down.max_ratio - 1.0) / slope : floor;
+        up = std::move(down);
+        guess = std::max(next, floor);
+      }
+      committed = false;
+      ev = std::fabs(down.max_ratio - 1.0) <= tol ? std::move(down)
+                                                 : find_break(protocol, k, lc, std::move(down), std::move(up));
+    }
+    // Loading goes on from the first increment above the committed level.
+    while (k <= total && protocol.level(k) <= lc + 1e-12 * std::fabs(lc)) ++k;
+    if (k > total) break;
+  }
+  // The end of a fracture (or of the increments after a break event): recorded already; the
+  // whole state gathered for the results.
+  finish(protocol, last, false);
   return stats_;
 }
 

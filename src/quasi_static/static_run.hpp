@@ -7,18 +7,33 @@
 // its supports or grips move per increment, what it records, and what its residual is measured
 // against (StaticProtocol below).
 //
-// Increment k (0 .. protocol.increments()):
-//   1. protocol.move(k): the supports' positions in the working state;
+// A protocol loads by a level (the bending test: the upper support's travel dz [m]; compression:
+// each grip's travel), with increments at the levels level(0) < level(1) < ... Increment k
+// (0 .. protocol.increments()):
+//   1. protocol.move(level(k)): the supports' positions in the working state;
 //   2. the predictor: increment k-1's displacements times protocol.predictor_ratio(k) (k >= 2),
 //      zero before; a new System of the committed state;
-//   3. protocol.start(k, q): the prescribed particles' displacements (a grip's travel), any
-//      start of the protocol's own (the bending test's rigid settle);
+//   3. protocol.start(k, from, to, q): the prescribed particles' displacements (a grip's
+//      travel), any start of the protocol's own (the bending test's rigid settle);
 //   4. the equilibrium (newton.hpp), where protocol.solved(k);
 //   5. commit: positions and histories advance, the reactions and energies are summed over the
 //      ranks;
-//   6. protocol.record(k) on every rank, with the whole state gathered onto rank 0 where
-//      protocol.wants_state(k) (always at the last increment).
+//   6. protocol.record(point) on every rank, with the whole state gathered onto rank 0 where
+//      protocol.wants_state(level) (always at the last increment).
 // Prescribed particles (Motion::prescribed) keep the displacement step 3 gives them.
+//
+// With bond failure (protocol.breaks_bonds(); docs/static-fracture.md) the run is a sequence of
+// equilibria and break events. An increment whose equilibrium has a bond past its strength
+// (failure ratio >= 1, break_events.hpp) is cut back to the level at which the most critical
+// bond reaches ratio 1 (within break_tolerance): that equilibrium is committed and recorded, the
+// bonds at ratio >= 1 - break_tolerance break (most critical first), and the beam is solved
+// again at the same level. While bonds stand past their strength there, the level is lowered
+// to where the most critical of them is at ratio 1 and the next break happens there: the
+// sequentially linear analysis of Rots (2001), the load scaling of random-fuse networks (de
+// Arcangelis, Redner and Herrmann 1985), here on the nonlinear equilibrium. A path along which
+// the level falls is the snap-back branch. Loading resumes from the first level at which no
+// bond is past its strength, and the run ends at the last increment or where
+// protocol.finished() says so.
 #include <chrono>
 #include <cstddef>
 #include <functional>
@@ -31,6 +46,7 @@
 #include "core/model.hpp"
 #include "core/state.hpp"
 #include "quasi_static/layout.hpp"
+#include "quasi_static/break_events.hpp"
 #include "quasi_static/newton.hpp"
 #include "quasi_static/slab.hpp"
 #include "quasi_static/system.hpp"
@@ -49,11 +65,15 @@ struct StaticOptions {
   double contact_margin_m = 0;              // candidate unbonded pairs (system.hpp)
   double max_approach_m = 0;                // a step grows no support overlap by more (newton.hpp)
   std::function<bool()> stop_requested;     // asked before each Newton iteration
+  // Bond failure: the largest failure ratio at a break event's level is 1 within this, and the
+  // bonds at ratio >= 1 - break_tolerance there break together (break_events.hpp).
+  double break_tolerance = 1e-6;
+  int max_break_solves = 60;                // solves to find one event's level
 };
 
 struct StaticStats {
   int increments = 0;               // recorded, increment 0 (the state as given) included
-  int newton_iterations = 0;        // summed over the increments
+  int newton_iterations = 0;        // summed over every solve (a break search's trials too)
   int linear_iterations = 0;        // Krylov iterations summed (substitutions with a factor)
   int factorizations = 0;           // factors or multigrid set-ups made
   double residual_rel = 0;          // the largest final residual of any increment
@@ -67,6 +87,11 @@ struct StaticStats {
   // Unbonded pairs within the contact margin of touching (the solver's contact candidates) at
   // the last increment, over the whole beam: the same on any number of processes.
   std::size_t contact_candidates = 0;
+  // With bond failure: equilibria solved (every trial level of the event searches included),
+  // break events and the largest failure ratio left at an event's level minus 1.
+  int equilibria = 0;
+  int break_events = 0;
+  double break_ratio_error = 0;
 };
 
 /// Thrown by StaticRun::run when StaticOptions::stop_requested asked it to stop, in increment
@@ -78,6 +103,28 @@ struct StaticStopped : std::runtime_error {
 
 class StaticRun;
 
+/// A recorded equilibrium: where on the loading path it lies.
+struct StaticPoint {
+  enum Kind {
+    at_increment, // an increment's level, no bond past its strength
+    at_break,     // a break event's level, before its bonds break (the most critical at ratio 1)
+    after_break,  // the same level, solved again after the event's bonds broke
+  };
+  enum Branch {
+    loading,      // at or above the highest level reached so far
+    snap_back,    // below it: the path had to lower the load level to stay in equilibrium
+  };
+  int increment = 0;     // the increment it belongs to (the last level of the grid passed)
+  double level = 0;      // the protocol's load level
+  int events = 0;        // break events so far (this one included)
+  std::size_t broken = 0;  // bonds broken in the run so far
+  Kind kind = at_increment;
+  Branch branch = loading;
+  int equilibria = 0;    // equilibria solved so far, this one included
+};
+const char* to_string(StaticPoint::Kind k);
+const char* to_string(StaticPoint::Branch b);
+
 /// What a quasi-static test is, for the run: one protocol file per test
 /// (tests_virtual/bending_static.cpp, tests_virtual/compression_static.cpp).
 class StaticProtocol {
@@ -85,26 +132,48 @@ class StaticProtocol {
   virtual ~StaticProtocol() = default;
   /// The increments after increment 0.
   virtual int increments() const = 0;
-  /// Step 1: the supports' positions for increment k (run.working().bodies).
-  virtual void move(int k, StaticRun& run) { (void)k, (void)run; }
+  /// The load level of increment k (increasing in k).
+  virtual double level(int k) const = 0;
+  /// Step 1: the supports' positions for the load level (run.working().bodies).
+  virtual void move(double level, StaticRun& run) { (void)level, (void)run; }
   /// The predictor of increment k >= 2: the last increment's displacements times this.
   virtual double predictor_ratio(int k) const = 0;
-  /// Step 3: the prescribed particles' displacements in q ([6 n] over the particles held), and
-  /// whatever else the protocol starts increment k from.
-  virtual void start(int k, StaticRun& run, std::vector<double>& q) { (void)k, (void)run, (void)q; }
+  /// Step 3: the prescribed particles' displacements in q ([6 n] over the particles held) for
+  /// the way from the committed level `from` to `to` (in increment k), and whatever else the
+  /// protocol starts a solve from.
+  virtual void start(int k, double from, double to, StaticRun& run, std::vector<double>& q) {
+    (void)k, (void)from, (void)to, (void)run, (void)q;
+  }
   /// Whether increment k is solved (else recorded as it stands).
   virtual bool solved(int k) const { return k > 0; }
   /// The force increment k's residual is measured against, from an evaluation.
   virtual double reference_N(const Evaluation& ev, const StaticRun& run) const = 0;
-  /// The loading time an explicit run would have reached at increment k [s].
-  virtual double time_s(int k) const = 0;
-  /// Where increment k is, for messages ("dz = 1.25 um").
-  virtual std::string where(int k) const = 0;
-  /// Whether increment k's record needs the whole state on rank 0 (asked on rank 0).
-  virtual bool wants_state(int k) const { (void)k; return false; }
+  /// The loading time an explicit run would have reached at the level [s].
+  virtual double time_s(double level) const = 0;
+  /// Where the level is, for messages ("dz = 1.25 um").
+  virtual std::string where(double level) const = 0;
+  /// Whether the record at the level needs the whole state on rank 0 (asked on rank 0).
+  virtual bool wants_state(double level) const { (void)level; return false; }
   /// Step 6, on every rank (collective measurements are allowed; only rank 0 writes:
   /// run.writes()).
-  virtual void record(int k, StaticRun& run) = 0;
+  virtual void record(const StaticPoint& point, StaticRun& run) = 0;
+
+  // ---- Bond failure (static_run.hpp above) ----
+  /// Whether bonds break (some intact bond has a finite strength).
+  virtual bool breaks_bonds() const { return false; }
+  /// The force a break record carries (bending: the upper support's) at the committed state.
+  virtual double force_N(const StaticRun& run) const { (void)run; return 0; }
+  /// The bonds of one break event, in the order they broke (on every rank), after the record of
+  /// the event's equilibrium (StaticPoint::at_break).
+  virtual void broke(const std::vector<StaticBreak>& breaks, StaticRun& run) {
+    (void)breaks, (void)run;
+  }
+  /// After each record: whether the test is over (bending: the force has fallen below
+  /// test.stop_drop of its peak after bonds broke). Collective answers only (every rank).
+  virtual bool finished(const StaticPoint& point, const StaticRun& run) {
+    (void)point, (void)run;
+    return false;
+  }
 };
 
 class StaticRun {
@@ -124,6 +193,7 @@ class StaticRun {
   /// The whole state: bodies, step, time and energies current on every rank; its particles on
   /// rank 0 where the record asked for them (always when not distributed).
   State& whole() { return s_; }
+  const State& whole() const { return s_; }
   /// The state the solve works on: the slab's, or the whole one.
   State& working() { return slab_ ? slab_->state : s_; }
   const State& working() const { return slab_ ? slab_->state : s_; }
@@ -153,6 +223,43 @@ class StaticRun {
   double reduce_sum(double v) const;
   void sync();
   void gather_into_whole();
+
+  // One equilibrium: the supports at `to`, a new System of the committed state (at `from`), the
+  // protocol's start and Newton from the predictor in q (the equilibrium's displacements on
+  // return). `solve` false: evaluated as it stands.
+  NewtonResult solve_at(StaticProtocol& p, int k, double from, double to, std::vector<double>& q,
+                        bool solve);
+  // Takes the current System's increment q into the committed state, with the statistics of nr.
+  void commit_at(StaticProtocol& p, int k, double level, const std::vector<double>& q,
+                 const NewtonResult& nr);
+  // The protocol's record of the committed state, the whole state gathered where it asks.
+  void record_at(StaticProtocol& p, const StaticPoint& point);
+  StaticStats run_breaking(StaticProtocol& p);
+  void set_up_solve();
+  // The last record (when `record`): the solver's memory freed and the whole state gathered.
+  void finish(StaticProtocol& p, const StaticPoint& point, bool record = true);
+  // A System of the committed state with the supports at the level (no solve).
+  void system_at(StaticProtocol& p, double level);
+  // commit_at, and the supports' work on the beam into the energy (bond failure).
+  void commit_with_work(StaticProtocol& p, int k, double level, const std::vector<double>& q,
+                        const NewtonResult& nr);
+  // An equilibrium of the committed bonds at a level, with its failure ratios.
+  struct Trial {
+    double level = 0;
+    std::vector<double> q;
+    Ratios ratios;
+    double max_ratio = 0;
+    NewtonResult nr;
+  };
+  Trial trial_at(StaticProtocol& p, int k, double from, double level, std::vector<double> q);
+  // The level between lo (largest ratio < 1) and hi (>= 1) where the largest ratio is 1.
+  Trial find_break(StaticProtocol& p, int k, double from, Trial lo, Trial hi);
+
+  NewtonOptions no_;
+  SystemOptions so_;
+  bool debug_ = false;           // FLEXDEM_NEWTON_DEBUG: where each solve's time goes
+  std::size_t broken_ = 0;       // bonds broken in this run
+  std::vector<BodyState> bodies_c_;  // the supports at the last committed equilibrium
 
   const Model& m_;
   State& s_;

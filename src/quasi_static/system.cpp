@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include "bodies/body_contacts.hpp"
@@ -37,6 +38,18 @@ struct RowCopy {
     for (std::size_t c = 0; c < N; ++c) value[c] = b.col[c][k];
   }
 };
+
+/// The relative kinematics of bond i -> j at the trial increment q (the law's one step of
+/// length 1, with the increments as velocities: system.hpp).
+inline laws::BondGeometry trial_bond_geometry(const Particles& pa, const std::vector<double>& q,
+                                              std::uint32_t i, std::uint32_t j) {
+  const double* qi = &q[6 * std::size_t{i}];
+  const double* qj = &q[6 * std::size_t{j}];
+  return {(pa.x[j] + qj[0]) - (pa.x[i] + qi[0]), (pa.y[j] + qj[1]) - (pa.y[i] + qi[1]),
+          (pa.z[j] + qj[2]) - (pa.z[i] + qi[2]), pa.radius[i], pa.radius[j],
+          qj[0] - qi[0], qj[1] - qi[1], qj[2] - qi[2],
+          qi[3], qi[4], qi[5], qj[3], qj[4], qj[5]};
+}
 
 inline void add_pair_loads(std::vector<double>& load, std::uint32_t i, std::uint32_t j, double fx,
                            double fy, double fz, double mix, double miy, double miz, double mjx,
@@ -180,12 +193,7 @@ std::size_t System::eval_pairs(const std::vector<double>& q, bool tangent, const
       for (; p < pe && *p < end; ++p) {
         const std::size_t k = *p - off;
         const std::uint32_t i = b.i[k], j = b.j[k];
-        const double* qi = &q[6 * std::size_t{i}];
-        const double* qj = &q[6 * std::size_t{j}];
-        const laws::BondGeometry g{X(j, 0) - X(i, 0), X(j, 1) - X(i, 1), X(j, 2) - X(i, 2),
-                                   pa.radius[i], pa.radius[j],
-                                   qj[0] - qi[0], qj[1] - qi[1], qj[2] - qi[2],
-                                   qi[3], qi[4], qi[5], qj[3], qj[4], qj[5]};
+        const laws::BondGeometry g = trial_bond_geometry(pa, q, i, j);
         row.load(b, k);
         laws::BondLoad ld;
         double mn = 0, ms = 0;
@@ -350,6 +358,40 @@ void System::run(const std::vector<double>& q, bool tangent, Evaluation& out,
   // The supports after the pairs, as each row summed them in one pass, and in particle order for
   // the bodies' reactions (a few contacts per particle at the faces: one thread).
   eval_supports(q, tangent, 0, static_cast<std::uint32_t>(n), own, out);
+}
+
+void System::bond_ratios(const std::vector<double>& q, const std::vector<std::uint8_t>& owned,
+                         std::vector<laws::FailureRatio>& out) const {
+  if (q.size() != 6 * n_) throw std::logic_error("quasi_static::System: q has the wrong size");
+  const laws::FailureRatio none{-std::numeric_limits<double>::infinity(), laws::BondFailure::none};
+  out.assign(contacts_offset_, none);
+  const Particles& pa = s0_.particles;
+  std::size_t t = 0;
+  s0_.bonds.for_each([&](const auto& b) {
+    using L = typename std::decay_t<decltype(b)>::Law;
+    const std::size_t off = table_offset_[t];
+    const typename L::Context& x = *static_cast<const typename L::Context*>(contexts_[t].get());
+    ++t;
+    const std::size_t nb = b.size();
+    // Each bond on its own: blocks of consecutive rows, each writing only its own ratios.
+    constexpr std::size_t kRows = 4096;
+    parallel::for_each_block((nb + kRows - 1) / kRows, [&](std::size_t blk) {
+      RowCopy<L::n_columns> row;
+      const std::size_t k1 = std::min(nb, (blk + 1) * kRows);
+      L::with_variant(x, [&](auto variant) {
+        for (std::size_t k = blk * kRows; k < k1; ++k) {
+          const std::uint32_t i = b.i[k], j = b.j[k];
+          if (!b.intact[k] || !(owned.empty() || owned[i] != 0)) continue;
+          const laws::BondGeometry g = trial_bond_geometry(pa, q, i, j);
+          row.load(b, k);
+          laws::BondLoad ld;
+          double mn = 0, ms = 0;
+          L::template eval_row<false>(row.col, k, g, x, variant, 1.0, ld, mn, ms);
+          out[off + k] = L::failure_ratio_at(row.col, 0);
+        }
+      });
+    });
+  });
 }
 
 void System::commit(const std::vector<double>& q, State& s,

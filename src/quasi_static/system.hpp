@@ -126,6 +126,16 @@ class System {
   void commit(const std::vector<double>& q, State& s,
               const std::vector<std::uint8_t>& owned = {}) const;
 
+  /// The failure ratio (laws/bond_pair.hpp, FailureRatio) of every bond at the trial increment
+  /// q, from the loads the law's update gives it there: out[pair id] for the intact bonds whose
+  /// first end this rank owns (`owned`; empty: all), -inf for the others (broken, or counted by
+  /// another rank). Pair ids as in bond_pair(). Ratios only; nothing is committed.
+  void bond_ratios(const std::vector<double>& q, const std::vector<std::uint8_t>& owned,
+                   std::vector<laws::FailureRatio>& out) const;
+  /// The bonds' pair ids: table t's bond k is bonds_before(t) + k; bond_count() in all.
+  std::size_t bonds_before(std::size_t table) const { return table_offset_[table]; }
+  std::size_t bond_count() const { return contacts_offset_; }
+
   std::size_t particles() const { return n_; }
   std::size_t candidate_contacts() const { return contacts_.size(); }
 

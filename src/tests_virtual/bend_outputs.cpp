@@ -21,7 +21,8 @@ io::CsvSeries open_series(const std::string& path, const std::vector<std::string
 }  // namespace
 
 BendOutputs::BendOutputs(const std::string& dir, const std::vector<std::string>& columns,
-                         bool failure, RunState& run, const io::CheckpointReader* resume)
+                         bool failure, RunState& run, const io::CheckpointReader* resume,
+                         bool static_breaks)
     : dir_(dir),
       net_path_(dir + "/force_network.csv"),
       breaks_path_(dir + "/breaks.csv"),
@@ -39,7 +40,7 @@ BendOutputs::BendOutputs(const std::string& dir, const std::vector<std::string>&
     if (resume) io::truncate_file(breaks_path_, resume->scalar_i64("bend.breaks_bytes"));
     brk_ = std::fopen(breaks_path_.c_str(), resume ? "a" : "w");
     if (!brk_) throw std::runtime_error("cannot write " + breaks_path_);
-    if (!resume) std::fputs(io::kBreaksCsvHeader, brk_);
+    if (!resume) std::fputs(static_breaks ? io::kStaticBreaksCsvHeader : io::kBreaksCsvHeader, brk_);
   }
 }
 
@@ -50,6 +51,10 @@ BendOutputs::~BendOutputs() {
 
 void BendOutputs::breaks(const std::vector<BondBreak>& b) {
   if (brk_ && !b.empty()) io::write_break_rows(brk_, b);
+}
+
+void BendOutputs::breaks(const std::vector<BondBreak>& b, const io::BreakEvent& at) {
+  if (brk_ && !b.empty()) io::write_break_rows(brk_, b, at);
 }
 
 void BendOutputs::snapshot(const Model& m, const State& s, double dz) {

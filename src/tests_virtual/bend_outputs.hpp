@@ -11,6 +11,7 @@
 #include "core/model.hpp"
 #include "core/state.hpp"
 #include "io/checkpoint.hpp"
+#include "io/breaks_csv.hpp"
 #include "io/csv_series.hpp"
 #include "io/vtk.hpp"
 #include "step/bond_breaks.hpp"
@@ -22,8 +23,9 @@ class BendOutputs {
  public:
   /// Opens the files in `dir`: new ones with their headers, or with `resume` (the run's
   /// checkpoint, whose sizes `run` holds) the existing ones cut back. `columns` are the series'.
+  /// `static_breaks`: breaks.csv with the static run's columns of the break event.
   BendOutputs(const std::string& dir, const std::vector<std::string>& columns, bool failure,
-              RunState& run, const io::CheckpointReader* resume);
+              RunState& run, const io::CheckpointReader* resume, bool static_breaks = false);
   ~BendOutputs();
   BendOutputs(const BendOutputs&) = delete;
   BendOutputs& operator=(const BendOutputs&) = delete;
@@ -31,6 +33,8 @@ class BendOutputs {
   void row(const std::vector<double>& values) { csv_.row(values); }
   /// The bonds broken in the last step (nothing without failure).
   void breaks(const std::vector<BondBreak>& b);
+  /// The bonds of one static break event.
+  void breaks(const std::vector<BondBreak>& b, const io::BreakEvent& at);
   /// The force network and the VTK files at the upper supports' displacement dz, added to the
   /// .pvd lists (and to `run`'s, which a checkpoint keeps).
   void snapshot(const Model& m, const State& s, double dz_m);

@@ -306,7 +306,12 @@ void BendRun::open_outputs(const io::CheckpointReader* resume) {
   // With failure: the bonds broken so far, and the energy they took with them.
   run_.failure = solver_->checks_failure() || s_.bonds.broken() > 0;
   if (run_.failure) cols.push_back("broken_bonds"), cols.push_back("fracture_J");
-  out_ = std::make_unique<BendOutputs>(dir_, cols, run_.failure, run_, resume);
+  // A static run to fracture: where on the traced path each point is (docs/static-fracture.md).
+  const bool events = run_.failure && spec_.is_static;
+  if (events)
+    for (const char* q : {"break_events", "point", "snap_back", "support_work_J", "released_J"})
+      cols.push_back(q);
+  out_ = std::make_unique<BendOutputs>(dir_, cols, run_.failure, run_, resume, events);
 }
 
 bool BendRun::snapshot_due(double dz) const {
@@ -326,6 +331,14 @@ void BendRun::on_record(const Record& r) {
   if (run_.failure) {
     row.push_back(static_cast<double>(solver_->broken_bonds(s_)));
     row.push_back(s_.energy.fracture);
+    if (r.point) {
+      const quasi_static::StaticPoint& pt = *r.point;
+      row.push_back(pt.events);
+      row.push_back(static_cast<double>(pt.kind));
+      row.push_back(pt.branch == quasi_static::StaticPoint::snap_back ? 1.0 : 0.0);
+      row.push_back(s_.energy.body_work);
+      row.push_back(s_.energy.fracture + s_.energy.dissipated);
+    }
   }
   out_->row(row);
   // Force network and VTK snapshots at the requested displacements (spec §5).
@@ -378,8 +391,17 @@ SolverEnd BendRun::run(const std::function<SafePoint(std::int64_t step)>& safe_p
   };
   hooks.finished = [&] {
     if (!run_.failure) return false;
+    // A static run ends at the first equilibrium below the stop level: its force does not ring.
     return run_.fracture.after_loading_step(upper_force_N(s_), upper_dz_m(run_.progress, s_),
-                                            spec_.stop_drop, spec_.stop_hold);
+                                            spec_.stop_drop, spec_.is_static ? 0.0 : spec_.stop_hold);
+  };
+  hooks.static_breaks = [&](const std::vector<quasi_static::StaticBreak>& b) {
+    if (b.empty()) return;
+    std::vector<BondBreak> bonds;
+    for (const quasi_static::StaticBreak& x : b) bonds.push_back(x.bond);
+    const quasi_static::BreakPlace& at = b.front().at;
+    out_->breaks(bonds, io::BreakEvent{at.event, at.level, at.force_N});
+    run_.fracture.on_breaks(bonds, at.level);
   };
   hooks.wants_state = [&](double dz) { return snapshot_due(dz); };
   const SolverEnd end = solver_->run(m_, s_, run_.progress, hooks);

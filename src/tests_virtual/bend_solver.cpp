@@ -1,6 +1,7 @@
 #include "tests_virtual/bend_solver.hpp"
 
 #include <algorithm>
+#include <type_traits>
 
 #include <fmt/format.h>
 
@@ -119,13 +120,17 @@ class StaticSolver final : public Solver {
     dt_s = 0;
     update_energy(m, s);
     energy0_J = s.energy.total();
-    // No bond breaks in a static solve, whose distributed form leaves `s` without its bonds
-    // between snapshots (tests_virtual/bending_static.hpp): its count is the specimen's.
+    // The distributed form leaves `s` without its bonds between snapshots
+    // (tests_virtual/bending_static.hpp): the count is the specimen's plus the run's breaks.
     broken_ = s.bonds.broken();
+    s.bonds.for_each([&](const auto& b) {
+      using L = typename std::decay_t<decltype(b)>::Law;
+      if constexpr (L::can_fail) failure_ = failure_ || L::failure_possible(b);
+    });
     return {};
   }
   std::int64_t steps(const Model&) const override { return static_increments(spec_.static_solve); }
-  bool checks_failure() const override { return false; }
+  bool checks_failure() const override { return failure_; }
   std::size_t broken_bonds(const State&) const override { return broken_; }
   const char* step_name() const override { return "increments"; }
   std::string describe(const Model& m, const State& s) const override {
@@ -138,6 +143,12 @@ class StaticSolver final : public Solver {
   SolverEnd run(Model& m, State& s, Progress& progress, const SolverHooks& hooks) override {
     StaticSpec ss = spec_.static_solve;
     ss.wants_state = hooks.wants_state;
+    ss.failure = failure_;
+    ss.on_breaks = [&](const std::vector<quasi_static::StaticBreak>& b) {
+      broken_ += b.size();
+      if (hooks.static_breaks) hooks.static_breaks(b);
+    };
+    ss.finished = hooks.finished;
     try {
       stats_ = run_static(spec_.test, ss, m, s, progress, hooks.record);
     } catch (const StaticStopped& e) {
@@ -160,6 +171,11 @@ class StaticSolver final : public Solver {
     j.fixed("solve_wall_time_s", t.solve_wall_time_s, 3).object("solve_seconds", solve);
     j.integer("processes", t.ranks).integer("particles_held_max", t.particles_held_max);
     j.integer("contact_candidates", t.contact_candidates).boolean("huge_pages", f.huge_pages);
+    if (failure_) {
+      j.integer("break_events", t.break_events).integer("equilibria", t.equilibria);
+      j.real("break_tolerance", spec_.static_solve.solve.break_tolerance, 6);
+      j.real("break_ratio_error_max", t.break_ratio_error, 4);
+    }
     j.text("state_hash", fmt::format("{:016x}", io::state_bits_hash(s)));
     return j;
   }
@@ -168,10 +184,12 @@ class StaticSolver final : public Solver {
     return fmt::format(
         "static solve: {} increments, {} Newton iterations, largest residual {:.2g} of the "
         "support force; {:.2f} s (evaluation {:.2f} s, assembly {:.2f} s, linear solves {:.2f} s: "
-        "{}, {} iterations, {} factorisation(s)) on {} process(es){}\n",
+        "{}, {} iterations, {} factorisation(s)) on {} process(es){}{}\n",
         t.increments - 1, t.newton_iterations, t.residual_rel, t.solve_wall_time_s,
         t.evaluation_s, t.assembly_s, t.linear_s, t.linear_solver, t.linear_iterations,
         t.factorizations, t.ranks,
+        failure_ ? fmt::format("; {} break events, {} equilibria solved", t.break_events, t.equilibria)
+                 : std::string(),
         t.ranks > 1 ? fmt::format(", each holding at most {} of the {} particles",
                                   t.particles_held_max, s.particles.size())
                     : std::string());
@@ -180,6 +198,7 @@ class StaticSolver final : public Solver {
  private:
   const RunSpec& spec_;
   std::size_t broken_ = 0;
+  bool failure_ = false;  // some bond can break
   StaticStats stats_;
 };
 

@@ -32,6 +32,8 @@ struct SolverHooks {
   std::function<bool()> finished;
   // Static, distributed: whether the record at dz needs the whole state (a snapshot).
   std::function<bool(double dz_m)> wants_state;
+  // Static with bond failure: the bonds of each break event (rank 0).
+  std::function<void(const std::vector<quasi_static::StaticBreak>&)> static_breaks;
 };
 
 /// How the loop ended.

@@ -19,6 +19,10 @@
 #include "core/state.hpp"
 #include "step/engine.hpp"
 
+namespace flexdem::quasi_static {
+struct StaticPoint;
+}
+
 namespace flexdem::bending {
 
 struct Spec {
@@ -44,6 +48,8 @@ struct Record {
   std::vector<double> support_fz_N; // z-force of the particles on each support (lower..., upper...)
   double f_upper_N;                 // total (positive) force on the upper support(s), F_tot
   double kinetic_J, elastic_J;
+  // A static run's equilibrium: where on the path it is (break events, branch); null otherwise.
+  const quasi_static::StaticPoint* point = nullptr;
 };
 
 /// Adds the supports to the model and state (names lower_left, lower_right, upper or

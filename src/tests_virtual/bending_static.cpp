@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "quasi_static/petsc_env.hpp"
+
 namespace flexdem::bending {
 
 namespace {
@@ -24,10 +26,11 @@ class BendingProtocol final : public qs::StaticProtocol {
   double step_m() const { return h_; }
   int increments() const override { return total_; }
   double dz(int k) const { return std::min(k * h_, spec_.dz_max_m); }
+  double level(int k) const override { return dz(k); }
 
-  void move(int k, qs::StaticRun& run) override {
+  void move(double dz_m, qs::StaticRun& run) override {
     std::vector<BodyState>& b = run.working().bodies;
-    for (std::size_t i = kFirstUpper; i < b.size(); ++i) b[i].position.z = pr_.z0[i] - dz(k);
+    for (std::size_t i = kFirstUpper; i < b.size(); ++i) b[i].position.z = pr_.z0[i] - dz_m;
   }
   double predictor_ratio(int k) const override { return (dz(k) - dz(k - 1)) / h_; }
 
@@ -36,9 +39,12 @@ class BendingProtocol final : public qs::StaticProtocol {
   // only at increment 0's zero overlap, and without that start Newton's first steps meet no
   // stiffness against a rigid turn about y and stride by radians (docs/static-solver.md). The
   // net force is monotone in the shift, from downwards at 0 (the lower contacts open) to
-  // upwards at -h (the upper one relieved): regula falsi (Illinois) between the two.
-  void start(int k, qs::StaticRun& run, std::vector<double>& q) override {
-    if (k != 1) return;
+  // upwards at -h (the upper one relieved): regula falsi (Illinois) between the two. Only for a
+  // solve from the specimen as given without a predictor (with bond failure, the search for a
+  // break's level inside the first increment starts from the increment's own solution).
+  void start(int k, double from, double to, qs::StaticRun& run, std::vector<double>& q) override {
+    if (k != 1 || from != dz(0) || !(to > from)) return;
+    if (std::any_of(q.begin(), q.end(), [](double v) { return v != 0; })) return;
     const std::size_t nw = q.size() / 6;
     auto net_fz = [&](double dz_shift) {
       for (std::size_t a = 0; a < nw; ++a) q[6 * a + 2] = dz_shift;
@@ -88,16 +94,17 @@ class BendingProtocol final : public qs::StaticProtocol {
     return std::max(0.5 * f, f_scale);
   }
 
-  double time_s(int k) const override { return dz(k) / spec_.v_load_m_s; }
-  std::string where(int k) const override { return fmt::format("dz = {:.4g} um", dz(k) * 1e6); }
-  bool wants_state(int k) const override { return ss_.wants_state && ss_.wants_state(dz(k)); }
+  double time_s(double dz_m) const override { return dz_m / spec_.v_load_m_s; }
+  std::string where(double dz_m) const override { return fmt::format("dz = {:.4g} um", dz_m * 1e6); }
+  bool wants_state(double dz_m) const override { return ss_.wants_state && ss_.wants_state(dz_m); }
 
-  void record(int k, qs::StaticRun& run) override {
-    pr_.load_steps = k;
+  void record(const qs::StaticPoint& pt, qs::StaticRun& run) override {
+    pr_.load_steps = pt.increment;
     if (!run.writes()) return;
     const State& s = run.whole();
     Record r;
-    r.step = k;
+    r.step = pt.increment;
+    r.point = &pt;
     r.time_s = s.time_s;
     r.dz_m = upper_dz_m(pr_, s);
     r.f_upper_N = upper_force_N(s);
@@ -105,6 +112,18 @@ class BendingProtocol final : public qs::StaticProtocol {
     r.kinetic_J = 0.0;
     r.elastic_J = s.energy.bond_elastic + s.energy.contact_elastic;
     record_(r);
+  }
+
+  // ---- bond failure ----
+  bool breaks_bonds() const override { return ss_.failure; }
+  double force_N(const qs::StaticRun& run) const override { return upper_force_N(run.whole()); }
+  void broke(const std::vector<qs::StaticBreak>& breaks, qs::StaticRun& run) override {
+    if (run.writes() && ss_.on_breaks) ss_.on_breaks(breaks);
+  }
+  // Rank 0 decides (only it records), every rank hears it.
+  bool finished(const qs::StaticPoint&, const qs::StaticRun& run) override {
+    const bool end = run.writes() && ss_.finished && ss_.finished();
+    return qs::mpi_max(end ? 1.0 : 0.0) > 0;
   }
 
  private:

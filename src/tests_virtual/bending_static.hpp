@@ -38,6 +38,11 @@ struct StaticSpec {
   // the record of the increment at the upper support's displacement dz [m] needs the whole
   // state in `s` on rank 0 (a snapshot of the force network or the VTK files). Empty: never.
   std::function<bool(double dz_m)> wants_state;
+  // Bond failure (docs/static-fracture.md): whether bonds can break, the bonds of each break
+  // event (on rank 0), and after each record whether the test is over (asked on rank 0).
+  bool failure = false;
+  std::function<void(const std::vector<quasi_static::StaticBreak>&)> on_breaks;
+  std::function<bool()> finished;
 };
 
 /// Thrown by run_static when StaticSpec::stop_requested asked it to stop, in an increment (the

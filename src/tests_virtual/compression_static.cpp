@@ -38,11 +38,12 @@ class CompressionProtocol final : public qs::StaticProtocol {
   double step_m() const { return h_; }
   double travel(int k) const { return std::min(k * h_, u_max_); }
   int increments() const override { return total_; }
+  double level(int k) const override { return travel(k); }
   double predictor_ratio(int k) const override { return (travel(k) - travel(k - 1)) / h_; }
 
   // The grips' particles travel this increment's step along x, inwards in compression.
-  void start(int k, qs::StaticRun& run, std::vector<double>& q) override {
-    const double du = k > 0 ? travel(k) - travel(k - 1) : 0.0;
+  void start(int, double from, double to, qs::StaticRun& run, std::vector<double>& q) override {
+    const double du = to - from;
     const double inward = spec_.tension ? -1.0 : 1.0;  // the left grip moves +x in compression
     const Particles& p = run.working().particles;
     for (std::size_t a = 0; a < p.size(); ++a) {
@@ -64,13 +65,14 @@ class CompressionProtocol final : public qs::StaticProtocol {
     return std::max(0.5 * std::fabs(fr - fl), k.pairs > 0 ? k.translational * h_ : 0.0);
   }
 
-  double time_s(int k) const override { return travel(k) / spec_.v_load_m_s; }
-  std::string where(int k) const override {
-    return fmt::format("nominal strain {:.4g}", 2 * travel(k) / lay_.grip_length_m);
+  double time_s(double u_m) const override { return u_m / spec_.v_load_m_s; }
+  std::string where(double u_m) const override {
+    return fmt::format("nominal strain {:.4g}", 2 * u_m / lay_.grip_length_m);
   }
 
   // The measures of compression.hpp (measure()), as sums over the particles each rank owns.
-  void record(int k, qs::StaticRun& run) override {
+  void record(const qs::StaticPoint& pt, qs::StaticRun& run) override {
+    const int k = pt.increment;
     const State& s = run.measured();
     const Particles& p = s.particles;
     auto sum_of = [&](Role r, auto&& value) {
@@ -81,7 +83,7 @@ class CompressionProtocol final : public qs::StaticProtocol {
     const double sign = spec_.tension ? -1.0 : 1.0;  // compression positive; tension positive
     Record r;
     r.step = k;
-    r.time_s = time_s(k);
+    r.time_s = time_s(travel(k));
     r.f_left_N = sum_of(kLeft, fx), r.f_right_N = sum_of(kRight, fx);
     r.stress_Pa = sign * 0.5 * (r.f_right_N - r.f_left_N) / lay_.area_m2;
     const double gl = sum_of(kGaugeLeft, x) / static_cast<double>(lay_.gauge_left.size()) - lay_.gauge_x0_left;

@@ -18,6 +18,7 @@
 #include "scene/bonding.hpp"
 #include "scene/lattice.hpp"
 #include "step/engine.hpp"
+#include "support/failure_lattice.hpp"
 #include "support/scenes.hpp"
 #include "tests_virtual/bending.hpp"
 
@@ -195,12 +196,10 @@ TEST(BondFailure, energy_balance_closes_with_the_energy_the_broken_springs_took_
 
 // ---- lattice beam of uniform strength in 3-point bending ----
 
-constexpr double kD = 32e-6;           // lattice spacing = centre distance [m]
-// 45 x 6 x 6 spheres, span 40 d (L/h = 6.7). Real density: with masses scaled up the damping
-// and inertia forces at the support were as large as the bending load.
-constexpr int kNx = 45, kNc = 6;
-constexpr double kSpan = 40;
-constexpr double kSigmaC = 15e6, kTauC = 15e6;
+using Beam = testing::FailureLattice;  // support/failure_lattice.hpp
+constexpr double kD = Beam::kD;
+constexpr int kNc = Beam::kNc;
+constexpr double kSpan = Beam::kSpan, kSigmaC = Beam::kSigmaC;
 
 struct LatticeRun {
   std::vector<BondBreak> first;      // the bonds of the first breaking step
@@ -212,18 +211,10 @@ struct LatticeRun {
 
 LatticeRun bend_lattice(int threads) {
   parallel::ScopedThreads team(threads);
-  Model m = testing::alumina_model(0.0, 0.9, 0.0, 2e-6);
-  State s;
-  testing::bonded_lattice(m, s, {kNx, kNc, kNc}, kD, kR, kKn, kKt, kRb, 3e-6);
-  s.bonds.parallel().col[L::col_sigma_c].assign(s.bonds.size(), kSigmaC);
-  s.bonds.parallel().col[L::col_tau_c].assign(s.bonds.size(), kTauC);
-  bending::Spec spec;
-  spec.span_m = kSpan * kD;
-  spec.a_m = 0.5 * spec.span_m;
-  spec.v_load_m_s = spec.v_approach_m_s = 10e-3;
-  spec.dz_max_m = 1.2e-6;
-  bending::add_supports(spec, m, s);
-  m.finalize_pairs(0.9, 0.0);
+  Beam beam(1.2e-6);
+  Model& m = beam.m;
+  State& s = beam.s;
+  const bending::Spec& spec = beam.spec;
   m.viscous_damping_per_s = 1.5e5;  // about half critical for the first bending mode
   Engine e(m, s);
   m.dt_s = estimate_time_step(m, s, 0.5, 0.01).dt_s;

@@ -240,5 +240,60 @@ TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_out
   fs::remove_all(runs.tmp);
 }
 
+// To fracture (docs/static-fracture.md): the jittered beam with a constant strength, distributed
+// over two slabs by the multigrid method. The same bonds break in the same events, in the same
+// order, and the peak force agrees to 1e-6.
+constexpr const char* kFractureConfig = R"(
+[specimen]
+source = "lattice"
+[lattice]
+n = [61, 5, 5]
+jitter = 0.02
+[strength]
+distribution = "constant"
+sigma_c = "15 MPa"
+tau_c = "15 MPa"
+[test]
+span = "1.7 mm"
+dz_max = "5 um"
+fit_window = [0.02, 0.1]
+increments = 4
+solver = "static"
+linear_solver = "cg-gamg"
+[output]
+plots = false
+)";
+
+TEST(BendingStaticMpi, to_fracture_two_processes_break_the_bonds_of_one_in_the_same_order) {
+  if (!have_mpirun())
+    GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
+                    "installs): the two-process check of the static solver is skipped";
+  TwoRuns runs;
+  ASSERT_NO_FATAL_FAILURE(run_one_and_two(kFractureConfig, "bend_static_fracture_mpi", runs));
+  auto breaks = [](const fs::path& dir) {
+    std::ifstream in(dir / "breaks.csv");
+    std::vector<std::string> rows;
+    for (std::string line; std::getline(in, line);) {
+      // id_i, id_j, mode and event: columns 3, 4, 8 and 12.
+      std::vector<std::string> f;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+      if (f.size() < 12) continue;
+      rows.push_back(f[2] + "," + f[3] + "," + f[7] + "," + f[11]);
+    }
+    return rows;
+  };
+  const std::vector<std::string> b1 = breaks(runs.one), b2 = breaks(runs.two);
+  ASSERT_GT(b1.size(), 3u) << "the beam should break";
+  EXPECT_EQ(b1, b2);
+  const bending::Result e1 = bending::read_result((runs.one / "result.json").string());
+  const bending::Result e2 = bending::read_result((runs.two / "result.json").string());
+  ASSERT_TRUE(e1.fracture);
+  EXPECT_NEAR(e2.F_max_N, e1.F_max_N, 1e-6 * e1.F_max_N);
+  EXPECT_EQ(e2.n_broken_bonds, e1.n_broken_bonds);
+  EXPECT_EQ(count(runs.out2, "fracture: "), 1) << runs.out2;
+  fs::remove_all(runs.tmp);
+}
+
 }  // namespace
 }  // namespace flexdem

@@ -59,12 +59,33 @@ TEST_F(BendStaticInput, non_positive_tolerance_names_the_key_and_its_bound) {
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
-TEST_F(BendStaticInput, bond_failure_is_refused_with_the_static_solver) {
+// A static run to fracture (docs/static-fracture.md) keeps no checkpoints and damps nothing: the
+// keys that ask for them are named, before anything is written.
+TEST_F(BendStaticInput, a_checkpoint_key_with_static_fracture_is_named_and_nothing_is_written) {
   const auto r = bend("solver = \"static\"",
+                      "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n"
+                      "[checkpoint]\nevery_steps = 100\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'checkpoint.every_steps'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("keeps no checkpoints"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST_F(BendStaticInput, damping_with_static_fracture_is_named_with_its_value_and_unit) {
+  const auto r = bend("solver = \"static\"",
+                      "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n"
+                      "[damping]\nviscous_rate = 1e5\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'damping.viscous_rate' = 100000 1/s"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST_F(BendStaticInput, a_break_tolerance_out_of_range_names_the_key) {
+  const auto r = bend("solver = \"static\"\nbreak_tolerance = 0.5",
                       "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n");
   EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("does not model bond failure"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(dir / "out" / "result.json"));
+  EXPECT_NE(r.output.find("'test.break_tolerance'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
 }  // namespace

@@ -1,0 +1,143 @@
+// `flexdem bend` to fracture with the static solver (docs/static-fracture.md): the outputs of the
+// explicit fracture plus the break events, consistent with each other: result.json's peak and
+// first break are the curve's and breaks.csv's, the work of fracture is the trapezoid of the
+// traced curve, every event of breaks.csv has its two points on the curve, and the plots are
+// drawn.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "support/cli.hpp"
+#include "support/temp_dir.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using flexdem::testing::run_flexdem;
+using flexdem::testing::slurp;
+
+// A jittered lattice beam (no two bonds at the same ratio) with a normal spread of strengths.
+constexpr const char* kConfig = R"(
+[specimen]
+source = "lattice"
+[lattice]
+n = [41, 5, 5]
+jitter = 0.02
+[strength]
+distribution = "normal"
+sigma_c = "15 MPa"
+tau_c = "15 MPa"
+cv = 0.1
+[test]
+span = "1.1 mm"
+dz_max = "5 um"
+fit_window = [0.02, 0.1]
+increments = 4
+solver = "static"
+)";
+
+double number(const std::string& json, const std::string& key) {
+  const auto k = json.find("\"" + key + "\": ");
+  if (k == std::string::npos) {
+    ADD_FAILURE() << "no key " << key << " in " << json;
+    return NAN;
+  }
+  return std::strtod(json.c_str() + k + key.size() + 4, nullptr);
+}
+
+/// The columns of a CSV file by name (text columns read as NaN).
+std::map<std::string, std::vector<double>> read_columns(const fs::path& csv, std::string& header) {
+  std::istringstream in(slurp(csv));
+  std::getline(in, header);
+  std::vector<std::string> names;
+  std::string cell;
+  for (std::stringstream h(header); std::getline(h, cell, ',');) names.push_back(cell);
+  std::map<std::string, std::vector<double>> cols;
+  for (std::string row; std::getline(in, row);) {
+    std::size_t c = 0;
+    for (std::stringstream r(row); std::getline(r, cell, ','); ++c) {
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      cols[names.at(c)].push_back(end == cell.c_str() ? NAN : v);
+    }
+  }
+  return cols;
+}
+
+TEST(BendStaticFracture, outputs_report_the_break_events_consistently_with_the_traced_curve) {
+  const fs::path dir = flexdem::test::temp_dir("flexdem-bend-static-fracture");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "beam.toml") << kConfig;
+  const auto r = run_flexdem("bend " + (dir / "beam.toml").string() + " -o " + (dir / "out").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path out = dir / "out";
+  EXPECT_NE(r.output.find("break events"), std::string::npos) << r.output;
+  const std::string json = slurp(out / "result.json");
+  for (const char* key : {"F_max_N", "dz_at_F_max_m", "flexural_strength_Pa", "strain_at_peak",
+                          "n_broken_bonds", "first_break_m", "work_of_fracture_J_per_m2",
+                          "break_events", "equilibria", "linear_iterations"})
+    EXPECT_NE(json.find(std::string("\"") + key + "\": "), std::string::npos) << key;
+  EXPECT_NE(json.find("\"stopped_by\": \"force_drop\""), std::string::npos) << json;
+
+  std::string fd_header, br_header;
+  auto fd = read_columns(out / "force_displacement.csv", fd_header);
+  auto br = read_columns(out / "breaks.csv", br_header);
+  EXPECT_EQ(br_header,
+            "step,time_s,id_i,id_j,x_m,y_m,z_m,mode,sigma_max_Pa,tau_max_Pa,energy_J,event,dz_m,F_N");
+  for (const char* c : {"break_events", "point", "snap_back", "support_work_J", "released_J"})
+    EXPECT_TRUE(fd.count(c)) << c << " missing in " << fd_header;
+  const std::vector<double>&dz = fd["dz_m"], &f = fd["F_upper_N"], &point = fd["point"];
+  ASSERT_GT(dz.size(), 5u);
+  const std::size_t events = br["event"].empty() ? 0 : static_cast<std::size_t>(br["event"].back());
+  ASSERT_GE(events, 2u) << "the beam should break in several events";
+  EXPECT_EQ(number(json, "break_events"), static_cast<double>(events));
+  EXPECT_EQ(number(json, "n_broken_bonds"), static_cast<double>(br["event"].size()));
+
+  // The peak is the curve's, the first break breaks.csv's first level.
+  const auto peak = std::max_element(f.begin(), f.end());
+  EXPECT_NEAR(number(json, "F_max_N"), *peak, 1e-9 * *peak);
+  EXPECT_NEAR(number(json, "dz_at_F_max_m"), dz[static_cast<std::size_t>(peak - f.begin())], 1e-15);
+  EXPECT_NEAR(number(json, "first_break_m"), br["dz_m"].front(), 1e-15);
+  // Every event has its break point (1) and the point after it (2) at its level, with the force
+  // breaks.csv names.
+  std::size_t at_break = 0, after = 0;
+  for (std::size_t k = 0; k < dz.size(); ++k) {
+    if (point[k] == 1) {
+      ++at_break;
+      ASSERT_LT(k + 1, dz.size());
+      EXPECT_EQ(point[k + 1], 2);
+      EXPECT_EQ(dz[k + 1], dz[k]);
+      EXPECT_LT(f[k + 1], f[k]);  // the beam holds less once the event's bonds are gone
+    }
+    after += point[k] == 2;
+  }
+  EXPECT_EQ(at_break, events);
+  EXPECT_EQ(after, events);
+  // A snap-back point lies below the highest level reached before it.
+  double highest = 0;
+  for (std::size_t k = 0; k < dz.size(); ++k) {
+    if (fd["snap_back"][k] > 0) EXPECT_LT(dz[k], highest);
+    else EXPECT_GE(dz[k], highest * (1 - 1e-12));
+    highest = std::max(highest, dz[k]);
+  }
+  // The work of fracture: the trapezoid of the traced curve over w h.
+  double work = 0;
+  for (std::size_t k = 1; k < dz.size(); ++k) work += 0.5 * (f[k] + f[k - 1]) * (dz[k] - dz[k - 1]);
+  const double wh = number(json, "w_m") * number(json, "h_m");
+  EXPECT_NEAR(number(json, "work_of_fracture_J_per_m2"), work / wh, 1e-6 * std::fabs(work / wh));
+  // The plots: the traced curve and the crack path.
+  EXPECT_TRUE(fs::exists(out / "force_displacement.png"));
+  EXPECT_TRUE(fs::exists(out / "crack_path.png"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
