@@ -33,24 +33,17 @@ double crossing_level(double a, const Ratios& ra, double b, const Ratios& rb) {
 namespace {
 
 // One selected bond as doubles, for the gather: the fields of StaticBreak that its owner knows.
-constexpr std::size_t kFields = 13;
+constexpr std::size_t kFields = 11;
 
 template <class L>
 void pack(const State& s, const BondTable<L>& b, std::size_t table, std::size_t k,
           const laws::FailureRatio& fr, std::vector<double>& out) {
-  const Particles& p = s.particles;
-  const std::uint32_t i = b.i[k], j = b.j[k];
-  const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
-  const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-  double li = 0, lj = 0;
-  laws::bond_arms(dist, p.radius[i], p.radius[j], li, lj);
-  const double f = li / dist;
+  const Vec3 at = bond_point(s.particles, b.i[k], b.j[k]);
   const laws::FailureMeasures fm = L::failure_measures_at(b.col, k);
   out.insert(out.end(), {static_cast<double>(table), static_cast<double>(b.id_i[k]),
                          static_cast<double>(b.id_j[k]), fr.ratio,
-                         static_cast<double>(static_cast<int>(fr.mode)), p.x[i] + f * dx,
-                         p.y[i] + f * dy, p.z[i] + f * dz, fm.normal, fm.shear,
-                         L::spring_energy_at(b.col, k), 0.0, 0.0});
+                         static_cast<double>(static_cast<int>(fr.mode)), at.x, at.y, at.z,
+                         fm.normal, fm.shear, L::spring_energy_at(b.col, k)});
 }
 
 }  // namespace

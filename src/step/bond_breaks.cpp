@@ -19,16 +19,11 @@ void break_table(State& s, BondTable<L>& b, W& w, std::vector<BondBreak>& breaks
     for (std::size_t k = blk * kPairBlock; k < k1; ++k) {
       if (!w.pending[k] || !b.intact[k]) continue;
       const laws::FailureMeasures fm = L::failure_measures_at(b.col, k);
-      const std::uint32_t i = b.i[k], j = b.j[k];
-      const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
-      const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
-      double li = 0, lj = 0;
-      laws::bond_arms(dist, p.radius[i], p.radius[j], li, lj);
-      const double f = li / dist;
       BondBreak r;
       r.step = s.step, r.time_s = s.time_s, r.id_i = b.id_i[k], r.id_j = b.id_j[k];
       r.law = L::name, r.bond = k;
-      r.x = p.x[i] + f * dx, r.y = p.y[i] + f * dy, r.z = p.z[i] + f * dz;
+      const Vec3 at = bond_point(p, b.i[k], b.j[k]);
+      r.x = at.x, r.y = at.y, r.z = at.z;
       r.mode = static_cast<laws::BondFailure>(w.pending[k]);
       r.sigma_max_Pa = fm.normal, r.tau_max_Pa = fm.shear;
       r.energy_J = L::spring_energy_at(b.col, k);
@@ -39,6 +34,15 @@ void break_table(State& s, BondTable<L>& b, W& w, std::vector<BondBreak>& breaks
   }
 }
 }  // namespace
+
+Vec3 bond_point(const Particles& p, std::uint32_t i, std::uint32_t j) {
+  const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+  const double dist = std::sqrt(dx * dx + dy * dy + dz * dz);
+  double li = 0, lj = 0;
+  laws::bond_arms(dist, p.radius[i], p.radius[j], li, lj);
+  const double f = li / dist;
+  return {p.x[i] + f * dx, p.y[i] + f * dy, p.z[i] + f * dz};
+}
 
 std::size_t break_bonds(const Model& m, State& s, Workspace& w) {
   (void)m;

@@ -37,6 +37,10 @@ struct BondBreak {
   double energy_J;                  // elastic energy of the springs, lost with the bond
 };
 
+/// The bond point of particles i -> j, the middle of the gap (spec §3 geometry) [m]: where
+/// breaks.csv places a broken bond.
+Vec3 bond_point(const Particles& p, std::uint32_t i, std::uint32_t j);
+
 /// Breaks every intact bond the last bond evaluation flagged (BondTableWork::pending), table by
 /// table in registration order and in bond order within a table, appending to w.breaks
 /// (cleared first) and adding the springs' energy to s.energy.fracture. Returns the number
