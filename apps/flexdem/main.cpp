@@ -188,11 +188,12 @@ int main(int argc, char** argv) {
   gen_opt.command_line = run_opt.command_line;
 
   try {
-    // Only the static bending solve is distributed; `bend` checks its solver itself.
+    // Only the static bending solve is distributed; `bend` checks its solver itself, `resume`
+    // its checkpoint (a static bend's resumes on several processes).
     for (const auto& [sub, name] :
          {std::pair{run, "flexdem run"}, std::pair{demo, "flexdem demo"},
           std::pair{gen, "flexdem generate"}, std::pair{compress, "flexdem compress"},
-          std::pair{sweep, "flexdem sweep"}, std::pair{resume, "flexdem resume"},
+          std::pair{sweep, "flexdem sweep"},
           std::pair{bench_engine, "flexdem bench engine"}})
       if (*sub) app::refuse_mpi_launch(name);
     if (*run) return app::run_command(run_opt);

@@ -100,7 +100,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   ProgressLine line;
   // Checkpoints: every N steps and/or every so much wall time; the run can also be told to stop
   // (with a checkpoint) at a step or after a wall time, and stops so on SIGINT / SIGTERM.
-  CheckpointPolicy policy(c, s.step, wall0);
+  CheckpointPolicy policy(c, run.checkpoint_step(), wall0);
   const auto safe_point = [&](std::int64_t step) {
     using SP = bending::BendRun::SafePoint;
     const auto act = policy.at(step);
@@ -121,7 +121,7 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
   if (end.kind == bending::SolverEnd::elsewhere) return BendResult{};  // rank 0 writes
   line.end();
   if (end.kind == bending::SolverEnd::stopped) {
-    if (end.checkpointed) throw Interrupted(policy.stopped_by(), dir, s.step);
+    if (end.checkpointed) throw Interrupted(policy.stopped_by(), dir, run.checkpoint_step());
     throw Interrupted(
         interrupt_signal(), dir, end.increment,
         fmt::format("in increment {} of {} of the static solve; the static solver keeps no "

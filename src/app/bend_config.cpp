@@ -74,7 +74,9 @@ cfg::Schema bend_schema() {
   s.boolean("output.plots").def(true)
       .doc("Write the PNG plots (scripts/plot_bending.py, needs /usr/bin/python3 with numpy and "
            "matplotlib) at the end of the run.");
-  add_checkpoint_keys(s, "one time step of the approach or the loading");
+  add_checkpoint_keys(s, "one time step of the approach or the loading; in a static run to "
+                         "fracture (test.solver = \"static\" with [strength]) one equilibrium "
+                         "solved, and a checkpoint is written at the next committed one");
   s.table("damping", "Optional global viscous damping.");
   s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
   return s;
@@ -131,14 +133,7 @@ bending::RunSpec read_bend(const cfg::Config& c) {
   ss.solve.break_tolerance = c.real("test.break_tolerance");
   ss.solve.max_break_solves = static_cast<int>(c.integer("test.max_break_solves"));
   if (r.is_static && strength.failure()) {
-    // What the static fracture solve does not do (yet): name the key rather than ignore it.
-    for (const char* key : {"checkpoint.every_steps", "checkpoint.stop_at_step",
-                            "checkpoint.stop_after_wall", "checkpoint.every_wall"})
-      if (c.present(key))
-        throw InputError(fmt::format("{}: key '{}': a static run to fracture (test.solver = "
-                                     "\"static\" with [strength]) keeps no checkpoints; leave the "
-                                     "key out, or use test.solver = \"explicit\"",
-                                     src, key));
+    // What the static fracture solve cannot honour: name the key rather than ignore it.
     if (c.present("damping.viscous_rate") && c.real("damping.viscous_rate") != 0)
       throw InputError(fmt::format("{}: key 'damping.viscous_rate' = {:g} 1/s: a static run has "
                                    "no velocities to damp; leave the key out (the energy a "

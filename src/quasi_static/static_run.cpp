@@ -12,10 +12,47 @@
 
 namespace flexdem::quasi_static {
 
-StaticStopped::StaticStopped(int k, int n)
+StaticStopped::StaticStopped(int k, int n, bool cp)
     : std::runtime_error(fmt::format("the static solve was asked to stop in increment {} of {}", k, n)),
       increment(k),
-      total(n) {}
+      total(n),
+      checkpointed(cp) {}
+
+void save(io::CheckpointWriter& w, const BreakingProgress& p) {
+  const StaticStats& t = p.stats;
+  w.put_scalar("static.increment", static_cast<std::int64_t>(p.increment));
+  w.put_scalar("static.level", p.level);
+  w.put_scalar("static.highest_level", p.highest_level);
+  w.put_scalar("static.after_break", static_cast<std::int64_t>(p.after_break));
+  w.put_scalar("static.broken", static_cast<std::int64_t>(p.broken));
+  w.put("static.counts", std::vector<std::int64_t>{t.increments, t.newton_iterations,
+                                                   t.linear_iterations, t.factorizations,
+                                                   t.equilibria, t.break_events});
+  w.put("static.reals", std::vector<double>{t.residual_rel, t.assembly_s, t.linear_s,
+                                            t.evaluation_s, t.break_ratio_error});
+}
+
+BreakingProgress load_breaking_progress(const io::CheckpointReader& r) {
+  BreakingProgress p;
+  p.increment = static_cast<int>(r.scalar_i64("static.increment"));
+  p.level = r.scalar_f64("static.level");
+  p.highest_level = r.scalar_f64("static.highest_level");
+  p.after_break = r.scalar_i64("static.after_break") != 0;
+  p.broken = static_cast<std::size_t>(r.scalar_i64("static.broken"));
+  std::vector<std::int64_t> c;
+  std::vector<double> x;
+  r.get("static.counts", c);
+  r.get("static.reals", x);
+  if (c.size() != 6 || x.size() != 5)
+    throw io::CheckpointError(r.name() + ": the sections 'static.counts' and 'static.reals' are malformed");
+  StaticStats& t = p.stats;
+  t.increments = static_cast<int>(c[0]), t.newton_iterations = static_cast<int>(c[1]);
+  t.linear_iterations = static_cast<int>(c[2]), t.factorizations = static_cast<int>(c[3]);
+  t.equilibria = static_cast<int>(c[4]), t.break_events = static_cast<int>(c[5]);
+  t.residual_rel = x[0], t.assembly_s = x[1], t.linear_s = x[2], t.evaluation_s = x[3];
+  t.break_ratio_error = x[4];
+  return p;
+}
 
 StaticRun::StaticRun(const Model& m, State& s, const StaticOptions& opt)
     : m_(m), s_(s), opt_(opt), wall0_(std::chrono::steady_clock::now()) {
@@ -207,9 +244,16 @@ void StaticRun::set_up_solve() {
   debug_ = std::getenv("FLEXDEM_NEWTON_DEBUG") != nullptr;
 }
 
-StaticStats StaticRun::run(StaticProtocol& protocol) {
+void StaticRun::with_whole(const std::function<void()>& f) {
+  if (slab_) s_ = gather_whole(*slab_);
+  f();
+  if (slab_) s_ = without_particles(s_);
+}
+
+StaticStats StaticRun::run(StaticProtocol& protocol, const BreakingProgress* resume) {
   set_up_solve();
-  if (protocol.breaks_bonds()) return run_breaking(protocol);
+  if (protocol.breaks_bonds()) return run_breaking(protocol, resume);
+  if (resume) throw std::logic_error("StaticRun::run: only a run with bond failure resumes");
   const std::size_t nw = working().particles.size();
   const int total = protocol.increments();
   std::vector<double> q(6 * nw, 0.0), q_prev(6 * nw, 0.0);
@@ -306,26 +350,43 @@ void StaticRun::commit_with_work(StaticProtocol& protocol, int k, double level,
   sync();
 }
 
-StaticStats StaticRun::run_breaking(StaticProtocol& protocol) {
+StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProgress* resume) {
   State& w = working();
   const std::size_t nq = 6 * w.particles.size();
   const int total = protocol.increments();
   const double tol = opt_.break_tolerance;
   const double l0 = protocol.level(0);
-  // Increment 0: the specimen as given.
-  double lc = l0;  // the committed level
-  {
+  double lc = l0;               // the committed level
+  double l_max = lc;            // the highest level reached (the branch)
+  std::vector<double> dq_last;  // the last loading step's displacements (the predictor)
+  double dl_last = 0;           // and its change of level
+  int k = 1;                    // the increment the loading is in
+  bool after_break = false;     // the committed state follows a break event
+  if (resume) {
+    // From a safe point: the committed state is `s`; the predictor starts from zero.
+    const std::string method = stats_.linear_solver;
+    const int ranks = stats_.ranks;
+    const std::size_t held = stats_.particles_held_max;
+    stats_ = resume->stats;
+    stats_.linear_solver = method, stats_.ranks = ranks, stats_.particles_held_max = held;
+    k = resume->increment, lc = resume->level, l_max = resume->highest_level;
+    after_break = resume->after_break;
+    broken_ = resume->broken;
+    system_at(protocol, lc);
+    Evaluation ev;  // the protocol's force scale, as increment 0 measured it
+    sys_->evaluate(std::vector<double>(nq, 0.0), true, ev, layout().owned);
+    stiffness_ = mean_pair_stiffness(ev.pairs);
+    bodies_c_ = w.bodies;
+  } else {
+    // Increment 0: the specimen as given.
     std::vector<double> q(nq, 0.0);
     const NewtonResult nr = solve_at(protocol, 0, lc, lc, q, protocol.solved(0));
     commit_at(protocol, 0, lc, q, nr);
     bodies_c_ = w.bodies;
   }
-  double l_max = lc;            // the highest level reached (the branch)
-  std::vector<double> dq_last;  // the last loading step's displacements
-  double dl_last = 0;           // and its change of level
-  auto point = [&](int k, double level, StaticPoint::Kind kind) {
+  auto point = [&](int kk, double level, StaticPoint::Kind kind) {
     StaticPoint p;
-    p.increment = k, p.level = level, p.kind = kind;
+    p.increment = kk, p.level = level, p.kind = kind;
     p.events = stats_.break_events;
     p.broken = broken_;
     p.branch = level < l_max - 1e-12 * std::fabs(l_max) ? StaticPoint::snap_back : StaticPoint::loading;
@@ -350,11 +411,101 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol) {
     t.max_ratio = max_ratio(t.ratios);
     return t;
   };
-  StaticPoint last = point(0, lc, StaticPoint::at_increment);
-  record_at(protocol, last);
-  bool done = protocol.finished(last, *this);
-  int k = 1;
-  while (k <= total && !done) {
+  // A safe point: the committed state and these few numbers are all the run needs to go on.
+  auto safe_point = [&]() {
+    BreakingProgress p;
+    p.increment = k, p.level = lc, p.highest_level = l_max, p.after_break = after_break;
+    p.stats = stats_, p.broken = broken_;
+    if (protocol.safe_point(p, *this)) throw StaticStopped(k, total, true);
+  };
+  bool done = false;
+  // One break event at ev (committed already when `committed`): its equilibrium committed and
+  // recorded, its bonds broken, the beam solved again at the same level and recorded. Returns
+  // whether the test is over.
+  auto event = [&](Trial& ev, bool committed) {
+    if (!committed) {
+      if (ev.level > lc) dq_last = ev.q, dl_last = ev.level - lc;
+      system_at(protocol, ev.level);  // (the search's last System may be another level's)
+      commit_with_work(protocol, k, ev.level, ev.q, ev.nr);
+      lc = ev.level;
+    }
+    stats_.break_ratio_error = std::max(stats_.break_ratio_error, std::fabs(ev.max_ratio - 1.0));
+    ++stats_.break_events;
+    StaticPoint pb = point(k, lc, StaticPoint::at_break);
+    record_at(protocol, pb);
+    if (protocol.finished(pb, *this)) return true;  // (a snap-back below the stop level)
+    // Every bond at ratio >= 1 - tol breaks (at least the most critical).
+    Trial c = committed_trial();
+    const BreakPlace at{k, protocol.time_s(lc), stats_.break_events, lc, protocol.force_N(*this)};
+    const double fracture0 = w.energy.fracture;
+    const std::vector<StaticBreak> br =
+        break_bonds_at(w, *sys_, c.ratios, std::min(1.0 - tol, c.max_ratio), at);
+    broken_ += br.size();
+    sync();
+    protocol.broke(br, *this);
+    // Solved again at the same level without them. The elastic energy the beam releases beyond
+    // the broken springs' own is what a dynamic run would carry away as a stress wave: booked
+    // as dissipated, so that the balance closes at every equilibrium.
+    const double elastic0 = w.energy.bond_elastic + w.energy.contact_elastic;
+    Trial a = trial_at(protocol, k, lc, lc, std::vector<double>(nq, 0.0));
+    commit_with_work(protocol, k, lc, a.q, a.nr);
+    const double released = elastic0 - (w.energy.bond_elastic + w.energy.contact_elastic);
+    w.energy.dissipated += released - (w.energy.fracture - fracture0);
+    sync();
+    const StaticPoint pa = point(k, lc, StaticPoint::after_break);
+    record_at(protocol, pa);
+    after_break = true;
+    return protocol.finished(pa, *this);
+  };
+  StaticPoint last;
+  if (!resume) {
+    last = point(0, lc, StaticPoint::at_increment);
+    record_at(protocol, last);
+    done = protocol.finished(last, *this);
+  }
+  while (!done) {
+    if (after_break) {
+      // The bonds after a break event: arrested, the next ones at their strength here, or past
+      // it (the snap-back: lower the level until the most critical is at ratio 1).
+      Trial up = committed_trial();
+      if (up.max_ratio < 1.0 - tol) {  // arrested: loading resumes above the committed level
+        after_break = false;
+        while (k <= total && protocol.level(k) <= lc + 1e-12 * std::fabs(lc)) ++k;
+        if (k > total) break;
+        safe_point();
+        continue;
+      }
+      if (up.max_ratio <= 1.0 + tol) {
+        done = event(up, true);
+      } else {
+        // The first guess scales the level from the test's start by the largest ratio (exact for
+        // a linear network loaded from zero), then secants through the largest ratio until it is
+        // below 1 + tol, then the bracket's search.
+        Trial down;
+        double guess = l0 + (lc - l0) / up.max_ratio;
+        for (int it = 0;; ++it) {
+          if (it >= opt_.max_break_solves)
+            throw NumericalError(fmt::format(
+                "increment {}: no level below {} found at which the beam holds after break "
+                "event {} ({} solves)",
+                k, protocol.where(lc), stats_.break_events, it));
+          down = trial_at(protocol, k, lc, guess, predictor(guess));
+          if (down.max_ratio < 1.0 + tol) break;
+          const double slope = (up.max_ratio - down.max_ratio) / (up.level - guess);
+          const double floor = l0 + 0.5 * (guess - l0);
+          const double next = slope > 0 ? guess - (down.max_ratio - 1.0) / slope : floor;
+          up = std::move(down);
+          guess = std::max(next, floor);
+        }
+        Trial ev = std::fabs(down.max_ratio - 1.0) <= tol
+                       ? std::move(down)
+                       : find_break(protocol, k, lc, std::move(down), std::move(up));
+        done = event(ev, false);
+      }
+      if (!done) safe_point();
+      continue;
+    }
+    if (k > total) break;
     const double to = protocol.level(k);
     Trial hi = trial_at(protocol, k, lc, to, predictor(to));
     if (hi.max_ratio < 1.0 - tol) {  // no break in this increment
@@ -370,92 +521,19 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol) {
       record_at(protocol, last);
       done = protocol.finished(last, *this);
       ++k;
+      if (!done) safe_point();
       continue;
     }
     // A break lies between the committed level and this increment's: its level.
     Trial lo = committed_trial();
-    bool committed = false;  // whether ev is the committed state
-    Trial ev;
     if (lo.max_ratio >= 1.0 - tol) {
-      ev = std::move(lo), committed = true;
-    } else if (hi.max_ratio <= 1.0 + tol) {
-      ev = std::move(hi);
+      done = event(lo, true);
     } else {
-      ev = find_break(protocol, k, lc, std::move(lo), std::move(hi));
+      Trial ev = hi.max_ratio <= 1.0 + tol ? std::move(hi)
+                                           : find_break(protocol, k, lc, std::move(lo), std::move(hi));
+      done = event(ev, false);
     }
-    // The cascade: break, solve again at the same level, and while bonds stand past their
-    // strength there lower the level to the next break.
-    for (;;) {
-      if (!committed) {
-        if (ev.level > lc) dq_last = ev.q, dl_last = ev.level - lc;
-        system_at(protocol, ev.level);  // (the search's last System may be another level's)
-        commit_with_work(protocol, k, ev.level, ev.q, ev.nr);
-        lc = ev.level;
-      }
-      stats_.break_ratio_error = std::max(stats_.break_ratio_error, std::fabs(ev.max_ratio - 1.0));
-      ++stats_.break_events;
-      last = point(k, lc, StaticPoint::at_break);
-      record_at(protocol, last);
-      if (protocol.finished(last, *this)) {  // (a snap-back below the stop level)
-        done = true;
-        break;
-      }
-      // Every bond at ratio >= 1 - tol breaks (at least the most critical).
-      Trial c = committed_trial();
-      const BreakPlace at{k, protocol.time_s(lc), stats_.break_events, lc, protocol.force_N(*this)};
-      const double fracture0 = w.energy.fracture;
-      const std::vector<StaticBreak> br =
-          break_bonds_at(w, *sys_, c.ratios, std::min(1.0 - tol, c.max_ratio), at);
-      broken_ += br.size();
-      sync();
-      protocol.broke(br, *this);
-      // Solved again at the same level without them. The elastic energy the beam releases beyond
-      // the broken springs' own is what a dynamic run would carry away as a stress wave:
-      // booked as dissipated, so that the balance closes at every equilibrium.
-      const double elastic0 = w.energy.bond_elastic + w.energy.contact_elastic;
-      Trial a = trial_at(protocol, k, lc, lc, std::vector<double>(nq, 0.0));
-      commit_with_work(protocol, k, lc, a.q, a.nr);
-      const double released = elastic0 - (w.energy.bond_elastic + w.energy.contact_elastic);
-      w.energy.dissipated += released - (w.energy.fracture - fracture0);
-      sync();
-      last = point(k, lc, StaticPoint::after_break);
-      record_at(protocol, last);
-      if (protocol.finished(last, *this)) {
-        done = true;
-        break;
-      }
-      if (a.max_ratio < 1.0 - tol) break;  // arrested: loading resumes
-      if (a.max_ratio <= 1.0 + tol) {      // the next bonds are at their strength here
-        ev = std::move(a), committed = true;
-        continue;
-      }
-      // Past their strength: lower the level until the most critical is at ratio 1. The first
-      // guess scales the level from the test's start by the largest ratio (exact for a linear
-      // network loaded from zero), then secants through the largest ratio until it is below 1.
-      Trial up = committed_trial();
-      Trial down;
-      double guess = l0 + (lc - l0) / up.max_ratio;
-      for (int it = 0;; ++it) {
-        if (it >= opt_.max_break_solves)
-          throw NumericalError(fmt::format(
-              "increment {}: no level below {} found at which the beam holds after break event "
-              "{} ({} solves)",
-              k, protocol.where(lc), stats_.break_events, it));
-        down = trial_at(protocol, k, lc, guess, predictor(guess));
-        if (down.max_ratio < 1.0 + tol) break;
-        const double slope = (up.max_ratio - down.max_ratio) / (up.level - guess);
-        const double floor = l0 + 0.5 * (guess - l0);
-        const double next = slope > 0 ? guess - (down.max_ratio - 1.0) / slope : floor;
-        up = std::move(down);
-        guess = std::max(next, floor);
-      }
-      committed = false;
-      ev = std::fabs(down.max_ratio - 1.0) <= tol ? std::move(down)
-                                                 : find_break(protocol, k, lc, std::move(down), std::move(up));
-    }
-    // Loading goes on from the first increment above the committed level.
-    while (k <= total && protocol.level(k) <= lc + 1e-12 * std::fabs(lc)) ++k;
-    if (k > total) break;
+    if (!done) safe_point();
   }
   // The end of a fracture (or of the increments after a break event): recorded already; the
   // whole state gathered for the results.

@@ -45,6 +45,7 @@
 
 #include "core/model.hpp"
 #include "core/state.hpp"
+#include "io/checkpoint.hpp"
 #include "quasi_static/layout.hpp"
 #include "quasi_static/break_events.hpp"
 #include "quasi_static/newton.hpp"
@@ -97,9 +98,26 @@ struct StaticStats {
 /// Thrown by StaticRun::run when StaticOptions::stop_requested asked it to stop, in increment
 /// `increment` of `total` (the increments before it are recorded).
 struct StaticStopped : std::runtime_error {
-  StaticStopped(int increment, int total);
+  StaticStopped(int increment, int total, bool checkpointed = false);
   int increment, total;
+  bool checkpointed;  // at a safe point, after the protocol wrote a checkpoint (bond failure)
 };
+
+/// Where a static run with bond failure stands at a committed equilibrium where it may stop and
+/// go on later (a safe point): with the State, all it needs to go on (StaticRun::run's
+/// `resume`). A checkpoint keeps it in the sections "static.*" (save / load_breaking_progress).
+struct BreakingProgress {
+  int increment = 1;         // the increment the loading goes on with
+  double level = 0;          // the committed level
+  double highest_level = 0;  // the highest level reached so far (the branch of later points)
+  bool after_break = false;  // the committed equilibrium follows a break event: the next step
+                             // judges the bonds there (arrest, next event or snap-back)
+  StaticStats stats;         // so far (its counts and times; linear_solver and ranks are the run's)
+  std::size_t broken = 0;    // bonds broken by the run so far
+};
+void save(io::CheckpointWriter& w, const BreakingProgress& p);
+/// Throws io::CheckpointError when a section is missing or malformed.
+BreakingProgress load_breaking_progress(const io::CheckpointReader& r);
 
 class StaticRun;
 
@@ -174,6 +192,13 @@ class StaticProtocol {
     (void)point, (void)run;
     return false;
   }
+  /// At each safe point (every rank): the protocol may write a checkpoint of run.whole() (the
+  /// whole state on rank 0 inside run.with_whole) with `progress`. Returns whether the run stops
+  /// there (the run then throws StaticStopped with checkpointed = true). Collective answers only.
+  virtual bool safe_point(const BreakingProgress& progress, StaticRun& run) {
+    (void)progress, (void)run;
+    return false;
+  }
 };
 
 class StaticRun {
@@ -187,7 +212,9 @@ class StaticRun {
   StaticRun(const StaticRun&) = delete;
   StaticRun& operator=(const StaticRun&) = delete;
 
-  StaticStats run(StaticProtocol& protocol);
+  /// Runs the protocol. `resume` (bond failure only): go on from a safe point of an earlier run,
+  /// whose committed state `s` is (the increment 0 not solved or recorded again).
+  StaticStats run(StaticProtocol& protocol, const BreakingProgress* resume = nullptr);
 
   // ---- For protocols ----
   /// The whole state: bodies, step, time and energies current on every rank; its particles on
@@ -218,6 +245,9 @@ class StaticRun {
   double net_load(const std::vector<double>& q, int c) const;
   /// The mean pair stiffness of increment 0 (a protocol's force scale).
   const MeanPairStiffness& stiffness() const { return stiffness_; }
+  /// Calls f on every rank with the whole state in whole() on rank 0 (a distributed run gathers
+  /// it first and lets it go after; collective).
+  void with_whole(const std::function<void()>& f);
 
  private:
   double reduce_sum(double v) const;
@@ -234,7 +264,7 @@ class StaticRun {
                  const NewtonResult& nr);
   // The protocol's record of the committed state, the whole state gathered where it asks.
   void record_at(StaticProtocol& p, const StaticPoint& point);
-  StaticStats run_breaking(StaticProtocol& p);
+  StaticStats run_breaking(StaticProtocol& p, const BreakingProgress* resume);
   void set_up_solve();
   // The last record (when `record`): the solver's memory freed and the whole state gathered.
   void finish(StaticProtocol& p, const StaticPoint& point, bool record = true);

@@ -266,6 +266,13 @@ void BendRun::resume(const io::CheckpointReader& r) {
   add_support_shapes(spec_.test, m_, run_.support_length_m);
   if (m_.bodies.size() != s_.bodies.size())
     throw io::CheckpointError(r.name() + ": the checkpoint's supports do not match test.a");
+  if (r.has("static.increment")) {
+    if (!spec_.is_static)
+      throw io::CheckpointError(r.name() + ": a static run's checkpoint (test.solver = \"static\")");
+    static_resume_ = quasi_static::load_breaking_progress(r);
+  } else if (spec_.is_static) {
+    throw io::CheckpointError(r.name() + ": not a static run's checkpoint");
+  }
   resumed_ = true;
 }
 
@@ -351,7 +358,7 @@ void BendRun::on_record(const Record& r) {
   if (each_) each_(r);
 }
 
-void BendRun::write_checkpoint() {
+void BendRun::write_checkpoint(const quasi_static::BreakingProgress* static_progress) {
   io::CheckpointWriter cw;
   cw.put_text("run.kind", "bend");
   cw.put_text("run.flexdem_version", version());
@@ -360,6 +367,7 @@ void BendRun::write_checkpoint() {
   run_.wall_s = wall_before_ + std::chrono::duration<double>(std::chrono::steady_clock::now() -
                                                              started_).count();
   run_.save(cw);
+  if (static_progress) save(cw, *static_progress);
   cw.write_atomic(dir_ + "/checkpoint.bin");
 }
 
@@ -404,6 +412,13 @@ SolverEnd BendRun::run(const std::function<SafePoint(std::int64_t step)>& safe_p
     run_.fracture.on_breaks(bonds, at.level);
   };
   hooks.wants_state = [&](double dz) { return snapshot_due(dz); };
+  hooks.static_safe_point = [&](std::int64_t equilibria) {
+    static_equilibria_ = equilibria;
+    const SafePoint act = safe_point(equilibria);
+    return act == SafePoint::go_on ? 0 : act == SafePoint::checkpoint ? 1 : 2;
+  };
+  hooks.write_static_checkpoint = [&](const quasi_static::BreakingProgress& p) { write_checkpoint(&p); };
+  hooks.static_resume = static_resume_ ? &*static_resume_ : nullptr;
   const SolverEnd end = solver_->run(m_, s_, run_.progress, hooks);
   // A beam broken through before dz_max gets a last snapshot (force network and VTK) of its
   // broken state, where the remaining test.snapshots would have come.
@@ -415,6 +430,11 @@ SolverEnd BendRun::run(const std::function<SafePoint(std::int64_t step)>& safe_p
   out_->close();
   t_end_ = std::chrono::steady_clock::now();
   return end;
+}
+
+std::int64_t BendRun::checkpoint_step() const {
+  if (!spec_.is_static) return s_.step;
+  return static_equilibria_ > 0 ? static_equilibria_ : static_resume_ ? static_resume_->stats.equilibria : 0;
 }
 
 double BendRun::wall_s() const {

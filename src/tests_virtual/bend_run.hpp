@@ -199,12 +199,17 @@ class BendRun {
   const char* step_name() const;
   /// The run's wall time by the end of run(), the time before a resume included.
   double wall_s() const;
+  /// The count the checkpoint policy's steps are: the explicit run's steps, a static run's
+  /// equilibria solved (its safe points lie between equilibria), by now.
+  std::int64_t checkpoint_step() const;
 
  private:
   void on_record(const Record& r);
   /// Whether the record at dz is the first at or past the next of test.snapshots.
   bool snapshot_due(double dz_m) const;
-  void write_checkpoint();
+  /// DIR/checkpoint.bin of the state and the run; with `static_progress` (a static run with
+  /// failure) its sections too.
+  void write_checkpoint(const quasi_static::BreakingProgress* static_progress = nullptr);
   RunFacts facts(bool huge_pages) const;
 
   RunSpec spec_;
@@ -216,6 +221,8 @@ class BendRun {
   std::unique_ptr<Solver> solver_;
   std::unique_ptr<BendOutputs> out_;
   bool resumed_ = false;
+  std::optional<quasi_static::BreakingProgress> static_resume_;  // a resumed static fracture's
+  std::int64_t static_equilibria_ = 0;  // at the last safe point
   double wall_before_ = 0;  // wall time of the run before this process
   std::chrono::steady_clock::time_point t_load_, t_end_;
   std::int64_t step_at_start_ = 0;

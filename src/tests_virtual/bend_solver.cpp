@@ -114,12 +114,14 @@ class StaticSolver final : public Solver {
   explicit StaticSolver(const RunSpec& spec) : spec_(spec) {}
 
   std::optional<TimeStepEstimate> start(Model& m, State& s, double& dt_s, double& energy0_J,
-                                        bool) override {
+                                        bool resumed) override {
     // No time steps: the records carry the time an explicit run at test.v_load would reach.
     m.dt_s = 0;
     dt_s = 0;
-    update_energy(m, s);
-    energy0_J = s.energy.total();
+    if (!resumed) {  // (a resumed run's energy at the start is its checkpoint's)
+      update_energy(m, s);
+      energy0_J = s.energy.total();
+    }
     // The distributed form leaves `s` without its bonds between snapshots
     // (tests_virtual/bending_static.hpp): the count is the specimen's plus the run's breaks.
     broken_ = s.bonds.broken();
@@ -149,10 +151,19 @@ class StaticSolver final : public Solver {
       if (hooks.static_breaks) hooks.static_breaks(b);
     };
     ss.finished = hooks.finished;
+    if (failure_) {
+      // Checkpoints at the safe points between equilibria; a SIGINT or SIGTERM is heard there
+      // (the checkpoint policy asks for it) rather than inside a Newton solve.
+      ss.safe_point = hooks.static_safe_point;
+      ss.write_checkpoint = hooks.write_static_checkpoint;
+      ss.resume = hooks.static_resume;
+      if (ss.safe_point) ss.solve.stop_requested = nullptr;
+    }
     try {
       stats_ = run_static(spec_.test, ss, m, s, progress, hooks.record);
     } catch (const StaticStopped& e) {
-      return {SolverEnd::stopped, false, e.increment, e.total};
+      if (quasi_static::mpi_rank() != 0) return {SolverEnd::elsewhere};
+      return {SolverEnd::stopped, e.checkpointed, e.increment, e.total};
     }
     // Rank 0 records and writes; here `s` may hold no particles (a distributed run).
     if (quasi_static::mpi_rank() != 0) return {SolverEnd::elsewhere};

@@ -32,8 +32,14 @@ struct SolverHooks {
   std::function<bool()> finished;
   // Static, distributed: whether the record at dz needs the whole state (a snapshot).
   std::function<bool(double dz_m)> wants_state;
-  // Static with bond failure: the bonds of each break event (rank 0).
+  // Static with bond failure: the bonds of each break event (rank 0); at each safe point what to
+  // do (0 go on, 1 checkpoint, 2 checkpoint and stop; rank 0, by the equilibria solved so far)
+  // and the checkpoint's writer (rank 0, the whole state in the run's State); the progress of a
+  // resumed run (else null).
   std::function<void(const std::vector<quasi_static::StaticBreak>&)> static_breaks;
+  std::function<int(std::int64_t equilibria)> static_safe_point;
+  std::function<void(const quasi_static::BreakingProgress&)> write_static_checkpoint;
+  const quasi_static::BreakingProgress* static_resume = nullptr;
 };
 
 /// How the loop ended.

@@ -125,6 +125,16 @@ class BendingProtocol final : public qs::StaticProtocol {
     const bool end = run.writes() && ss_.finished && ss_.finished();
     return qs::mpi_max(end ? 1.0 : 0.0) > 0;
   }
+  bool safe_point(const qs::BreakingProgress& progress, qs::StaticRun& run) override {
+    if (!ss_.safe_point) return false;
+    const int mine = run.writes() ? ss_.safe_point(progress.stats.equilibria) : 0;
+    const int act = static_cast<int>(qs::mpi_max(static_cast<double>(mine)));
+    if (act == 0) return false;
+    run.with_whole([&] {
+      if (run.writes() && ss_.write_checkpoint) ss_.write_checkpoint(progress);
+    });
+    return act == 2;
+  }
 
  private:
   const Spec& spec_;
@@ -145,16 +155,18 @@ int static_increments(const StaticSpec& ss) {
 StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, State& s,
                        Progress& pr, const std::function<void(const Record&)>& record) {
   const std::size_t nb = s.bodies.size();
-  // Supports touching the beam: add_supports left them approach_gap away.
-  for (std::size_t k = 0; k < nb; ++k) {
-    const double side = k < kFirstUpper ? -1.0 : 1.0;
-    s.bodies[k].position.z -= side * spec.approach_gap_m;
-    s.bodies[k].velocity = Vec3{};
+  if (!ss.resume) {  // (a resumed run's supports, z0 and phase are its checkpoint's)
+    // Supports touching the beam: add_supports left them approach_gap away.
+    for (std::size_t k = 0; k < nb; ++k) {
+      const double side = k < kFirstUpper ? -1.0 : 1.0;
+      s.bodies[k].position.z -= side * spec.approach_gap_m;
+      s.bodies[k].velocity = Vec3{};
+    }
+    pr.z0.resize(nb);
+    for (std::size_t k = 0; k < nb; ++k) pr.z0[k] = s.bodies[k].position.z;
+    pr.phase = Progress::loading;
+    pr.approach_steps = 0;
   }
-  pr.z0.resize(nb);
-  for (std::size_t k = 0; k < nb; ++k) pr.z0[k] = s.bodies[k].position.z;
-  pr.phase = Progress::loading;
-  pr.approach_steps = 0;
 
   BendingProtocol protocol(spec, ss, pr, record);
   const double h = protocol.step_m();
@@ -165,7 +177,7 @@ StaticStats run_static(const Spec& spec, const StaticSpec& ss, const Model& m, S
   opt.contact_margin_m = std::max(10.0 * h, 0.05 * rmin);
   opt.max_approach_m = h;
   qs::StaticRun run(m, s, opt);
-  const StaticStats st = run.run(protocol);
+  const StaticStats st = run.run(protocol, ss.resume);
   pr.phase = Progress::done;
   return st;
 }

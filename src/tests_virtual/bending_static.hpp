@@ -43,6 +43,13 @@ struct StaticSpec {
   bool failure = false;
   std::function<void(const std::vector<quasi_static::StaticBreak>&)> on_breaks;
   std::function<bool()> finished;
+  // Checkpoints of a run with failure, at its safe points (quasi_static/static_run.hpp): what to
+  // do there, asked on rank 0 with the equilibria solved so far (0: go on, 1: write a
+  // checkpoint, 2: write one and stop); the writer, called on rank 0 with the whole state in
+  // `s`; and the progress of the checkpoint a resumed run goes on from (else null).
+  std::function<int(std::int64_t equilibria)> safe_point;
+  std::function<void(const quasi_static::BreakingProgress&)> write_checkpoint;
+  const quasi_static::BreakingProgress* resume = nullptr;
 };
 
 /// Thrown by run_static when StaticSpec::stop_requested asked it to stop, in an increment (the

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include <sys/wait.h>
 #include <unistd.h>  // environ
 
 #include "support/cli.hpp"
@@ -106,15 +107,13 @@ int count(const std::string& text, const std::string& what) {
   return n;
 }
 
-// `flexdem bend CFG -o DIR EXTRA` on two MPI ranks; its output, and its exit status in `status`.
-std::string run_two_ranks(const fs::path& cfg, const fs::path& dir, const std::string& extra,
-                          int& status) {
+// `flexdem ARGS` on two MPI ranks; its output, and its exit status in `status`.
+std::string run_two_ranks(const std::string& args, int& status) {
   // --oversubscribe: a machine with fewer than two cores (or slots) still runs both ranks.
   const std::string mpi = without_mpi_environment() +
                           "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 "
                           "OMPI_MCA_rmaps_base_oversubscribe=1 mpirun -n 2 " +
-                          std::string(FLEXDEM_BINARY) + " bend " + cfg.string() + " -o " +
-                          dir.string() + " " + extra + " 2>&1";
+                          std::string(FLEXDEM_BINARY) + " " + args + " 2>&1";
   std::FILE* p = popen(mpi.c_str(), "r");
   if (!p) {
     status = -1;
@@ -125,6 +124,12 @@ std::string run_two_ranks(const fs::path& cfg, const fs::path& dir, const std::s
   while (std::fgets(buf, sizeof buf, p)) out += buf;
   status = pclose(p);
   return out;
+}
+
+// `flexdem bend CFG -o DIR EXTRA` on two MPI ranks.
+std::string run_two_ranks(const fs::path& cfg, const fs::path& dir, const std::string& extra,
+                          int& status) {
+  return run_two_ranks("bend " + cfg.string() + " -o " + dir.string() + " " + extra, status);
 }
 
 // The integer value of `"key": N` in a result.json; -1 where it is missing.
@@ -240,6 +245,19 @@ TEST(BendingStaticMpi, a_distributed_run_holds_a_slab_per_rank_and_gives_the_out
   fs::remove_all(runs.tmp);
 }
 
+// The breaks of a run's breaks.csv as "id_i,id_j,mode,event" rows, in order.
+std::vector<std::string> break_rows(const fs::path& dir) {
+  std::ifstream in(dir / "breaks.csv");
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    if (f.size() >= 12 && f[0] != "step") rows.push_back(f[2] + "," + f[3] + "," + f[7] + "," + f[11]);
+  }
+  return rows;
+}
+
 // To fracture (docs/static-fracture.md): the jittered beam with a constant strength, distributed
 // over two slabs by the multigrid method. The same bonds break in the same events, in the same
 // order, and the peak force agrees to 1e-6.
@@ -270,20 +288,7 @@ TEST(BendingStaticMpi, to_fracture_two_processes_break_the_bonds_of_one_in_the_s
                     "installs): the two-process check of the static solver is skipped";
   TwoRuns runs;
   ASSERT_NO_FATAL_FAILURE(run_one_and_two(kFractureConfig, "bend_static_fracture_mpi", runs));
-  auto breaks = [](const fs::path& dir) {
-    std::ifstream in(dir / "breaks.csv");
-    std::vector<std::string> rows;
-    for (std::string line; std::getline(in, line);) {
-      // id_i, id_j, mode and event: columns 3, 4, 8 and 12.
-      std::vector<std::string> f;
-      std::stringstream ss(line);
-      for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
-      if (f.size() < 12) continue;
-      rows.push_back(f[2] + "," + f[3] + "," + f[7] + "," + f[11]);
-    }
-    return rows;
-  };
-  const std::vector<std::string> b1 = breaks(runs.one), b2 = breaks(runs.two);
+  const std::vector<std::string> b1 = break_rows(runs.one), b2 = break_rows(runs.two);
   ASSERT_GT(b1.size(), 3u) << "the beam should break";
   EXPECT_EQ(b1, b2);
   const bending::Result e1 = bending::read_result((runs.one / "result.json").string());
@@ -292,6 +297,34 @@ TEST(BendingStaticMpi, to_fracture_two_processes_break_the_bonds_of_one_in_the_s
   EXPECT_NEAR(e2.F_max_N, e1.F_max_N, 1e-6 * e1.F_max_N);
   EXPECT_EQ(e2.n_broken_bonds, e1.n_broken_bonds);
   EXPECT_EQ(count(runs.out2, "fracture: "), 1) << runs.out2;
+  fs::remove_all(runs.tmp);
+}
+
+
+// Stopped at a safe point with a checkpoint on two ranks (exit status 75) and resumed on two: the
+// breaks of one uninterrupted process.
+TEST(BendingStaticMpi, to_fracture_a_two_process_run_stops_with_a_checkpoint_and_resumes_on_two) {
+  if (!have_mpirun())
+    GTEST_SKIP() << "mpirun is not installed (Debian: openmpi-bin, which scripts/install-deps "
+                    "installs): the two-process check of the static solver is skipped";
+  TwoRuns runs;
+  ASSERT_NO_FATAL_FAILURE(run_one_and_two(kFractureConfig, "bend_static_fracture_resume", runs));
+  const fs::path split = runs.tmp / "split";
+  int status = 0;
+  const std::string first = run_two_ranks(runs.tmp / "beam.toml", split,
+                                          "--set checkpoint.stop_at_step=20", status);
+  ASSERT_TRUE(WIFEXITED(status)) << first;
+  EXPECT_EQ(WEXITSTATUS(status), 75) << first;
+  ASSERT_TRUE(fs::exists(split / "checkpoint.bin")) << first;
+  EXPECT_FALSE(fs::exists(split / "result.json"));
+  const std::string second = run_two_ranks("resume " + split.string(), status);
+  ASSERT_EQ(status, 0) << second;
+  const bending::Result e1 = bending::read_result((runs.one / "result.json").string());
+  const bending::Result e2 = bending::read_result((split / "result.json").string());
+  EXPECT_NEAR(e2.F_max_N, e1.F_max_N, 1e-6 * e1.F_max_N);
+  EXPECT_EQ(e2.n_broken_bonds, e1.n_broken_bonds);
+  EXPECT_EQ(break_rows(split), break_rows(runs.one));
+  EXPECT_EQ(count(second, "fracture: "), 1) << second;
   fs::remove_all(runs.tmp);
 }
 

@@ -15,7 +15,12 @@
 #include <string>
 #include <vector>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "support/cli.hpp"
+#include "support/outputs.hpp"
 #include "support/temp_dir.hpp"
 
 namespace {
@@ -137,6 +142,143 @@ TEST(BendStaticFracture, outputs_report_the_break_events_consistently_with_the_t
   // The plots: the traced curve and the crack path.
   EXPECT_TRUE(fs::exists(out / "force_displacement.png"));
   EXPECT_TRUE(fs::exists(out / "crack_path.png"));
+  fs::remove_all(dir);
+}
+
+
+/// The breaks of a run as "id_i,id_j,mode,event" rows, in order.
+std::vector<std::string> break_rows(const fs::path& dir) {
+  std::istringstream in(slurp(dir / "breaks.csv"));
+  std::vector<std::string> rows;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) f.push_back(c);
+    if (f.size() >= 12) rows.push_back(f[2] + "," + f[3] + "," + f[7] + "," + f[11]);
+  }
+  return rows;
+}
+
+void expect_same_fracture(const fs::path& straight, const fs::path& other) {
+  EXPECT_EQ(break_rows(straight), break_rows(other));
+  const std::string a = slurp(straight / "result.json"), b = slurp(other / "result.json");
+  ASSERT_FALSE(b.empty()) << "no result.json in " << other;
+  EXPECT_NEAR(number(b, "F_max_N"), number(a, "F_max_N"), 1e-6 * number(a, "F_max_N"));
+  EXPECT_EQ(number(b, "n_broken_bonds"), number(a, "n_broken_bonds"));
+  EXPECT_EQ(number(b, "break_events"), number(a, "break_events"));
+  EXPECT_NEAR(number(b, "first_break_m"), number(a, "first_break_m"), 1e-6 * number(a, "first_break_m"));
+  // The curve has the same rows (one per equilibrium on the path).
+  const std::string ca = slurp(straight / "force_displacement.csv");
+  const std::string cb = slurp(other / "force_displacement.csv");
+  EXPECT_EQ(std::count(ca.begin(), ca.end(), '\n'), std::count(cb.begin(), cb.end(), '\n'));
+}
+
+// A static run to fracture keeps a checkpoint at its safe points (checkpoint.every_steps counts
+// equilibria): killed with SIGKILL at random moments and resumed each time, it ends with the
+// breaks, the events and the peak of an uninterrupted run. (Not the same bits: a resumed solve
+// starts with a fresh factor or hierarchy, so its Newton iterates differ within the tolerance.)
+TEST(BendStaticFracture, sigkills_and_resumes_end_with_the_breaks_and_peak_of_an_uninterrupted_run) {
+  const fs::path dir = flexdem::test::temp_dir("flexdem-bend-static-fracture-kill");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "beam.toml") << kConfig;
+  const std::string cfg = (dir / "beam.toml").string();
+  const std::vector<std::string> set = {"--threads", "1", "--set", "test.increments=48", "--set",
+                                        "checkpoint.every_steps=1", "--set", "output.plots=false"};
+  std::vector<std::string> straight = {"bend", cfg, "-o", (dir / "straight").string()};
+  straight.insert(straight.end(), set.begin(), set.end());
+  std::string args;
+  for (const std::string& a : straight) args += a + " ";
+  const auto r = run_flexdem(args);
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_GT(break_rows(dir / "straight").size(), 5u);
+
+  const std::string out = (dir / "killed").string(), log = (dir / "killed.log").string();
+  std::vector<std::string> fresh = {"bend", cfg, "-o", out, "--force"};
+  fresh.insert(fresh.end(), set.begin(), set.end());
+  // Each start is killed at a moment drawn after its first checkpoint exists (so that every kill
+  // but the first meets a run that resumed), until six kills; then the last resume runs to the
+  // end.
+  std::uint64_t rng = 4242;
+  int kills = 0, starts = 0;
+  bool finished = false;
+  const fs::path ck = fs::path(out) / "checkpoint.bin";
+  while (kills < 6 && starts < 30 && !finished) {
+    ++starts;
+    const bool resume = fs::exists(ck);
+    const auto before = resume ? fs::last_write_time(ck) : fs::file_time_type{};
+    const pid_t pid = flexdem::testing::spawn_flexdem(
+        resume ? std::vector<std::string>{"resume", out, "--threads", "1"} : fresh, log);
+    ASSERT_GT(pid, 0);
+    int st = 0;
+    // Until a new checkpoint is written (or the run ends), then a little longer.
+    for (int k = 0; k < 20000; ++k) {
+      if (waitpid(pid, &st, WNOHANG) != 0) {
+        finished = true;
+        break;
+      }
+      if (fs::exists(ck) && fs::last_write_time(ck) != before) break;
+      usleep(1000);
+    }
+    if (finished) {
+      ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << slurp(log);
+      break;
+    }
+    rng = rng * 6364136223846793005ull + 1442695040888963407ull;
+    usleep(static_cast<useconds_t>((rng >> 33) % 300000));
+    if (waitpid(pid, &st, WNOHANG) == 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &st, 0);
+      ++kills;
+      flexdem::testing::expect_outputs_complete_or_absent(out);
+    } else {
+      ASSERT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << slurp(log);
+      finished = true;
+    }
+  }
+  std::printf("%d SIGKILLs in %d starts\n", kills, starts);
+  EXPECT_GE(kills, 2) << "the run ended before it could be killed twice";
+  if (!finished) {
+    const auto last = run_flexdem("resume " + out + " --threads 1");
+    ASSERT_EQ(last.status, 0) << last.output;
+  }
+  expect_same_fracture(dir / "straight", out);
+  fs::remove_all(dir);
+}
+
+// SIGINT is heard at the next safe point: a checkpoint, exit status 130, and the resumed run ends
+// like an uninterrupted one.
+TEST(BendStaticFracture, sigint_checkpoints_at_the_next_equilibrium_and_the_resumed_run_matches) {
+  const fs::path dir = flexdem::test::temp_dir("flexdem-bend-static-fracture-sigint");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "beam.toml") << kConfig;
+  const std::string cfg = (dir / "beam.toml").string();
+  const std::string set = " --threads 1 --set test.increments=16 --set output.plots=false";
+  const auto straight = run_flexdem("bend " + cfg + " -o " + (dir / "straight").string() + set);
+  ASSERT_EQ(straight.status, 0) << straight.output;
+  const std::string out = (dir / "split").string(), log = (dir / "split.log").string();
+  const pid_t pid = flexdem::testing::spawn_flexdem(
+      {"bend", cfg, "-o", out, "--threads", "1", "--set", "test.increments=16", "--set",
+       "output.plots=false"},
+      log);
+  ASSERT_GT(pid, 0);
+  // Once the loading has begun (the curve exists), interrupt.
+  for (int k = 0; k < 3000 && !fs::exists(fs::path(out) / "force_displacement.csv"); ++k) usleep(1000);
+  usleep(100000);
+  kill(pid, SIGINT);
+  int st = 0;
+  waitpid(pid, &st, 0);
+  ASSERT_TRUE(WIFEXITED(st)) << slurp(log);
+  if (WEXITSTATUS(st) == 0) GTEST_SKIP() << "the run finished before the signal came";
+  EXPECT_EQ(WEXITSTATUS(st), 130) << slurp(log);
+  ASSERT_TRUE(fs::exists(fs::path(out) / "checkpoint.bin")) << slurp(log);
+  EXPECT_FALSE(fs::exists(fs::path(out) / "result.json"));
+  const auto resumed = run_flexdem("resume " + out + " --threads 1");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  expect_same_fracture(dir / "straight", out);
   fs::remove_all(dir);
 }
 

@@ -59,18 +59,8 @@ TEST_F(BendStaticInput, non_positive_tolerance_names_the_key_and_its_bound) {
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
-// A static run to fracture (docs/static-fracture.md) keeps no checkpoints and damps nothing: the
-// keys that ask for them are named, before anything is written.
-TEST_F(BendStaticInput, a_checkpoint_key_with_static_fracture_is_named_and_nothing_is_written) {
-  const auto r = bend("solver = \"static\"",
-                      "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n"
-                      "[checkpoint]\nevery_steps = 100\n");
-  EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("'checkpoint.every_steps'"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("keeps no checkpoints"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(dir / "out"));
-}
-
+// A static run to fracture (docs/static-fracture.md) damps nothing: the key that asks for
+// damping is named, before anything is written.
 TEST_F(BendStaticInput, damping_with_static_fracture_is_named_with_its_value_and_unit) {
   const auto r = bend("solver = \"static\"",
                       "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n"
