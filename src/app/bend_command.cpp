@@ -1,5 +1,6 @@
 #include "app/bend_command.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -22,6 +23,7 @@
 #include "core/parallel.hpp"
 #include "core/version.hpp"
 #include "quasi_static/petsc_env.hpp"
+#include "quasi_static/static_run.hpp"
 
 namespace flexdem::app {
 
@@ -108,7 +110,23 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
            : act == CheckpointPolicy::write ? SP::checkpoint
                                             : SP::checkpoint_and_stop;
   };
+  double f_peak_N = 0;  // a static fracture's highest force so far (its progress line)
+  const bool static_fracture = run.run_state().failure;
   const bending::SolverEnd end = run.run(safe_point, [&](const bending::Record& r) {
+    if (r.point && static_fracture) {
+      // A static run to fracture: equilibria and break events, no clock; the remaining time is
+      // not known (the path after the peak is as long as the crack makes it).
+      f_peak_N = std::max(f_peak_N, r.f_upper_N);
+      if (!line.due()) return;
+      const quasi_static::StaticPoint& pt = *r.point;
+      line.print(fmt::format("increment {:>4d}  equilibria {:>6d}  events {:>5d}  broken {:>5d}  "
+                             "dz = {:.4g} um  F = {:.4g} N ({:.0f} % of the peak){}",
+                             pt.increment, pt.equilibria, pt.events, pt.broken, r.dz_m * 1e6,
+                             r.f_upper_N,
+                             f_peak_N > 0 ? 100 * r.f_upper_N / f_peak_N : 100.0,
+                             pt.branch == quasi_static::StaticPoint::snap_back ? "  snap-back" : ""));
+      return;
+    }
     if (!line.due()) return;
     const double el =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();

@@ -46,7 +46,8 @@ cfg::Schema bend_schema() {
       .doc("With bond failure on ([strength]): the test ends once bonds have broken and the "
            "force has stayed below this fraction of its peak over a further test.stop_hold times "
            "the displacement at the peak, or at test.dz_max; 0 always runs to test.dz_max. A "
-           "static run (test.solver = \"static\") ends at the first equilibrium below it "
+           "static run (test.solver = \"static\") ends at the first equilibrium whose control "
+           "force (the force at the furthest support position reached, F_control_N) is below it "
            "(docs/static-fracture.md).");
   s.real("test.stop_hold", Dim::none).def(0.1).ge(0)
       .doc("See test.stop_drop: how long (as a fraction of the displacement at the peak force) "
@@ -77,8 +78,13 @@ cfg::Schema bend_schema() {
   add_checkpoint_keys(s, "one time step of the approach or the loading; in a static run to "
                          "fracture (test.solver = \"static\" with [strength]) one equilibrium "
                          "solved, and a checkpoint is written at the next committed one");
-  s.table("damping", "Optional global viscous damping.");
+  s.table("damping", "Optional damping of the explicit run: global viscous and Cundall's local.");
   s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
+  s.real("damping.local", Dim::none).def(0.0).ge(0).lt(1)
+      .doc("Local non-viscous damping coefficient alpha (Cundall; PFC's default is 0.7): each "
+           "force and torque component of a particle loses alpha times its magnitude against "
+           "its velocity. It damps the motion out of balance, not a steady motion, so it takes "
+           "up the stress waves of bond breaks without a drag on slow loading.");
   return s;
 }
 
@@ -139,12 +145,17 @@ bending::RunSpec read_bend(const cfg::Config& c) {
                                    "no velocities to damp; leave the key out (the energy a "
                                    "break releases is booked as dissipated, docs/static-fracture.md)",
                                    src, c.real("damping.viscous_rate")));
+    if (c.present("damping.local") && c.real("damping.local") != 0)
+      throw InputError(fmt::format("{}: key 'damping.local' = {:g}: a static run has no "
+                                   "velocities to damp; leave the key out",
+                                   src, c.real("damping.local")));
   }
   r.specimen = read_specimen(c);
   r.stop_drop = c.real("test.stop_drop");
   r.stop_hold = c.real("test.stop_hold");
   r.density_scale = c.real("test.density_scale");
   r.viscous_damping_per_s = c.real("damping.viscous_rate");
+  r.local_damping = c.real("damping.local");
   r.stepping = read_time_stepping(c);
   return r;
 }

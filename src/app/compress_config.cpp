@@ -48,8 +48,13 @@ cfg::Schema compress_schema() {
   s.boolean("output.plots").def(true)
       .doc("Write stress_strain.png (scripts/plot_compression.py, needs /usr/bin/python3 with "
            "numpy and matplotlib) at the end of the run.");
-  s.table("damping", "Optional global viscous damping.");
+  s.table("damping", "Optional damping of the explicit run: global viscous and Cundall's local.");
   s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
+  s.real("damping.local", Dim::none).def(0.0).ge(0).lt(1)
+      .doc("Local non-viscous damping coefficient alpha (Cundall; PFC's default is 0.7): each "
+           "force and torque component of a particle loses alpha times its magnitude against "
+           "its velocity. It damps the motion out of balance, not a steady motion, so it takes "
+           "up the stress waves of bond breaks without a drag on slow loading.");
   return s;
 }
 
@@ -87,6 +92,7 @@ compression::RunSpec read_compress(const cfg::Config& c) {
   r.specimen = read_specimen(c);
   r.density_scale = c.real("test.density_scale");
   r.viscous_damping_per_s = c.real("damping.viscous_rate");
+  r.local_damping = c.real("damping.local");
   r.stepping = read_time_stepping(c);
   return r;
 }

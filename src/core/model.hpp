@@ -18,6 +18,10 @@ struct Model {
 
   double dt_s = 0;                        // time step
   double viscous_damping_per_s = 0;       // mass-proportional damping rate gamma [1/s]; 0 = off
+  // Local non-viscous damping coefficient alpha [-] (Cundall 1987; Potyondy & Cundall 2004, the
+  // PFC default 0.7): each component of a free particle's force and torque loses alpha times its
+  // magnitude against the velocity, F_k -= alpha |F_k| sign(v_k). 0 = off.
+  double local_damping = 0;
   double neighbor_skin_m = 0;             // Verlet skin; rebuild when max displacement > skin/2
   double max_step_displacement_frac = 0.1; // a particle moving > this * radius in one step is a
                                            // blow-up (reported, run stops)

@@ -358,8 +358,9 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
   const double l0 = protocol.level(0);
   double lc = l0;               // the committed level
   double l_max = lc;            // the highest level reached (the branch)
-  std::vector<double> dq_last;  // the last loading step's displacements (the predictor)
+  std::vector<double> dq_last;  // the last committed step's displacements (the predictor)
   double dl_last = 0;           // and its change of level
+  double arrested = 0;          // the largest ratio where a crack arrested (0: none pending)
   int k = 1;                    // the increment the loading is in
   bool after_break = false;     // the committed state follows a break event
   if (resume) {
@@ -424,7 +425,9 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
   // whether the test is over.
   auto event = [&](Trial& ev, bool committed) {
     if (!committed) {
-      if (ev.level > lc) dq_last = ev.q, dl_last = ev.level - lc;
+      // Up or down (a snap-back step): the last move of the damaged beam predicts the next
+      // one better than a loading step of the beam before its last breaks.
+      if (ev.level != lc) dq_last = ev.q, dl_last = ev.level - lc;
       system_at(protocol, ev.level);  // (the search's last System may be another level's)
       commit_with_work(protocol, k, ev.level, ev.q, ev.nr);
       lc = ev.level;
@@ -470,6 +473,7 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
       Trial up = committed_trial();
       if (up.max_ratio < 1.0 - tol) {  // arrested: loading resumes above the committed level
         after_break = false;
+        arrested = up.max_ratio;
         while (k <= total && protocol.level(k) <= lc + 1e-12 * std::fabs(lc)) ++k;
         if (k > total) break;
         safe_point();
@@ -507,6 +511,26 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
     }
     if (k > total) break;
     const double to = protocol.level(k);
+    // After an arrest the next break is near: scaled from the test's start by the largest ratio
+    // (exact for a linear network, as the snap-back's first guess), it is tried before the
+    // increment's level, and brackets the search from whichever side it lands on.
+    std::optional<Trial> lo_hint;
+    if (arrested > 0) {
+      const double guess = l0 + (lc - l0) / arrested;
+      arrested = 0;
+      if (guess > lc && guess < to) {
+        Trial g = trial_at(protocol, k, lc, guess, predictor(guess));
+        if (g.max_ratio >= 1.0 - tol) {
+          Trial ev = g.max_ratio <= 1.0 + tol
+                         ? std::move(g)
+                         : find_break(protocol, k, lc, committed_trial(), std::move(g));
+          done = event(ev, false);
+          if (!done) safe_point();
+          continue;
+        }
+        lo_hint = std::move(g);
+      }
+    }
     Trial hi = trial_at(protocol, k, lc, to, predictor(to));
     if (hi.max_ratio < 1.0 - tol) {  // no break in this increment
       dq_last = hi.q, dl_last = to - lc;
@@ -524,8 +548,8 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
       if (!done) safe_point();
       continue;
     }
-    // A break lies between the committed level and this increment's: its level.
-    Trial lo = committed_trial();
+    // A break lies between the committed level (or the guess below it) and this increment's.
+    Trial lo = lo_hint ? std::move(*lo_hint) : committed_trial();
     if (lo.max_ratio >= 1.0 - tol) {
       done = event(lo, true);
     } else {

@@ -4,6 +4,7 @@
 #include "core/reduce.hpp"
 
 #include <array>
+#include <cmath>
 #include <tuple>
 
 namespace flexdem {
@@ -101,7 +102,7 @@ void gather_pair_loads(Particles& p, const Workspace& w) {
 
 DampingEnergy apply_damping_and_constraints(const Model& m, State& s) {
   Particles& p = s.particles;
-  const double g = m.viscous_damping_per_s, dt = m.dt_s;
+  const double g = m.viscous_damping_per_s, al = m.local_damping, dt = m.dt_s;
   const auto r = deterministic_sum<2>(p.size(), [&](std::size_t a, std::array<double, 2>& acc) {
     if (p.motion[a] == Motion::prescribed) {
       // The constraint supplies -F to keep v fixed; its power is -F.v.
@@ -109,6 +110,18 @@ DampingEnergy apply_damping_and_constraints(const Model& m, State& s) {
                  p.ty[a] * p.wy[a] + p.tz[a] * p.wz[a]) *
                 dt;
       return;
+    }
+    if (al > 0) {
+      // Cundall's local damping: a force component pushing along the motion is reduced by
+      // alpha |F|, one pushing against it is increased by as much; its power is -alpha |F| |v|.
+      // Zero where the particle is in equilibrium (F = 0), so the static state is not changed.
+      double* f[6] = {&p.fx[a], &p.fy[a], &p.fz[a], &p.tx[a], &p.ty[a], &p.tz[a]};
+      const double v[6] = {p.vx[a], p.vy[a], p.vz[a], p.wx[a], p.wy[a], p.wz[a]};
+      for (int k = 0; k < 6; ++k) {
+        const double d = al * std::abs(*f[k]);
+        if (v[k] > 0) *f[k] -= d, acc[0] += d * v[k] * dt;
+        else if (v[k] < 0) *f[k] += d, acc[0] -= d * v[k] * dt;
+      }
     }
     if (g <= 0) return;
     const double m_ = 1.0 / p.inv_mass[a], I = 1.0 / p.inv_inertia[a];

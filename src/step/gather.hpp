@@ -13,11 +13,12 @@ namespace flexdem {
 void gather_pair_loads(Particles& p, const Workspace& w);
 
 struct DampingEnergy {
-  double dissipated = 0;       // viscous damping, this step [J]
+  double dissipated = 0;       // viscous and local damping, this step [J]
   double constraint_work = 0;  // work done on prescribed particles by their constraint [J]
 };
-/// Mass-proportional viscous damping F -= gamma m v, T -= gamma I w (off when gamma = 0), and the
-/// work of the constraint that holds prescribed particles at their velocity.
+/// Local damping F_k -= alpha |F_k| sign(v_k) (Model::local_damping, on the force of the bonds and
+/// contacts), then mass-proportional viscous damping F -= gamma m v, T -= gamma I w (each off at
+/// 0), and the work of the constraint that holds prescribed particles at their velocity.
 DampingEnergy apply_damping_and_constraints(const Model& m, State& s);
 
 }  // namespace flexdem

@@ -57,18 +57,37 @@ bool FractureObserver::after_loading_step(double f, double dz, double stop_drop,
   return dropped;
 }
 
+bool FractureObserver::after_equilibrium(double f, double dz, double stop_drop) {
+  // The work along the traced path (the snap-back branch, dz falling, counts negative).
+  work += 0.5 * (f + f_prev) * (dz - dz_prev);
+  f_prev = f, dz_prev = dz;
+  if (f > f_max) f_max = f, dz_at_f_max = dz;
+  // Below the furthest position reached, the path is the snap-back branch: under displacement
+  // control the beam would stand at dz_reached, where the bond now at its strength is past it,
+  // and break in a cascade. Its force there, not the branch's, is what the stop level means.
+  const double fc = control_force_N(f, dz);
+  dz_reached = std::max(dz_reached, dz);
+  const bool dropped = stop_drop > 0 && n_broken > 0 && fc < stop_drop * f_max;
+  if (dropped) stopped_by_drop = 1;
+  return dropped;
+}
+
 std::vector<double> FractureObserver::pack() const {
   return {f_max,          dz_at_f_max, work,    f_prev,   dz_prev,        first_break_dz, first_x,
           first_y,        first_z,     n_broken, ke_max_to_end, stopped_by_drop, below_since_dz,
-          elastic_max};
+          elastic_max,    dz_reached};
 }
 
 void FractureObserver::unpack(const std::vector<double>& v) {
-  if (v.size() != 14) throw io::CheckpointError("section 'bend.fracture' is malformed");
+  // (14 values: a checkpoint written before dz_reached was kept, by an explicit run, where it
+  // is not used.)
+  if (v.size() != 15 && v.size() != 14)
+    throw io::CheckpointError("section 'bend.fracture' is malformed");
   f_max = v[0], dz_at_f_max = v[1], work = v[2], f_prev = v[3], dz_prev = v[4];
   first_break_dz = v[5], first_x = v[6], first_y = v[7], first_z = v[8], n_broken = v[9];
   ke_max_to_end = v[10], stopped_by_drop = v[11], below_since_dz = v[12];
   elastic_max = v[13];
+  dz_reached = v.size() == 15 ? v[14] : std::max(dz_prev, dz_at_f_max);
 }
 
 void RunState::save(io::CheckpointWriter& cw) const {
@@ -298,6 +317,7 @@ std::optional<TimeStepEstimate> BendRun::start() {
   run_.fit.window = spec_.fit_window;
   m_.finalize_pairs(spec_.specimen.restitution, spec_.specimen.friction);
   m_.viscous_damping_per_s = spec_.viscous_damping_per_s;
+  m_.local_damping = spec_.local_damping;
   double rmin = 1e300;
   for (double r : s_.particles.radius) rmin = std::min(rmin, r);
   m_.neighbor_skin_m = 0.1 * rmin;
@@ -316,7 +336,8 @@ void BendRun::open_outputs(const io::CheckpointReader* resume) {
   // A static run to fracture: where on the traced path each point is (docs/static-fracture.md).
   const bool events = run_.failure && spec_.is_static;
   if (events)
-    for (const char* q : {"break_events", "point", "snap_back", "support_work_J", "released_J"})
+    for (const char* q : {"break_events", "point", "snap_back", "support_work_J", "released_J",
+                          "F_control_N"})
       cols.push_back(q);
   out_ = std::make_unique<BendOutputs>(dir_, cols, run_.failure, run_, resume, events);
 }
@@ -345,6 +366,7 @@ void BendRun::on_record(const Record& r) {
       row.push_back(pt.branch == quasi_static::StaticPoint::snap_back ? 1.0 : 0.0);
       row.push_back(s_.energy.body_work);
       row.push_back(s_.energy.fracture + s_.energy.dissipated);
+      row.push_back(run_.fracture.control_force_N(r.f_upper_N, r.dz_m));
     }
   }
   out_->row(row);
@@ -399,9 +421,13 @@ SolverEnd BendRun::run(const std::function<SafePoint(std::int64_t step)>& safe_p
   };
   hooks.finished = [&] {
     if (!run_.failure) return false;
-    // A static run ends at the first equilibrium below the stop level: its force does not ring.
+    // A static run ends at the first equilibrium whose control force is below the stop level:
+    // its force does not ring.
+    if (spec_.is_static)
+      return run_.fracture.after_equilibrium(upper_force_N(s_), upper_dz_m(run_.progress, s_),
+                                             spec_.stop_drop);
     return run_.fracture.after_loading_step(upper_force_N(s_), upper_dz_m(run_.progress, s_),
-                                            spec_.stop_drop, spec_.is_static ? 0.0 : spec_.stop_hold);
+                                            spec_.stop_drop, spec_.stop_hold);
   };
   hooks.static_breaks = [&](const std::vector<quasi_static::StaticBreak>& b) {
     if (b.empty()) return;

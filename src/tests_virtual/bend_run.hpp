@@ -6,6 +6,7 @@
 // solved by the solver test.solver names (tests_virtual/bend_solver.hpp). `flexdem bend`
 // (app/bend_command.cpp) is a thin command over BendRun: it prepares the output directory,
 // generates the specimen when asked to, writes the checkpoints the policy asks for, and prints.
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -42,6 +43,7 @@ struct RunSpec {
   double stop_drop = 0.3, stop_hold = 0.1;     // the end at a held force drop (FractureObserver)
   double density_scale = 1;
   double viscous_damping_per_s = 0;
+  double local_damping = 0;  // Model::local_damping [-]
   virtual_test::TimeStepping stepping;  // the explicit solver's
 };
 
@@ -64,6 +66,7 @@ struct FractureObserver {
   double n_broken = 0, ke_max_to_end = 0, stopped_by_drop = 0;
   double below_since_dz = -1;  // where the force last fell below the stop level, or -1
   double elastic_max = 0;      // largest elastic energy recorded so far [J]
+  double dz_reached = 0;       // the furthest support position so far [m]
   /// Bonds broken in the last step, with the upper supports at dz.
   void on_breaks(const std::vector<BondBreak>& breaks, double dz_m);
   /// Every record: the post-peak indicator (kinetic over the largest elastic energy so far,
@@ -74,6 +77,18 @@ struct FractureObserver {
   /// further stop_hold times the displacement at the peak (so a momentary dip, the beam
   /// springing off a support as a break releases a stress wave, does not end it).
   bool after_loading_step(double f_N, double dz_m, double stop_drop, double stop_hold);
+  /// A static run's equilibrium (docs/static-fracture.md): the same bookkeeping, but the test is
+  /// over at the first equilibrium after a break whose control force is below stop_drop of the
+  /// peak: the cascade at the furthest support position has not arrested.
+  bool after_equilibrium(double f_N, double dz_m, double stop_drop);
+  /// The force the beam would carry at the furthest support position reached (dz_reached, or
+  /// dz when further) with the bonds it has now, from its force f at dz: f dz_reached / dz, the
+  /// secant through the unloaded state (exact for a linear network; the supports' Hertz
+  /// contacts make the intact reference beam's F/dz rise by 2.6 % from 1.4 to 6.4 um).
+  double control_force_N(double f_N, double dz_m) const {
+    const double reach = std::max(dz_reached, dz_m);
+    return dz_m > 0 ? f_N * reach / dz_m : f_N;
+  }
   std::vector<double> pack() const;
   void unpack(const std::vector<double>& v);
 };

@@ -37,6 +37,7 @@ CompressRun::CompressRun(const RunSpec& spec) : spec_(spec) {
     throw InputError(fmt::format("{}: {}", spec_.specimen.source_name, e.what()));
   }
   m_.viscous_damping_per_s = spec_.viscous_damping_per_s;
+  m_.local_damping = spec_.local_damping;
   double rmin = 1e300;
   for (double r : s_.particles.radius) rmin = std::min(rmin, r);
   m_.neighbor_skin_m = 0.1 * rmin;

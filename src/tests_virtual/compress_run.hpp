@@ -31,6 +31,7 @@ struct RunSpec {
   std::array<double, 2> fit_window{0.3, 1.0};  // fractions of test.strain_max (nominal strain)
   double density_scale = 1;
   double viscous_damping_per_s = 0;
+  double local_damping = 0;  // Model::local_damping [-]
   virtual_test::TimeStepping stepping;
   bool is_static = false;    // test.solver = "static": the protocol of compression_static.hpp
   StaticSpec static_solve;   // its increments and the solve's options

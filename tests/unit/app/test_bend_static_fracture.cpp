@@ -98,7 +98,8 @@ TEST(BendStaticFracture, outputs_report_the_break_events_consistently_with_the_t
   auto br = read_columns(out / "breaks.csv", br_header);
   EXPECT_EQ(br_header,
             "step,time_s,id_i,id_j,x_m,y_m,z_m,mode,sigma_max_Pa,tau_max_Pa,energy_J,event,dz_m,F_N");
-  for (const char* c : {"break_events", "point", "snap_back", "support_work_J", "released_J"})
+  for (const char* c : {"break_events", "point", "snap_back", "support_work_J", "released_J",
+                        "F_control_N"})
     EXPECT_TRUE(fd.count(c)) << c << " missing in " << fd_header;
   const std::vector<double>&dz = fd["dz_m"], &f = fd["F_upper_N"], &point = fd["point"];
   ASSERT_GT(dz.size(), 5u);
@@ -139,6 +140,22 @@ TEST(BendStaticFracture, outputs_report_the_break_events_consistently_with_the_t
   for (std::size_t k = 1; k < dz.size(); ++k) work += 0.5 * (f[k] + f[k - 1]) * (dz[k] - dz[k - 1]);
   const double wh = number(json, "w_m") * number(json, "h_m");
   EXPECT_NEAR(number(json, "work_of_fracture_J_per_m2"), work / wh, 1e-6 * std::fabs(work / wh));
+  // The control force: F dz_reached / dz, the furthest position reached so far; the run ends at
+  // the first point after a break where it is below the stop level (0.3 of the peak here), not
+  // before, while the force on the snap-back branch may fall below that level earlier.
+  const std::vector<double>& fc = fd["F_control_N"];
+  double reach = 0, peak_so_far = 0;
+  for (std::size_t k = 0; k < dz.size(); ++k) {
+    reach = std::max(reach, dz[k]);
+    peak_so_far = std::max(peak_so_far, f[k]);
+    if (dz[k] > 0) {
+      EXPECT_NEAR(fc[k], f[k] * reach / dz[k], 1e-9 * fc[k]) << "row " << k;
+    }
+    if (k + 1 < dz.size() && fd["broken_bonds"][k] > 0) {
+      EXPECT_GE(fc[k], 0.3 * peak_so_far) << "row " << k << " should have ended the run";
+    }
+  }
+  EXPECT_LT(fc.back(), 0.3 * *peak);
   // The plots: the traced curve and the crack path.
   EXPECT_TRUE(fs::exists(out / "force_displacement.png"));
   EXPECT_TRUE(fs::exists(out / "crack_path.png"));

@@ -45,6 +45,35 @@ TEST(BendRun, the_fracture_observer_stops_only_after_the_drop_is_held) {
   EXPECT_THROW(back.unpack({1, 2, 3}), io::CheckpointError);
 }
 
+TEST(BendRun, a_static_fracture_ends_when_the_force_at_the_furthest_position_has_dropped) {
+  // A linear beam of stiffness 10 N/um loaded to 10 N at 1 um, a break there, then the
+  // snap-back branch: the force on the branch falls with dz while the stiffness holds, so the
+  // force the beam would carry at 1 um (the control position) stays at the peak: not the end,
+  // however low the branch force gets.
+  FractureObserver o;
+  for (int k = 1; k <= 10; ++k) EXPECT_FALSE(o.after_equilibrium(k, 0.1e-6 * k, 0.3));
+  BondBreak b{};
+  o.on_breaks({b}, 1e-6);
+  EXPECT_FALSE(o.after_equilibrium(2.0, 0.2e-6, 0.3));  // 20 % of the peak, stiffness unchanged
+  EXPECT_DOUBLE_EQ(o.control_force_N(2.0, 0.2e-6), 10.0);
+  // The stiffness falls to 40 % of it (4 N/um): the control force 4 N, still above 3 N.
+  EXPECT_FALSE(o.after_equilibrium(2.0, 0.5e-6, 0.3));
+  // To 25 %: 2.5 N at 1 um, below 0.3 x 10 N: the cascade at the control position did not
+  // arrest before the force fell to the stop level.
+  EXPECT_TRUE(o.after_equilibrium(1.0, 0.4e-6, 0.3));
+  EXPECT_EQ(o.stopped_by_drop, 1.0);
+  EXPECT_DOUBLE_EQ(o.dz_reached, 1e-6);
+  // The work along the traced path: the snap-back branch (dz falling) counts negative.
+  const double up = 0.5 * 10 * 1e-6, down = 0.5 * (10 + 2) * (0.2e-6 - 1e-6);
+  const double back1 = 0.5 * (2 + 2) * 0.3e-6, back2 = 0.5 * (2 + 1) * (-0.1e-6);
+  EXPECT_NEAR(o.work, up + down + back1 + back2, 1e-18);
+  // Beyond the furthest position the control force is the force itself.
+  EXPECT_DOUBLE_EQ(o.control_force_N(5.0, 2e-6), 5.0);
+  FractureObserver again;
+  again.unpack(o.pack());
+  EXPECT_EQ(again.pack(), o.pack());
+}
+
 TEST(BendRun, the_fit_takes_the_window_before_the_first_break) {
   FitObserver f;
   f.window = {0.3, 1.0};
