@@ -1,5 +1,7 @@
 #include "quasi_static/drift_modes.hpp"
 
+#include <utility>
+
 #include "core/dense_lu.hpp"
 #include "core/errors.hpp"
 #include "quasi_static/petsc_env.hpp"
@@ -19,11 +21,11 @@ void solve_modes(const double (&G)[N][N], const double (&g)[N], double (&x)[N]) 
 }  // namespace
 
 DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned,
-                       const std::vector<double>* q)
-    : p_(p), q_(q), owned_(owned) {
+                       const std::vector<double>* q, std::vector<std::uint8_t> loose)
+    : p_(p), q_(q), owned_(owned), loose_(std::move(loose)) {
   // Over every particle: each rank sums the particles it owns (with MPI it may hold ghosts too,
   // quasi_static/slab.hpp), then the ranks' sums are added.
-  auto own = [&](std::size_t a) { return owned_.empty() || owned_[a] != 0; };
+  auto own = [&](std::size_t a) { return in(a); };
   double M = 0, mx = 0, my = 0, mz = 0;
   for (std::size_t a = 0; a < p.size(); ++a) {
     if (!own(a)) continue;
@@ -49,6 +51,11 @@ DriftModes::DriftModes(const Particles& p, const std::vector<std::uint8_t>& owne
 }
 
 void DriftModes::mode(std::size_t a, double (&n)[kModes][6]) const {
+  if (!loose_.empty() && loose_[a] != 0) {
+    for (int k = 0; k < kModes; ++k)
+      for (int d = 0; d < 6; ++d) n[k][d] = 0;
+    return;
+  }
   const double dx = px(a) - X_, dy = py(a) - Y_, dz = pz(a) - Z_;
   const double modes[kModes][6] = {
       {1, 0, 0, 0, 0, 0},      // translation in x
@@ -84,7 +91,7 @@ void DriftModes::constraint(int k, std::vector<double>& c) const {
 }
 
 double DriftModes::apply(const std::vector<double>& q, int k) const {
-  auto own = [&](std::size_t a) { return owned_.empty() || owned_[a] != 0; };
+  auto own = [&](std::size_t a) { return in(a); };
   double v = 0;
   for (std::size_t a = 0; a < p_.size(); ++a) {
     if (!own(a)) continue;
@@ -98,7 +105,7 @@ double DriftModes::apply(const std::vector<double>& q, int k) const {
 void DriftModes::project_load(std::vector<double>& f) const {
   // f <- f - M N G^-1 N^T f: the loads of the constraints (their Lagrange multipliers) taken
   // out, the resultant spread as a rigid acceleration field would be.
-  auto own = [&](std::size_t a) { return owned_.empty() || owned_[a] != 0; };
+  auto own = [&](std::size_t a) { return in(a); };
   double g[kModes] = {}, x[kModes];
   for (std::size_t a = 0; a < p_.size(); ++a) {
     if (!own(a)) continue;

@@ -25,8 +25,12 @@ struct DriftModes {
   /// Modes at the particles' positions, or at the positions moved by q [6 n] when given. The
   /// centre of mass and the Gram matrix are over every particle: each rank adds those it owns
   /// (owned empty: every particle; collective with MPI).
+  /// `loose` (empty: none): particles left out of the modes, [n] 1 for each; Newton passes the
+  /// ones no intact bond holds (debris, newton.cpp), which the constraints' reactions, spread
+  /// over the beam as a rigid acceleration, would otherwise load with a share no spring of
+  /// theirs can balance.
   DriftModes(const Particles& p, const std::vector<std::uint8_t>& owned,
-             const std::vector<double>* q = nullptr);
+             const std::vector<double>* q = nullptr, std::vector<std::uint8_t> loose = {});
   /// Removes from q its rigid part in the mass metric: q <- q - N G^-1 N^T M q.
   void project_displacement(std::vector<double>& q) const;
   /// Removes from the loads f the constraints' reactions: f <- f - M N G^-1 N^T f.
@@ -36,13 +40,17 @@ struct DriftModes {
   double apply(const std::vector<double>& q, int k) const;
 
  private:
-  void mode(std::size_t a, double (&n)[kModes][6]) const;
+  void mode(std::size_t a, double (&n)[kModes][6]) const;  // zero for a loose particle
+  bool in(std::size_t a) const {  // owned here and in the modes
+    return (owned_.empty() || owned_[a] != 0) && (loose_.empty() || loose_[a] == 0);
+  }
   double px(std::size_t a) const { return p_.x[a] + (q_ ? (*q_)[6 * a] : 0.0); }
   double py(std::size_t a) const { return p_.y[a] + (q_ ? (*q_)[6 * a + 1] : 0.0); }
   double pz(std::size_t a) const { return p_.z[a] + (q_ ? (*q_)[6 * a + 2] : 0.0); }
   const Particles& p_;
   const std::vector<double>* q_;
   std::vector<std::uint8_t> owned_;  // a copy: callers pass temporaries
+  std::vector<std::uint8_t> loose_;  // [n] 1: not in the modes; empty: none
   double X_ = 0, Y_ = 0, Z_ = 0;
   double G_[kModes][kModes];
 };

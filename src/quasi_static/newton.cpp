@@ -27,6 +27,25 @@ constexpr int kClippedTries = 6;
 // geometric stiffness the tangent leaves out, system.hpp). The prescribed rows' step is then
 // set to zero, so that they keep exactly the displacement the predictor gave them.
 constexpr double kPrescribedStiffness = 1e3;
+// The ground stiffness of a particle no bond holds, relative to the mean pair stiffness
+// (Newton::ground_stiffness).
+constexpr double kLooseGround = 1e-4;
+
+/// [n] 1 for each particle that no intact bond holds while others are held: debris of a
+/// fracture, left out of the rigid modes and held by kLooseGround (Newton::ground_stiffness).
+/// Empty when none is, or when no particle has a bond (a packing of contacts alone).
+std::vector<std::uint8_t> loose_particles(const State& s) {
+  std::vector<std::uint8_t> loose(s.particles.size(), 1);
+  std::size_t held = 0;
+  s.bonds.for_each([&](const auto& b) {
+    for (std::size_t k = 0; k < b.size(); ++k)
+      if (b.intact[k]) loose[b.i[k]] = loose[b.j[k]] = 0, ++held;
+  });
+  std::size_t n_loose = 0;
+  for (std::uint8_t v : loose) n_loose += v;
+  if (held == 0 || n_loose == 0) loose.clear();
+  return loose;
+}
 // A full step along a fallback-bearing direction that lowers the residual 2-norm by less than
 // this factor: the fallback is tried too, and the better taken.
 constexpr double kPoorContraction = 0.25;
@@ -48,7 +67,8 @@ class Newton {
         inv_(inv),
         opt_(opt),
         owned_(mpi_size() > 1 ? layout.owned : std::vector<std::uint8_t>{}),
-        drift_(p_, owned_) {
+        loose_(loose_particles(s)),
+        drift_(p_, owned_, nullptr, loose_) {
     // Prescribed particles (a grip's) keep the displacement the predictor gave them.
     for (std::size_t a = 0; a < p_.size(); ++a)
       if (p_.motion[a] == Motion::prescribed) {
@@ -93,6 +113,7 @@ class Newton {
   const std::vector<std::uint8_t> owned_;  // empty: every particle (one process)
   std::vector<std::uint8_t> fixed_;        // [n] 1: prescribed; empty: none
   std::vector<double> rhs_;
+  const std::vector<std::uint8_t> loose_;  // [n] 1: no intact bond holds it; empty: none
   const DriftModes drift_;
   double r_mean_ = 0, n_all_ = 0;
   std::vector<double> ground_;
@@ -114,6 +135,22 @@ void Newton::norms(const std::vector<double>& f, double& inf, double& two) const
   }
   two = std::sqrt(mpi_sum(s2));
   inf = mpi_max(mx);
+  if (debug_) {  // where the largest residual sits (FLEXDEM_NEWTON_DEBUG; this rank's particles)
+    std::size_t at = 0;
+    double best = -1;
+    for (std::size_t a = 0; a < p_.size(); ++a) {
+      if (!own(a) || fixed(a)) continue;
+      const double* fa = &f[6 * a];
+      const double F = std::sqrt(fa[0] * fa[0] + fa[1] * fa[1] + fa[2] * fa[2]);
+      const double M = std::sqrt(fa[3] * fa[3] + fa[4] * fa[4] + fa[5] * fa[5]) / r_mean_;
+      if (std::max(F, M) > best) best = std::max(F, M), at = a;
+    }
+    if (best >= 0)
+      fmt::print(stderr, "  largest residual on particle {}: F ({:.3g}, {:.3g}, {:.3g}) N, M/r_mean "
+                         "({:.3g}, {:.3g}, {:.3g}) N\n",
+                 p_.id[at], f[6 * at], f[6 * at + 1], f[6 * at + 2], f[6 * at + 3] / r_mean_,
+                 f[6 * at + 4] / r_mean_, f[6 * at + 5] / r_mean_);
+  }
 }
 
 // The inner product of that 2-norm (forces, and moments over the mean radius): the secants'.
@@ -134,7 +171,7 @@ void Newton::evaluate(const std::vector<double>& q, Evaluation& ev, bool tangent
     for (Vec3& f : ev.body_force) f = Vec3{mpi_sum(f.x), mpi_sum(f.y), mpi_sum(f.z)};
   // The constraints' reactions with the modes at the trial positions: the residual is then the
   // one the converged state shows when evaluated afresh.
-  if (opt_.remove_drift) DriftModes(p_, owned_, &q).project_load(ev.load);
+  if (opt_.remove_drift) DriftModes(p_, owned_, &q, loose_).project_load(ev.load);
   res_.seconds_evaluation += seconds_since(t0);
 }
 
@@ -151,6 +188,16 @@ void Newton::ground_stiffness(const Evaluation& ev) {
     for (int c = 0; c < 6; ++c)
       ground_[6 * a + c] = c < 3 ? opt_.ground * kt_mean * p_.mass(a) / mmean
                                  : opt_.ground * std::max(kr_mean, 1e-300) * p_.inertia(a) / imean;
+  // Debris (loose_particles): held by contacts alone, or by none, it is free to roll about the
+  // line through two of them and, with fewer than three, to slide; at the ground stiffness above
+  // those modes make the step ill-posed. kLooseGround in the tangent (not in the residual: no
+  // force holds debris) keeps the step well posed; where nothing pushes the particle its
+  // residual is zero and it goes where the steps take it, within the beam's own motion.
+  for (std::size_t a = 0; a < loose_.size(); ++a)
+    if (loose_[a] && !fixed(a))
+      for (int c = 0; c < 6; ++c)
+        ground_[6 * a + c] = kLooseGround * (c < 3 ? kt_mean * p_.mass(a) / mmean
+                                                   : std::max(kr_mean, 1e-300) * p_.inertia(a) / imean);
   for (std::size_t a = 0; a < p_.size(); ++a)
     if (fixed(a))
       for (int c = 0; c < 6; ++c)

@@ -1,7 +1,8 @@
 // The quasi-static system (quasi_static/system.hpp): the stiffness blocks it assembles equal the
 // derivative of the loads it evaluates, by central finite differences, for every entry of a
 // bond's 12 x 12 block (rotations included), and the support contact's block is the Hertz
-// normal stiffness with the documented geometric term left out.
+// normal stiffness with the documented geometric term left out; a sliding contact has no shear
+// spring in its tangent.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -166,6 +167,45 @@ TEST(QuasiStaticSystem, evaluation_has_the_same_bits_on_any_number_of_threads_an
                          s.particles.tx[a], s.particles.ty[a], s.particles.tz[a]};
     for (int c = 0; c < 6; ++c) ASSERT_EQ(f[c], ev[0].load[6 * a + c]) << "particle " << a;
   }
+}
+
+}  // namespace
+}  // namespace flexdem
+
+namespace flexdem {
+namespace {
+
+// Two unbonded spheres overlapping by 0.2 um along x, with friction 0.5: moved across the normal
+// by u along y, the contact sticks while S_t u < mu F_n and slides beyond. Sliding, the
+// tangential load stays on the Coulomb cone whatever further slip is added, and the tangent
+// leaves the shear spring out, as that derivative says; sticking, it keeps it.
+TEST(QuasiStaticSystem, a_sliding_contact_leaves_its_shear_spring_out_of_the_tangent) {
+  Model m = testing::alumina_model(0.0, 1.0, 0.5);
+  State s;
+  const double r = 10e-6, overlap = 0.2e-6;
+  s.particles.add(0, Vec3{0, 0, 0}, r, r, 3950.0);
+  s.particles.add(1, Vec3{2 * r - overlap, 0, 0}, r, r, 3950.0);
+  quasi_static::SystemOptions so;
+  so.contact_margin_m = 1e-6;
+  const System sys(m, s, so);
+  ASSERT_EQ(sys.candidate_contacts(), 1u);
+  auto at = [&](double u, bool tangent) {
+    std::vector<double> q(12, 0.0);
+    q[6 + 1] = u;
+    Evaluation ev;
+    sys.evaluate(q, tangent, ev);
+    return ev;
+  };
+  const Evaluation stick = at(1e-10, true), slide = at(1e-6, true);
+  ASSERT_EQ(stick.pairs.size(), 1u);
+  EXPECT_GT(stick.pairs[0].point.k.shear, 0.0);
+  EXPECT_EQ(slide.pairs[0].point.k.shear, 0.0);
+  EXPECT_GT(slide.pairs[0].point.k.normal, 0.0);
+  // The sliding contact's y-load does not change with more slip (to the turn of the normal that
+  // the displacement makes, second order), where the stick spring would give S_t per metre.
+  const double h = 1e-10;
+  const double dFy = (at(1e-6 + h, false).load[6 + 1] - at(1e-6 - h, false).load[6 + 1]) / (2 * h);
+  EXPECT_LT(std::fabs(dFy), 0.05 * stick.pairs[0].point.k.shear);
 }
 
 }  // namespace
