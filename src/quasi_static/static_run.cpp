@@ -358,8 +358,11 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
   const double l0 = protocol.level(0);
   double lc = l0;               // the committed level
   double l_max = lc;            // the highest level reached (the branch)
-  std::vector<double> dq_last;  // the last committed step's displacements (the predictor)
-  double dl_last = 0;           // and its change of level
+  // The predictors: the last committed step up the levels and the last one down, with their
+  // changes of level. A step is predicted by the last one in its direction, scaled (exact for a
+  // linear network at any scale); a step down with none before it by the last step up.
+  std::vector<double> dq_up, dq_down;
+  double dl_up = 0, dl_down = 0;
   double arrested = 0;          // the largest ratio where a crack arrested (0: none pending)
   int k = 1;                    // the increment the loading is in
   bool after_break = false;     // the committed state follows a break event
@@ -395,11 +398,14 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
     l_max = std::max(l_max, level);
     return p;
   };
-  // The predictor for a solve from the committed level to `level`: the last loading step scaled.
+  // The predictor for a solve from the committed level to `level` (dq_up, dq_down above).
   auto predictor = [&](double level) {
     std::vector<double> q(nq, 0.0);
-    if (dl_last != 0)
-      for (std::size_t c = 0; c < nq; ++c) q[c] = dq_last[c] * ((level - lc) / dl_last);
+    const bool down = level < lc && dl_down != 0;
+    const std::vector<double>& dq = down ? dq_down : dq_up;
+    const double dl = down ? dl_down : dl_up;
+    if (dl != 0)
+      for (std::size_t c = 0; c < nq; ++c) q[c] = dq[c] * ((level - lc) / dl);
     return q;
   };
   // The committed state's own ratios.
@@ -425,9 +431,12 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
   // whether the test is over.
   auto event = [&](Trial& ev, bool committed) {
     if (!committed) {
-      // Up or down (a snap-back step): the last move of the damaged beam predicts the next
-      // one better than a loading step of the beam before its last breaks.
-      if (ev.level != lc) dq_last = ev.q, dl_last = ev.level - lc;
+      // A snap-back step of the damaged beam predicts the next one down better than a loading
+      // step of the beam before its last breaks; a step up after a deep snap-back is predicted
+      // by the last step up (a small step down scaled to it would fling whatever moved in it,
+      // a grain popping out, far out of place).
+      if (ev.level > lc) dq_up = ev.q, dl_up = ev.level - lc;
+      if (ev.level < lc) dq_down = ev.q, dl_down = ev.level - lc;
       system_at(protocol, ev.level);  // (the search's last System may be another level's)
       commit_with_work(protocol, k, ev.level, ev.q, ev.nr);
       lc = ev.level;
@@ -533,7 +542,7 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
     }
     Trial hi = trial_at(protocol, k, lc, to, predictor(to));
     if (hi.max_ratio < 1.0 - tol) {  // no break in this increment
-      dq_last = hi.q, dl_last = to - lc;
+      dq_up = hi.q, dl_up = to - lc;
       commit_with_work(protocol, k, to, hi.q, hi.nr);
       lc = to;
       last = point(k, to, StaticPoint::at_increment);
