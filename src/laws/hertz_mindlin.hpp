@@ -191,6 +191,21 @@ struct HertzMindlin {
                         p.mu > 0 ? tangential_stiffness(p.G_star, Rs, dn) : 0.0, 0.0, 0.0};
     return PairPoint{{n[0], n[1], n[2]}, ri - 0.5 * dn, rj - 0.5 * dn, k};
   }
+  /// tangent_point of a contact whose history h eval has just updated: while it slides (the
+  /// spring on the Coulomb cone, S_t |d_t| = mu F_n) its tangential force stays at mu F_n
+  /// however far it slides on, so its tangent has no shear spring (the stick spring would
+  /// overstate it in the very direction of the slip, and a Newton solve would crawl).
+  static inline PairPoint tangent_point_at(const double (&n)[3], double ri, double rj, double dn,
+                                           const Params& p, const History& h) {
+    PairPoint pt = tangent_point(n, ri, rj, dn, p);
+    if (p.mu > 0) {
+      const double Rs = ri * rj / (ri + rj);
+      const double d_t = std::sqrt(h.tx * h.tx + h.ty * h.ty + h.tz * h.tz);
+      const double lim = p.mu * elastic_normal_force(p.E_star, Rs, dn);
+      if (pt.k.shear * d_t >= lim * (1 - 1e-9)) pt.k.shear = 0.0;
+    }
+    return pt;
+  }
   static inline void tangent_stiffness(const double (&n)[3], double ri, double rj, double dn,
                                        const Params& p, double (&K)[12][12]) {
     pair_tangent(tangent_point(n, ri, rj, dn, p), K);

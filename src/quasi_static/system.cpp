@@ -250,18 +250,8 @@ std::size_t System::eval_pairs(const std::vector<double>& q, bool tangent, const
       if (dn > 0) {
         ++touching;
         const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
-        tp.point = laws::HertzMindlin::tangent_point(nv, g.ri, g.rj, dn, prm);
-        // Sliding (the spring on the Coulomb cone, eval above): the tangential force stays at
-        // mu F_n however the contact point moves on, so the stick spring would overstate the
-        // tangent in the very direction it slides, and Newton would crawl (a grain popping out
-        // of a crack slides on its neighbours). Without it the step is the slip's.
-        if (prm.mu > 0) {
-          const double Rs = g.ri * g.rj / (g.ri + g.rj);
-          const double St = tp.point.k.shear;
-          const double dt_len = std::sqrt(h.tx * h.tx + h.ty * h.ty + h.tz * h.tz);
-          const double lim = prm.mu * laws::HertzMindlin::elastic_normal_force(prm.E_star, Rs, dn);
-          if (St * dt_len >= lim * (1 - 1e-9)) tp.point.k.shear = 0.0;
-        }
+        // (Without the shear spring while it slides: the law's tangent at its history.)
+        tp.point = laws::HertzMindlin::tangent_point_at(nv, g.ri, g.rj, dn, prm, h);
       }
     }
   }
