@@ -483,6 +483,13 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
       if (up.max_ratio < 1.0 - tol) {  // arrested: loading resumes above the committed level
         after_break = false;
         arrested = up.max_ratio;
+        // Loading resumes at the increment it broke in, or, after a snap-back deeper than two
+        // increments (a grain stripped out of the crack's flank takes the level down to a tenth
+        // of the peak's), on the increments' grid from the first level above this one: a
+        // reload in one step that long is beyond Newton's reach from the scaled predictor.
+        int first = 1;
+        while (first <= total && protocol.level(first) <= lc + 1e-12 * std::fabs(lc)) ++first;
+        if (k - first > 2) k = first;
         while (k <= total && protocol.level(k) <= lc + 1e-12 * std::fabs(lc)) ++k;
         if (k > total) break;
         safe_point();
