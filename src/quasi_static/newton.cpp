@@ -33,8 +33,10 @@ constexpr double kLooseGround = 1e-4;
 
 /// [n] 1 for each particle that no intact bond holds while others are held: debris of a
 /// fracture, left out of the rigid modes and held by kLooseGround (Newton::ground_stiffness).
-/// Empty when none is, or when no particle has a bond (a packing of contacts alone).
-std::vector<std::uint8_t> loose_particles(const State& s) {
+/// Empty when none is, or when no particle has a bond (a packing of contacts alone). With MPI
+/// only the particles this rank owns are judged (owned empty: every particle): a ghost's bonds
+/// to particles beyond the slab are not held here, and the modes count owned particles only.
+std::vector<std::uint8_t> loose_particles(const State& s, const std::vector<std::uint8_t>& owned) {
   std::vector<std::uint8_t> loose(s.particles.size(), 1);
   std::size_t held = 0;
   s.bonds.for_each([&](const auto& b) {
@@ -42,7 +44,11 @@ std::vector<std::uint8_t> loose_particles(const State& s) {
       if (b.intact[k]) loose[b.i[k]] = loose[b.j[k]] = 0, ++held;
   });
   std::size_t n_loose = 0;
-  for (std::uint8_t v : loose) n_loose += v;
+  for (std::size_t a = 0; a < loose.size(); ++a) {
+    if (!owned.empty() && owned[a] == 0) loose[a] = 0;
+    n_loose += loose[a];
+  }
+  // (Whether any rank has debris or bonds is not asked: a rank without debris passes none.)
   if (held == 0 || n_loose == 0) loose.clear();
   return loose;
 }
@@ -67,7 +73,7 @@ class Newton {
         inv_(inv),
         opt_(opt),
         owned_(mpi_size() > 1 ? layout.owned : std::vector<std::uint8_t>{}),
-        loose_(loose_particles(s)),
+        loose_(loose_particles(s, owned_)),
         drift_(p_, owned_, nullptr, loose_) {
     // Prescribed particles (a grip's) keep the displacement the predictor gave them.
     for (std::size_t a = 0; a < p_.size(); ++a)
