@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include "app/damping_config.hpp"
 #include "app/specimen_config.hpp"
 #include "app/static_keys.hpp"
 #include "app/time_stepping_config.hpp"
@@ -48,13 +49,7 @@ cfg::Schema compress_schema() {
   s.boolean("output.plots").def(true)
       .doc("Write stress_strain.png (scripts/plot_compression.py, needs /usr/bin/python3 with "
            "numpy and matplotlib) at the end of the run.");
-  s.table("damping", "Optional damping of the explicit run: global viscous and Cundall's local.");
-  s.real("damping.viscous_rate", Dim::rate).def(0.0).ge(0).doc("Mass-proportional damping rate.");
-  s.real("damping.local", Dim::none).def(0.0).ge(0).lt(1)
-      .doc("Local non-viscous damping coefficient alpha (Cundall; PFC's default is 0.7): each "
-           "force and torque component of a particle loses alpha times its magnitude against "
-           "its velocity. It damps the motion out of balance, not a steady motion, so it takes "
-           "up the stress waves of bond breaks without a drag on slow loading.");
+  add_damping_keys(s);
   return s;
 }
 

@@ -42,11 +42,17 @@ void FractureObserver::on_record(const Record& r) {
   if (elastic_max > 0) ke_max_to_end = std::max(ke_max_to_end, r.kinetic_J / elastic_max);
 }
 
-bool FractureObserver::after_loading_step(double f, double dz, double stop_drop,
-                                          double stop_hold) {
+void FractureObserver::track(double f, double dz) {
+  // The work by the trapezoid of F dz (a static run's snap-back branch, dz falling, counts
+  // negative), and the peak.
   work += 0.5 * (f + f_prev) * (dz - dz_prev);
   f_prev = f, dz_prev = dz;
   if (f > f_max) f_max = f, dz_at_f_max = dz;
+}
+
+bool FractureObserver::after_loading_step(double f, double dz, double stop_drop,
+                                          double stop_hold) {
+  track(f, dz);
   if (!(stop_drop > 0 && n_broken > 0 && f < stop_drop * f_max)) {
     below_since_dz = -1;
     return false;
@@ -58,10 +64,7 @@ bool FractureObserver::after_loading_step(double f, double dz, double stop_drop,
 }
 
 bool FractureObserver::after_equilibrium(double f, double dz, double stop_drop) {
-  // The work along the traced path (the snap-back branch, dz falling, counts negative).
-  work += 0.5 * (f + f_prev) * (dz - dz_prev);
-  f_prev = f, dz_prev = dz;
-  if (f > f_max) f_max = f, dz_at_f_max = dz;
+  track(f, dz);
   // Below the furthest position reached, the path is the snap-back branch: under displacement
   // control the beam would stand at dz_reached, where the bond now at its strength is past it,
   // and break in a cascade. Its force there, not the branch's, is what the stop level means.

@@ -91,6 +91,9 @@ struct FractureObserver {
   }
   std::vector<double> pack() const;
   void unpack(const std::vector<double>& v);
+
+ private:
+  void track(double f_N, double dz_m);  // the work and the peak, both ends' bookkeeping
 };
 
 /// Everything of a bending run besides the engine State that a resumed run needs: the

@@ -70,6 +70,15 @@ TEST_F(BendStaticInput, damping_with_static_fracture_is_named_with_its_value_and
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
+TEST_F(BendStaticInput, local_damping_with_static_fracture_is_named_with_its_value) {
+  const auto r = bend("solver = \"static\"",
+                      "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n"
+                      "[damping]\nlocal = 0.7\n");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("'damping.local' = 0.7"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
 TEST_F(BendStaticInput, a_break_tolerance_out_of_range_names_the_key) {
   const auto r = bend("solver = \"static\"\nbreak_tolerance = 0.5",
                       "[strength]\ndistribution = \"constant\"\nsigma_c = \"5 MPa\"\ntau_c = \"5 MPa\"\n");
