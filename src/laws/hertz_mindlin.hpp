@@ -8,6 +8,7 @@
 // Pure: geometry, parameters and history in, loads out. No I/O, no allocation, no virtual call.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstddef>
 
 #include "laws/contact_pair.hpp"
@@ -191,18 +192,32 @@ struct HertzMindlin {
                         p.mu > 0 ? tangential_stiffness(p.G_star, Rs, dn) : 0.0, 0.0, 0.0};
     return PairPoint{{n[0], n[1], n[2]}, ri - 0.5 * dn, rj - 0.5 * dn, k};
   }
-  /// tangent_point of a contact whose history h eval has just updated: while it slides (the
-  /// spring on the Coulomb cone, S_t |d_t| = mu F_n) its tangential force stays at mu F_n
-  /// however far it slides on, so its tangent has no shear spring (the stick spring would
-  /// overstate it in the very direction of the slip, and a Newton solve would crawl).
-  static inline PairPoint tangent_point_at(const double (&n)[3], double ri, double rj, double dn,
-                                           const Params& p, const History& h) {
-    PairPoint pt = tangent_point(n, ri, rj, dn, p);
+  /// tangent_point of a contact at geometry g from its committed history h0 (what eval starts
+  /// from, advanced over dt): while it sticks, the stick spring S_t. While it slides, the
+  /// consistent (return-mapping) tangent of F_t = -mu F_n t/|t|, t the trial (elastic)
+  /// tangential displacement: d F_t / d t = -(mu F_n / |t|) (I - t t^T/|t|^2). Across the slip
+  /// that is mu F_n/|t| < S_t; along it, zero. A pair point has one shear spring for both
+  /// directions, so a sliding contact gets mu F_n/|t| in both: exact across the slip, where
+  /// leaving it out let a Newton solve overshoot and alternate (a debris grain held by sliding
+  /// contacts, docs/static-solver.md "Debris"), and an overstatement along it that vanishes
+  /// as the slip grows (the stick spring there made a Newton solve crawl). The trial is eval's
+  /// own, with the Coulomb limit lifted.
+  static inline PairPoint tangent_point_at(const Geometry& g, const Params& p, const History& h0,
+                                           double dt) {
+    const double dist = std::sqrt(g.dx * g.dx + g.dy * g.dy + g.dz * g.dz);
+    const double n[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
+    const double dn = g.ri + g.rj - dist;
+    PairPoint pt = tangent_point(n, g.ri, g.rj, dn, p);
     if (p.mu > 0) {
-      const double Rs = ri * rj / (ri + rj);
-      const double d_t = std::sqrt(h.tx * h.tx + h.ty * h.ty + h.tz * h.tz);
-      const double lim = p.mu * elastic_normal_force(p.E_star, Rs, dn);
-      if (pt.k.shear * d_t >= lim * (1 - 1e-9)) pt.k.shear = 0.0;
+      Params stick = p;
+      stick.mu = std::numeric_limits<double>::infinity();
+      History t = h0;
+      Load l;
+      eval(g, stick, t, dt, l);
+      const double t_len = std::sqrt(t.tx * t.tx + t.ty * t.ty + t.tz * t.tz);
+      const double fn = l.fx * n[0] + l.fy * n[1] + l.fz * n[2];  // F_t is across n
+      const double lim = p.mu * std::fabs(fn);
+      if (pt.k.shear * t_len > lim) pt.k.shear = lim / t_len;
     }
     return pt;
   }

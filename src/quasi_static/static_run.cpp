@@ -350,6 +350,36 @@ void StaticRun::commit_with_work(StaticProtocol& protocol, int k, double level,
   sync();
 }
 
+std::vector<Vec3> StaticRun::body_forces_at(double level) {
+  if (!probe_) throw std::logic_error("StaticRun::body_forces_at: only during a run with bond failure");
+  return probe_(level);
+}
+
+void StaticRun::mark_debris() {
+  const State& w = working();
+  const std::size_t n = w.particles.size();
+  std::vector<std::uint8_t> held(n, 0);
+  double bonds = 0;
+  w.bonds.for_each([&](const auto& b) {
+    for (std::size_t k = 0; k < b.size(); ++k)
+      if (b.intact[k]) held[b.i[k]] = held[b.j[k]] = 1, bonds += owned(b.i[k]) ? 1 : 0;
+  });
+  // A beam without bonds (a packing of contacts) has no debris.
+  std::vector<double> mine;  // the whole state's storage indices of this rank's debris
+  if (reduce_sum(bonds) > 0)
+    for (std::size_t a = 0; a < n; ++a)
+      if (owned(a) && !held[a]) mine.push_back(static_cast<double>(slab_ ? slab_->whole[a] : a));
+  std::vector<double> all = slab_ ? mpi_allgather(mine) : mine;
+  so_.debris.clear();
+  if (all.empty()) return;
+  std::sort(all.begin(), all.end());
+  so_.debris.assign(n, 0);
+  for (std::size_t a = 0; a < n; ++a) {
+    const double whole = static_cast<double>(slab_ ? slab_->whole[a] : a);
+    so_.debris[a] = std::binary_search(all.begin(), all.end(), whole) ? 1 : 0;
+  }
+}
+
 StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProgress* resume) {
   State& w = working();
   const std::size_t nq = 6 * w.particles.size();
@@ -376,6 +406,7 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
     k = resume->increment, lc = resume->level, l_max = resume->highest_level;
     after_break = resume->after_break;
     broken_ = resume->broken;
+    mark_debris();
     system_at(protocol, lc);
     Evaluation ev;  // the protocol's force scale, as increment 0 measured it
     sys_->evaluate(std::vector<double>(nq, 0.0), true, ev, layout().owned);
@@ -383,6 +414,7 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
     bodies_c_ = w.bodies;
   } else {
     // Increment 0: the specimen as given.
+    mark_debris();
     std::vector<double> q(nq, 0.0);
     const NewtonResult nr = solve_at(protocol, 0, lc, lc, q, protocol.solved(0));
     commit_at(protocol, 0, lc, q, nr);
@@ -396,6 +428,7 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
     p.branch = level < l_max - 1e-12 * std::fabs(l_max) ? StaticPoint::snap_back : StaticPoint::loading;
     p.equilibria = stats_.equilibria;
     l_max = std::max(l_max, level);
+    p.highest_level = l_max;
     return p;
   };
   // The predictor for a solve from the committed level to `level` (dq_up, dq_down above).
@@ -408,6 +441,37 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
       for (std::size_t c = 0; c < nq; ++c) q[c] = dq[c] * ((level - lc) / dl);
     return q;
   };
+  // body_forces_at: from the committed state in one solve, predicted by the last step up; where
+  // Newton does not reach that far (a reload from deep in a snap-back), through the increments'
+  // levels between, each solve's displacements scaled to predict the next. The supports and the
+  // System are back at the committed level after.
+  probe_ = [&](double level) {
+    Trial t;
+    try {
+      t = trial_at(protocol, k, lc, level, predictor(level));
+    } catch (const NumericalError&) {
+      std::vector<double> q = predictor(level);
+      double at = lc;
+      bool first = true;
+      for (int kk = 1; kk <= total + 1; ++kk) {
+        const double to = kk <= total ? std::min(protocol.level(kk), level) : level;
+        if (to <= at + 1e-12 * std::fabs(level)) continue;
+        std::vector<double> p = first ? predictor(to) : q;
+        if (!first)
+          for (double& v : p) v *= (to - lc) / (at - lc);
+        t = trial_at(protocol, k, lc, to, std::move(p));
+        q = t.q, at = to, first = false;
+        if (to >= level) break;
+      }
+    }
+    std::vector<Vec3> f = t.nr.last.body_force;  // (summed over the ranks by Newton)
+    system_at(protocol, lc);
+    return f;
+  };
+  struct ProbeEnd {
+    StaticRun& r;
+    ~ProbeEnd() { r.probe_ = nullptr; }
+  } probe_end{*this};
   // The committed state's own ratios.
   auto committed_trial = [&]() {
     Trial t;
@@ -454,6 +518,7 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
         break_bonds_at(w, *sys_, c.ratios, std::min(1.0 - tol, c.max_ratio), at);
     broken_ += br.size();
     sync();
+    mark_debris();
     protocol.broke(br, *this);
     // Solved again at the same level without them. The elastic energy the beam releases beyond
     // the broken springs' own is what a dynamic run would carry away as a stress wave: booked

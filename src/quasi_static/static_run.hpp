@@ -139,6 +139,7 @@ struct StaticPoint {
   Kind kind = at_increment;
   Branch branch = loading;
   int equilibria = 0;    // equilibria solved so far, this one included
+  double highest_level = 0;  // the highest level reached so far, this one included
 };
 const char* to_string(StaticPoint::Kind k);
 const char* to_string(StaticPoint::Branch b);
@@ -187,8 +188,9 @@ class StaticProtocol {
     (void)breaks, (void)run;
   }
   /// After each record: whether the test is over (bending: the force has fallen below
-  /// test.stop_drop of its peak after bonds broke). Collective answers only (every rank).
-  virtual bool finished(const StaticPoint& point, const StaticRun& run) {
+  /// test.stop_drop of its peak after bonds broke). Collective answers only (every rank); it may
+  /// ask run.body_forces_at (collective) for the force at another level.
+  virtual bool finished(const StaticPoint& point, StaticRun& run) {
     (void)point, (void)run;
     return false;
   }
@@ -245,6 +247,11 @@ class StaticRun {
   double net_load(const std::vector<double>& q, int c) const;
   /// The mean pair stiffness of increment 0 (a protocol's force scale).
   const MeanPairStiffness& stiffness() const { return stiffness_; }
+  /// In a protocol's finished() during a run with bond failure: the forces [N] on the bodies
+  /// (what commit puts in bodies[b].force, over every rank) at an equilibrium of the committed
+  /// bonds at `level`, solved from the committed state and not committed, nothing broken, nothing
+  /// recorded; it counts as an equilibrium solved. Collective.
+  std::vector<Vec3> body_forces_at(double level);
   /// Calls f on every rank with the whole state in whole() on rank 0 (a distributed run gathers
   /// it first and lets it go after; collective).
   void with_whole(const std::function<void()>& f);
@@ -273,6 +280,10 @@ class StaticRun {
   // commit_at, and the supports' work on the beam into the energy (bond failure).
   void commit_with_work(StaticProtocol& p, int k, double level, const std::vector<double>& q,
                         const NewtonResult& nr);
+  // The debris flags of the System options (SystemOptions::debris) from the committed bonds:
+  // each rank judges the particles it owns (all of whose bonds its slab holds), and every rank
+  // hears the verdicts, so that a ghost's contacts are what its owner's are (collective).
+  void mark_debris();
   // An equilibrium of the committed bonds at a level, with its failure ratios.
   struct Trial {
     double level = 0;
@@ -289,6 +300,7 @@ class StaticRun {
   SystemOptions so_;
   bool debug_ = false;           // FLEXDEM_NEWTON_DEBUG: where each solve's time goes
   std::size_t broken_ = 0;       // bonds broken in this run
+  std::function<std::vector<Vec3>(double)> probe_;  // body_forces_at, while run_breaking runs
   std::vector<BodyState> bodies_c_;  // the supports at the last committed equilibrium
 
   const Model& m_;

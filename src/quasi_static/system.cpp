@@ -83,6 +83,8 @@ System::System(const Model& m, const State& committed, const SystemOptions& opt)
     contexts_.push_back(std::make_shared<const typename L::Context>(L::context(m_, L::cache(b))));
   });
   contacts_offset_ = off;
+  if (!opt.debris.empty() && opt.debris.size() != n_)
+    throw std::logic_error("quasi_static::System: the debris flags are not of the particles");
   if (off + contacts_.size() >= kNone)
     throw std::logic_error("quasi_static::System: more than 2^32 - 1 pairs");
 }
@@ -229,12 +231,15 @@ std::size_t System::eval_pairs(const std::vector<double>& q, bool tangent, const
     const double* qj = &q[6 * std::size_t{j}];
     laws::HertzMindlin::Params prm = laws::HertzMindlin::params(m_.pp(pa.material[i], pa.material[j]));
     prm.beta = 0.0;
+    // Debris has frictionless contacts (SystemOptions::debris).
+    if (!opt_.debris.empty() && (opt_.debris[i] || opt_.debris[j])) prm.mu = 0.0;
     const double mi = pa.mass(i), mj = pa.mass(j);
     const laws::ContactGeometry g{X(j, 0) - X(i, 0), X(j, 1) - X(i, 1), X(j, 2) - X(i, 2),
                                   pa.radius[i], pa.radius[j],
                                   qj[0] - qi[0], qj[1] - qi[1], qj[2] - qi[2],
                                   qi[3], qi[4], qi[5], qj[3], qj[4], qj[5], mi * mj / (mi + mj)};
-    laws::HertzMindlin::History h = laws::HertzMindlin::history_at(c, k);
+    const laws::HertzMindlin::History h0 = laws::HertzMindlin::history_at(c, k);
+    laws::HertzMindlin::History h = h0;
     laws::ContactLoad ld;
     laws::HertzMindlin::eval(g, prm, h, 1.0, ld);
     add_pair_loads(out.load, i, j, ld.fx, ld.fy, ld.fz, ld.mix, ld.miy, ld.miz, ld.mjx, ld.mjy,
@@ -249,9 +254,8 @@ std::size_t System::eval_pairs(const std::vector<double>& q, bool tangent, const
       const double dn = g.ri + g.rj - dist;
       if (dn > 0) {
         ++touching;
-        const double nv[3] = {g.dx / dist, g.dy / dist, g.dz / dist};
-        // (Without the shear spring while it slides: the law's tangent at its history.)
-        tp.point = laws::HertzMindlin::tangent_point_at(nv, g.ri, g.rj, dn, prm, h);
+        // (Sliding, the consistent shear stiffness: the law's tangent from its history.)
+        tp.point = laws::HertzMindlin::tangent_point_at(g, prm, h0, 1.0);
       }
     }
   }

@@ -75,6 +75,12 @@ struct SupportSpring {
 
 struct SystemOptions {
   double contact_margin_m = 0;  // candidate unbonded pairs: gap below this at the increment start
+  // [n particles of the committed state] 1 for debris: a particle that no intact bond holds
+  // while the beam is bonded (StaticRun keeps them over every rank: a ghost's verdict is its
+  // owner's). Its contacts are frictionless: held by friction alone, a loose grain's equilibrium
+  // is not unique (any slip inside the cones balances it), and a Newton solve alternating
+  // between stick and slip on it stalls (docs/static-solver.md, "Debris"). Empty: none.
+  std::vector<std::uint8_t> debris;
 };
 
 /// What one evaluation at a trial increment gives.

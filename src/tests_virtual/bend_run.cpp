@@ -75,6 +75,12 @@ bool FractureObserver::after_equilibrium(double f, double dz, double stop_drop) 
   return dropped;
 }
 
+bool FractureObserver::confirm_end(double f_at_reach, double stop_drop) {
+  const bool dropped = f_at_reach < stop_drop * f_max;
+  stopped_by_drop = dropped ? 1 : 0;
+  return dropped;
+}
+
 std::vector<double> FractureObserver::pack() const {
   return {f_max,          dz_at_f_max, work,    f_prev,   dz_prev,        first_break_dz, first_x,
           first_y,        first_z,     n_broken, ke_max_to_end, stopped_by_drop, below_since_dz,
@@ -439,6 +445,9 @@ SolverEnd BendRun::run(const std::function<SafePoint(std::int64_t step)>& safe_p
     const quasi_static::BreakPlace& at = b.front().at;
     out_->breaks(bonds, io::BreakEvent{at.event, at.level, at.force_N});
     run_.fracture.on_breaks(bonds, at.level);
+  };
+  hooks.static_confirm_end = [&](double f_at_reach) {
+    return run_.fracture.confirm_end(f_at_reach, spec_.stop_drop);
   };
   hooks.wants_state = [&](double dz) { return snapshot_due(dz); };
   hooks.static_safe_point = [&](std::int64_t equilibria) {

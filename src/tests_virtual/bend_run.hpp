@@ -81,6 +81,13 @@ struct FractureObserver {
   /// over at the first equilibrium after a break whose control force is below stop_drop of the
   /// peak: the cascade at the furthest support position has not arrested.
   bool after_equilibrium(double f_N, double dz_m, double stop_drop);
+  /// After after_equilibrium said the test is over on a snap-back branch: whether the force the
+  /// beam carries at dz_reached with the bonds it has now, solved there (f_at_reach_N), is below
+  /// stop_drop of the peak too. The estimate is low where the curve is not a straight line
+  /// through the origin: the supports' Hertz contacts soften a beam at a small deflection, and a
+  /// grain stripped out of the bottom fibre takes the branch down to a tenth of the reach,
+  /// where the secant of the intact 3e4 beam is 25 % below its value at the peak.
+  bool confirm_end(double f_at_reach_N, double stop_drop);
   /// The force the beam would carry at the furthest support position reached (dz_reached, or
   /// dz when further) with the bonds it has now, from its force f at dz: f dz_reached / dz, the
   /// secant through the unloaded state (exact for a linear network; the supports' Hertz

@@ -151,6 +151,7 @@ class StaticSolver final : public Solver {
       if (hooks.static_breaks) hooks.static_breaks(b);
     };
     ss.finished = hooks.finished;
+    ss.confirm_end = hooks.static_confirm_end;
     if (failure_) {
       // Checkpoints at the safe points between equilibria; a SIGINT or SIGTERM is heard there
       // (the checkpoint policy asks for it) rather than inside a Newton solve.

@@ -37,6 +37,9 @@ struct SolverHooks {
   // and the checkpoint's writer (rank 0, the whole state in the run's State); the progress of a
   // resumed run (else null).
   std::function<void(const std::vector<quasi_static::StaticBreak>&)> static_breaks;
+  // Static with bond failure: the end `finished` found on a snap-back branch, confirmed by the
+  // force at the furthest position (StaticSpec::confirm_end).
+  std::function<bool(double f_at_reach_N)> static_confirm_end;
   std::function<int(std::int64_t equilibria)> static_safe_point;
   std::function<void(const quasi_static::BreakingProgress&)> write_static_checkpoint;
   const quasi_static::BreakingProgress* static_resume = nullptr;

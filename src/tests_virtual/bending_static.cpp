@@ -120,10 +120,20 @@ class BendingProtocol final : public qs::StaticProtocol {
   void broke(const std::vector<qs::StaticBreak>& breaks, qs::StaticRun& run) override {
     if (run.writes() && ss_.on_breaks) ss_.on_breaks(breaks);
   }
-  // Rank 0 decides (only it records), every rank hears it.
-  bool finished(const qs::StaticPoint&, const qs::StaticRun& run) override {
+  // Rank 0 decides (only it records), every rank hears it. On a snap-back branch the estimate
+  // of the force at the furthest position is only that: the end is confirmed by the force
+  // solved there (the probe is collective, so every rank takes it).
+  bool finished(const qs::StaticPoint& pt, qs::StaticRun& run) override {
     const bool end = run.writes() && ss_.finished && ss_.finished();
-    return qs::mpi_max(end ? 1.0 : 0.0) > 0;
+    bool over = qs::mpi_max(end ? 1.0 : 0.0) > 0;
+    if (over && pt.branch == qs::StaticPoint::snap_back && ss_.confirm_end) {
+      const std::vector<Vec3> f = run.body_forces_at(pt.highest_level);
+      double upper = 0;
+      for (std::size_t k = kFirstUpper; k < f.size(); ++k) upper += f[k].z;
+      const bool confirmed = run.writes() && ss_.confirm_end(upper);
+      over = qs::mpi_max(confirmed ? 1.0 : 0.0) > 0;
+    }
+    return over;
   }
   bool safe_point(const qs::BreakingProgress& progress, qs::StaticRun& run) override {
     if (!ss_.safe_point) return false;

@@ -43,6 +43,10 @@ struct StaticSpec {
   bool failure = false;
   std::function<void(const std::vector<quasi_static::StaticBreak>&)> on_breaks;
   std::function<bool()> finished;
+  // On a snap-back branch, when `finished` said yes: whether the force on the upper supports
+  // [N] at the furthest position reached, with the bonds the beam has now, confirms it (rank 0).
+  // Empty: `finished` decides alone.
+  std::function<bool(double f_at_reach_N)> confirm_end;
   // Checkpoints of a run with failure, at its safe points (quasi_static/static_run.hpp): what to
   // do there, asked on rank 0 with the equilibria solved so far (0: go on, 1: write a
   // checkpoint, 2: write one and stop); the writer, called on rank 0 with the whole state in

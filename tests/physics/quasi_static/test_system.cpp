@@ -1,8 +1,8 @@
 // The quasi-static system (quasi_static/system.hpp): the stiffness blocks it assembles equal the
 // derivative of the loads it evaluates, by central finite differences, for every entry of a
 // bond's 12 x 12 block (rotations included), and the support contact's block is the Hertz
-// normal stiffness with the documented geometric term left out; a sliding contact has no shear
-// spring in its tangent.
+// normal stiffness with the documented geometric term left out; a sliding contact's shear spring
+// is its consistent stiffness across the slip; a debris particle's contacts are frictionless.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -179,34 +179,85 @@ namespace {
 // by u along y, the contact sticks while S_t u < mu F_n and slides beyond. Sliding, the
 // tangential load stays on the Coulomb cone whatever further slip is added, and the tangent
 // leaves the shear spring out, as that derivative says; sticking, it keeps it.
-TEST(QuasiStaticSystem, a_sliding_contact_leaves_its_shear_spring_out_of_the_tangent) {
+// Two touching spheres with friction 0.5, j displaced by u along y (and w along z); the
+// evaluation at that trial increment, with the tangent.
+struct TouchingPair {
+  static constexpr double r = 10e-6, overlap = 0.2e-6;
   Model m = testing::alumina_model(0.0, 1.0, 0.5);
   State s;
-  const double r = 10e-6, overlap = 0.2e-6;
-  s.particles.add(0, Vec3{0, 0, 0}, r, r, 3950.0);
-  s.particles.add(1, Vec3{2 * r - overlap, 0, 0}, r, r, 3950.0);
   quasi_static::SystemOptions so;
-  so.contact_margin_m = 1e-6;
-  const System sys(m, s, so);
-  ASSERT_EQ(sys.candidate_contacts(), 1u);
-  auto at = [&](double u, bool tangent) {
+  explicit TouchingPair(bool debris = false) {
+    s.particles.add(0, Vec3{0, 0, 0}, r, r, 3950.0);
+    s.particles.add(1, Vec3{2 * r - overlap, 0, 0}, r, r, 3950.0);
+    so.contact_margin_m = 1e-6;
+    if (debris) so.debris = {0, 1};
+  }
+  Evaluation at(double u, double w = 0.0, bool tangent = true) const {
+    const System sys(m, s, so);
     std::vector<double> q(12, 0.0);
-    q[6 + 1] = u;
+    q[6 + 1] = u, q[6 + 2] = w;
     Evaluation ev;
     sys.evaluate(q, tangent, ev);
     return ev;
-  };
-  const Evaluation stick = at(1e-10, true), slide = at(1e-6, true);
+  }
+};
+
+TEST(QuasiStaticSystem, a_sliding_contact_has_the_consistent_shear_stiffness_across_its_slip) {
+  const TouchingPair pair;
+  const Evaluation stick = pair.at(1e-10), slide = pair.at(2e-7);
   ASSERT_EQ(stick.pairs.size(), 1u);
-  EXPECT_GT(stick.pairs[0].point.k.shear, 0.0);
-  EXPECT_EQ(slide.pairs[0].point.k.shear, 0.0);
+  const double St = stick.pairs[0].point.k.shear, k = slide.pairs[0].point.k.shear;
+  EXPECT_GT(St, 0.0);
   EXPECT_GT(slide.pairs[0].point.k.normal, 0.0);
-  // The sliding contact's y-load does not change with more slip (to the turn of the normal that
-  // the displacement makes, second order), where the stick spring would give S_t per metre.
+  // Sliding along y, F_t = -mu F_n t/|t|: across the slip (along z) the load turns with the
+  // trial displacement, -d F_z / d w = mu F_n / |t|, a fraction of the stick spring, less the
+  // normal force's turn F_n / d (the geometric stiffness the tangent leaves out, system.hpp).
+  // The tangent's shear spring is mu F_n / |t| (central differences; relative 1e-3, the
+  // square of the normal's tilt u / d by the slip, 1e-4, that both leave out).
   const double h = 1e-10;
-  const double dFy = (at(1e-6 + h, false).load[6 + 1] - at(1e-6 - h, false).load[6 + 1]) / (2 * h);
-  EXPECT_LT(std::fabs(dFy), 0.05 * stick.pairs[0].point.k.shear);
+  const double dFz =
+      (pair.at(2e-7, h, false).load[6 + 2] - pair.at(2e-7, -h, false).load[6 + 2]) / (2 * h);
+  const Vec3 d{2 * TouchingPair::r - TouchingPair::overlap, 2e-7, 0};
+  const Vec3 n = d * (1.0 / norm(d));
+  const double Fn = slide.load[6] * n.x + slide.load[7] * n.y + slide.load[8] * n.z;
+  EXPECT_LT(k, 0.5 * St);
+  EXPECT_NEAR(-dFz + Fn / norm(d), k, 1e-3 * k);
+  // Along the slip the load does not change (to the turn of the normal that the displacement
+  // makes, second order), where the stick spring would give S_t per metre: the pair point's one
+  // shear spring overstates it there by k, a fraction of S_t that falls as the slip grows.
+  const double dFy =
+      (pair.at(2e-7 + h, 0.0, false).load[6 + 1] - pair.at(2e-7 - h, 0.0, false).load[6 + 1]) / (2 * h);
+  EXPECT_LT(std::fabs(dFy), 0.05 * St);
+  EXPECT_LT(pair.at(4e-7).pairs[0].point.k.shear, 0.6 * k);
 }
+
+TEST(QuasiStaticSystem, a_debris_particle_s_contacts_are_frictionless) {
+  // The same pair with both marked debris (SystemOptions::debris): the normal force as before,
+  // no tangential force and no shear spring whether it would stick or slide.
+  const TouchingPair frictional, debris(true);
+  for (double u : {1e-8, 1e-6}) {
+    const Evaluation a = frictional.at(u), b = debris.at(u);
+    const Vec3 d{2 * TouchingPair::r - TouchingPair::overlap, u, 0};  // i -> j, trial increment
+    const Vec3 n = d * (1.0 / norm(d));
+    const Vec3 fa{a.load[6], a.load[7], a.load[8]}, fb{b.load[6], b.load[7], b.load[8]};
+    EXPECT_GT(norm(cross(fa, n)), 0.03 * norm(fa));  // stick S_t u, or slide mu F_n
+    EXPECT_LT(norm(cross(fb, n)), 1e-12 * norm(fb));
+    EXPECT_NEAR(dot(fb, n), dot(fa, n), 1e-12 * norm(fa));
+    EXPECT_EQ(b.pairs[0].point.k.shear, 0.0);
+    EXPECT_EQ(b.pairs[0].point.k.normal, a.pairs[0].point.k.normal);
+  }
+}
+
+}  // namespace
+}  // namespace flexdem
+
+namespace flexdem {
+namespace {
+
+// Two unbonded spheres overlapping by 0.2 um along x, with friction 0.5: moved across the normal
+// by u along y, the contact sticks while S_t u < mu F_n and slides beyond. Sliding, the
+// tangential load stays on the Coulomb cone whatever further slip is added, and the tangent
+// leaves the shear spring out, as that derivative says; sticking, it keeps it.
 
 }  // namespace
 }  // namespace flexdem

@@ -74,6 +74,21 @@ TEST(BendRun, a_static_fracture_ends_when_the_force_at_the_furthest_position_has
   EXPECT_EQ(again.pack(), o.pack());
 }
 
+TEST(BendRun, a_static_fracture_s_end_on_a_snap_back_is_confirmed_by_the_force_at_the_furthest_position) {
+  // The beam of the test above, broken at 1 um and 10 N, its branch down at 1 N at 0.4 um: the
+  // secant through the origin puts the force at 1 um at 2.5 N, below 0.3 of the peak. A beam
+  // that is stiffer at 1 um than the secant says (the supports' Hertz contacts) carries 4 N
+  // there: not the end. At 2.5 N it is.
+  FractureObserver o;
+  for (int k = 1; k <= 10; ++k) o.after_equilibrium(k, 0.1e-6 * k, 0.3);
+  o.on_breaks({BondBreak{}}, 1e-6);
+  ASSERT_TRUE(o.after_equilibrium(1.0, 0.4e-6, 0.3));
+  EXPECT_FALSE(o.confirm_end(4.0, 0.3));
+  EXPECT_EQ(o.stopped_by_drop, 0.0);
+  EXPECT_TRUE(o.confirm_end(2.5, 0.3));
+  EXPECT_EQ(o.stopped_by_drop, 1.0);
+}
+
 TEST(BendRun, the_fit_takes_the_window_before_the_first_break) {
   FitObserver f;
   f.window = {0.3, 1.0};
