@@ -36,7 +36,7 @@ cfg::Config load_bend_config(const BendOptions& opt) {
 
 BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                     const std::string& command_line, const io::CheckpointReader* resume,
-                    bool resume_specimen) {
+                    bool resume_specimen, std::shared_ptr<quasi_static::ElasticPath> elastic_path) {
   const auto wall0 = std::chrono::steady_clock::now();
   const std::string& src = c.source_name();
   if (c.integer("threads") > 0) parallel::set_threads(static_cast<int>(c.integer("threads")));
@@ -51,7 +51,8 @@ BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
     return c.resolved_toml(head);
   };
   // Every key checked before any work (app/bend_config.hpp); the run (tests_virtual/bend_run.hpp).
-  const bending::RunSpec spec = read_bend(c);
+  bending::RunSpec spec = read_bend(c);
+  spec.static_solve.solve.elastic_path = std::move(elastic_path);
   const bool generate = spec.specimen.source == virtual_test::SpecimenSpec::Source::generate;
   bending::BendRun run(spec, dir, wall0);
   if (resume) {

@@ -3,11 +3,13 @@
 // `flexdem generate` (read from a file, or generated from a generator config first) or on a
 // lattice beam.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "io/checkpoint.hpp"
 #include "io/config.hpp"
+#include "quasi_static/elastic_path.hpp"
 #include "tests_virtual/bend_run.hpp"
 
 namespace flexdem::app {
@@ -37,9 +39,12 @@ cfg::Config load_bend_config(const BendOptions& opt);
 /// With `resume` (a checkpoint of this run, read from dir/checkpoint.bin) the run continues
 /// from it bit for bit and appends to the outputs in `dir`. A run that is interrupted (SIGINT,
 /// SIGTERM, checkpoint.stop_*) writes a checkpoint and throws app::Interrupted.
+/// `elastic_path` (a static run with bond failure): the equilibria before the first break, shared
+/// with runs of other strength draws on the same specimen and model (quasi_static/elastic_path.hpp).
 BendResult run_bend(const cfg::Config& c, const std::string& dir, bool force,
                     const std::string& command_line,
-                    const io::CheckpointReader* resume = nullptr, bool resume_specimen = false);
+                    const io::CheckpointReader* resume = nullptr, bool resume_specimen = false,
+                    std::shared_ptr<quasi_static::ElasticPath> elastic_path = nullptr);
 
 int bend_command(const BendOptions& opt);
 

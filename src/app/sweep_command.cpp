@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 
 #include <fmt/format.h>
 
@@ -59,6 +60,10 @@ int sweep_command(const SweepOptions& opt) {
   const auto cases = sweep_cases(spec);
   // Every case's config is loaded (and so checked) before any case runs.
   std::vector<std::vector<std::string>> case_overrides;
+  // Cases that differ in their strengths alone (the strength.* keys, and the seed where the
+  // specimen is read from a file, so that it seeds the strengths only) share the equilibria of a
+  // static run to fracture before its first break (quasi_static/elastic_path.hpp).
+  std::vector<std::string> path_keys;
   std::vector<CaseRow> rows;
   for (std::size_t i = 0; i < cases.size(); ++i) {
     std::vector<std::string> ov = spec.set;
@@ -82,6 +87,11 @@ int sweep_command(const SweepOptions& opt) {
       }
     }();
     for (const auto& p : spec.params) row.si.push_back(numeric_value(c, p.key));
+    std::string key = spec.base_path;
+    const bool from_file = c.string("specimen.source") == "file";
+    for (const std::string& o : ov)
+      if (o.rfind("strength.", 0) != 0 && !(from_file && o.rfind("seed=", 0) == 0)) key += "\n" + o;
+    path_keys.push_back(key);
     row.dir = name;
     rows.push_back(std::move(row));
     case_overrides.push_back(std::move(ov));
@@ -107,6 +117,9 @@ int sweep_command(const SweepOptions& opt) {
 
   // Specimens: cases whose generator config and generator overrides agree share one specimen.
   std::map<std::string, std::string> specimens;  // signature -> specimen file
+  std::map<std::string, int> path_uses;          // path key -> cases still to run with it
+  for (const std::string& k : path_keys) ++path_uses[k];
+  std::map<std::string, std::shared_ptr<quasi_static::ElasticPath>> paths;
   int failures = 0;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     fmt::print("\n==== sweep case {}/{}: {} ====\n", i + 1, rows.size(), rows[i].dir);
@@ -152,7 +165,10 @@ int sweep_command(const SweepOptions& opt) {
         rows[i].r = run_bend(cc, cdir, true, opt.command_line + fmt::format(" (case {})", i + 1),
                              &r);
       } else {
-        rows[i].r = run_bend(c, cdir, true, opt.command_line + fmt::format(" (case {})", i + 1));
+        std::shared_ptr<quasi_static::ElasticPath>& path = paths[path_keys[i]];
+        if (!path && path_uses[path_keys[i]] > 1) path = std::make_shared<quasi_static::ElasticPath>();
+        rows[i].r = run_bend(c, cdir, true, opt.command_line + fmt::format(" (case {})", i + 1),
+                             nullptr, false, path);
       }
       rows[i].status = "ok";
     } catch (const Interrupted& e) {
@@ -174,6 +190,8 @@ int sweep_command(const SweepOptions& opt) {
       ++failures;
       fmt::print(stderr, "flexdem sweep: case {} failed: {}\n", i + 1, e.what());
     }
+    // A path no case still to run shares is let go.
+    if (--path_uses[path_keys[i]] == 0) paths.erase(path_keys[i]);
     write_sweep_tables(out, spec, opt.config_path, rows);
   }
   const bool plotted = run_plot_script("plot_sweep.py", {out});

@@ -80,9 +80,14 @@ StaticRun::StaticRun(const Model& m, State& s, const StaticOptions& opt)
   }
   const Particles& wp = working().particles;
   stats_.particles_held_max = static_cast<std::size_t>(mpi_max(static_cast<double>(wp.size())));
-  const std::vector<double> wx(wp.x.begin(), wp.x.end()), wy(wp.y.begin(), wp.y.end()),
-      wz(wp.z.begin(), wp.z.end());
-  inverse_ = make_tangent_inverse(stats_.linear_solver, layout(), wx, wy, wz, opt.linear_rtol, rmean);
+  x0_.assign(wp.x.begin(), wp.x.end()), y0_.assign(wp.y.begin(), wp.y.end());
+  z0_.assign(wp.z.begin(), wp.z.end());
+  r_mean_ = rmean;
+  new_inverse();
+}
+
+void StaticRun::new_inverse() {
+  inverse_ = make_tangent_inverse(stats_.linear_solver, layout(), x0_, y0_, z0_, opt_.linear_rtol, r_mean_);
 }
 
 StaticRun::~StaticRun() = default;
@@ -122,6 +127,18 @@ const char* to_string(StaticPoint::Branch b) { return b == StaticPoint::loading 
 NewtonResult StaticRun::solve_at(StaticProtocol& protocol, int k, double from, double to,
                                  std::vector<double>& q, bool solve) {
   State& w = working();
+  // On the elastic path (elastic_path.hpp): the committed state's hash before the supports move.
+  const bool elastic = on_elastic_path_;
+  on_elastic_path_ = false;
+  ElasticPath* path = elastic && solve ? opt_.elastic_path.get() : nullptr;
+  // Leaving the elastic path, the linear solver starts afresh (a new factor or multigrid set-up):
+  // its state then does not depend on whether the solves before were solved here or taken from
+  // an ElasticPath, and a strength draw ends in the bits it ends in run alone.
+  if (breaking_ && solve && !elastic && !left_elastic_path_) {
+    new_inverse();
+    left_elastic_path_ = true;
+  }
+  const std::uint64_t from_state = path ? state_hash(w) : 0;
   protocol.move(to, *this);
   sync();
   const int total = protocol.increments();
@@ -147,6 +164,13 @@ NewtonResult StaticRun::solve_at(StaticProtocol& protocol, int k, double from, d
     sys.evaluate(q, true, ev, layout().owned);
     stiffness_ = mean_pair_stiffness(ev.pairs);
   }
+  if (path) {
+    if (const ElasticPath::Step* kept = path->find(from_state, k, from, to)) {
+      q = kept->q;
+      ++stats_.equilibria_reused;
+      return kept->result;
+    }
+  }
   auto reference = [&](const Evaluation& ev) { return protocol.reference_N(ev, *this); };
   NewtonResult nr;
   try {
@@ -156,6 +180,7 @@ NewtonResult StaticRun::solve_at(StaticProtocol& protocol, int k, double from, d
   } catch (const Stopped&) {
     throw StaticStopped(k, total);
   }
+  if (path) path->add(ElasticPath::Step{from_state, k, from, to, q, nr});
   // Every solve counts, also the trial levels of a break's search that are not committed.
   if (solve) ++stats_.equilibria;
   stats_.newton_iterations += nr.iterations;
@@ -381,6 +406,8 @@ void StaticRun::mark_debris() {
 }
 
 StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProgress* resume) {
+  breaking_ = true;
+  left_elastic_path_ = resume && resume->stats.break_events > 0;
   State& w = working();
   const std::size_t nq = 6 * w.particles.size();
   const int total = protocol.increments();
@@ -416,6 +443,7 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
     // Increment 0: the specimen as given.
     mark_debris();
     std::vector<double> q(nq, 0.0);
+    on_elastic_path_ = true;
     const NewtonResult nr = solve_at(protocol, 0, lc, lc, q, protocol.solved(0));
     commit_at(protocol, 0, lc, q, nr);
     bodies_c_ = w.bodies;
@@ -612,6 +640,8 @@ StaticStats StaticRun::run_breaking(StaticProtocol& protocol, const BreakingProg
         lo_hint = std::move(g);
       }
     }
+    // (Before the first break, the solve is the same for every strength draw.)
+    on_elastic_path_ = stats_.break_events == 0;
     Trial hi = trial_at(protocol, k, lc, to, predictor(to));
     if (hi.max_ratio < 1.0 - tol) {  // no break in this increment
       dq_up = hi.q, dl_up = to - lc;

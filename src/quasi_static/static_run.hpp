@@ -48,6 +48,7 @@
 #include "io/checkpoint.hpp"
 #include "quasi_static/layout.hpp"
 #include "quasi_static/break_events.hpp"
+#include "quasi_static/elastic_path.hpp"
 #include "quasi_static/newton.hpp"
 #include "quasi_static/slab.hpp"
 #include "quasi_static/system.hpp"
@@ -70,6 +71,9 @@ struct StaticOptions {
   // bonds at ratio >= 1 - break_tolerance there break together (break_events.hpp).
   double break_tolerance = 1e-6;
   int max_break_solves = 60;                // solves to find one event's level
+  // Bond failure: the equilibria before the first break, shared with the runs of other strength
+  // draws on the same specimen and model (elastic_path.hpp); null: every run solves its own.
+  std::shared_ptr<ElasticPath> elastic_path;
 };
 
 struct StaticStats {
@@ -93,6 +97,7 @@ struct StaticStats {
   int equilibria = 0;
   int break_events = 0;
   double break_ratio_error = 0;
+  int equilibria_reused = 0;        // taken from StaticOptions::elastic_path instead of solved
 };
 
 /// Thrown by StaticRun::run when StaticOptions::stop_requested asked it to stop, in increment
@@ -301,6 +306,12 @@ class StaticRun {
   bool debug_ = false;           // FLEXDEM_NEWTON_DEBUG: where each solve's time goes
   std::size_t broken_ = 0;       // bonds broken in this run
   std::function<std::vector<Vec3>(double)> probe_;  // body_forces_at, while run_breaking runs
+  bool on_elastic_path_ = false;  // the next solve_at is one of the elastic path's (elastic_path.hpp)
+  bool breaking_ = false;           // in run_breaking
+  bool left_elastic_path_ = false;  // a solve off the elastic path has been made (new_inverse)
+  std::vector<double> x0_, y0_, z0_;  // [n held] the particles' positions the inverse is made from
+  double r_mean_ = 0;                 // their mean radius [m]
+  void new_inverse();                 // inverse_ made afresh
   std::vector<BodyState> bodies_c_;  // the supports at the last committed equilibrium
 
   const Model& m_;

@@ -185,6 +185,7 @@ class StaticSolver final : public Solver {
     j.integer("contact_candidates", t.contact_candidates).boolean("huge_pages", f.huge_pages);
     if (failure_) {
       j.integer("break_events", t.break_events).integer("equilibria", t.equilibria);
+      j.integer("equilibria_reused", t.equilibria_reused);
       j.real("break_tolerance", spec_.static_solve.solve.break_tolerance, 6);
       j.real("break_ratio_error_max", t.break_ratio_error, 4);
     }
@@ -200,7 +201,12 @@ class StaticSolver final : public Solver {
         t.increments - 1, t.newton_iterations, t.residual_rel, t.solve_wall_time_s,
         t.evaluation_s, t.assembly_s, t.linear_s, t.linear_solver, t.linear_iterations,
         t.factorizations, t.ranks,
-        failure_ ? fmt::format("; {} break events, {} equilibria solved", t.break_events, t.equilibria)
+        failure_ ? fmt::format("; {} break events, {} equilibria solved{}", t.break_events,
+                               t.equilibria,
+                               t.equilibria_reused > 0
+                                   ? fmt::format(" and {} taken from an earlier strength draw",
+                                                 t.equilibria_reused)
+                                   : std::string())
                  : std::string(),
         t.ranks > 1 ? fmt::format(", each holding at most {} of the {} particles",
                                   t.particles_held_max, s.particles.size())

@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
+#include <memory>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -45,12 +47,23 @@ struct Fracture {
   bending::StaticStats stats;
 };
 
-Fracture bend_to_fracture(int threads, int increments = 10, const std::string& linear = "auto") {
+// `strength`: each bond's sigma_c and tau_c scaled by strength(bond index) (a draw); `path`: the
+// elastic path shared with other draws (quasi_static/elastic_path.hpp).
+Fracture bend_to_fracture(int threads, int increments = 10, const std::string& linear = "auto",
+                          const std::function<double(std::size_t)>& strength = {},
+                          std::shared_ptr<qs::ElasticPath> path = nullptr) {
   parallel::ScopedThreads team(threads);
   Beam beam(1.2e-6);
   Model& m = beam.m;
   State& s = beam.s;
+  if (strength) {
+    auto& t = s.bonds.parallel();
+    using L = Bonds::Law;
+    for (std::size_t b = 0; b < t.size(); ++b)
+      t.col[L::col_sigma_c][b] *= strength(b), t.col[L::col_tau_c][b] *= strength(b);
+  }
   bending::StaticSpec ss;
+  ss.solve.elastic_path = std::move(path);
   ss.increments = increments;
   ss.fit_window = {0.0, 1.0};
   ss.solve.linear_solver = linear;
@@ -110,6 +123,45 @@ TEST(BendingStaticFracture, first_break_is_bottom_layer_mid_span_at_the_lattice_
   EXPECT_NEAR(F / F_theory, 1.0, 0.005);
   // The beam breaks through: the force falls below 30 % of its peak.
   EXPECT_LT(r.points.back().f, 0.3 * r.f_max);
+}
+
+TEST(BendingStaticFracture, strength_draws_on_one_specimen_share_the_elastic_path_to_the_bit) {
+  // Three draws of the strengths on one beam (a spread of +-10 % about 15 MPa): the second 8 %
+  // weaker, the third 30 % stronger. The later draws take the equilibria before their first
+  // break from the path. The weaker one, whose elastic path the first one's holds, ends in the
+  // state, the breaks and the peak of the same draw run alone, to the bit. The stronger one
+  // loads beyond the first's first break and solves the rest of its elastic path itself (and
+  // adds it to the path), with a linear solver whose state differs from a run alone: the same
+  // bonds break, the peak to the solver's tolerance.
+  auto draw = [](double scale, int seed) {
+    return [=](std::size_t b) {
+      return scale * (1.0 + 0.1 * std::sin(1.7 * static_cast<double>(b) + seed));
+    };
+  };
+  auto path = std::make_shared<qs::ElasticPath>();
+  const Fracture first = bend_to_fracture(1, 10, "auto", draw(1.0, 1), path);
+  EXPECT_EQ(first.stats.equilibria_reused, 0);
+  ASSERT_GT(path->size(), 2u);
+  for (auto [scale, seed] : {std::pair{0.92, 2}, std::pair{1.3, 3}}) {
+    SCOPED_TRACE(scale);
+    const std::size_t kept = path->size();
+    const Fracture shared = bend_to_fracture(1, 10, "auto", draw(scale, seed), path);
+    const Fracture alone = bend_to_fracture(1, 10, "auto", draw(scale, seed));
+    ASSERT_FALSE(alone.breaks.empty());
+    EXPECT_GT(shared.stats.equilibria_reused, 0);
+    EXPECT_EQ(shared.stats.equilibria + shared.stats.equilibria_reused, alone.stats.equilibria);
+    ASSERT_EQ(shared.breaks.size(), alone.breaks.size());
+    for (std::size_t k = 0; k < alone.breaks.size(); ++k)
+      EXPECT_EQ(shared.breaks[k].bond.bond, alone.breaks[k].bond.bond);
+    if (scale < 1) {
+      EXPECT_EQ(shared.hash, alone.hash);
+      EXPECT_EQ(shared.f_max, alone.f_max);
+      EXPECT_EQ(path->size(), kept);
+    } else {
+      EXPECT_NEAR(shared.f_max, alone.f_max, 1e-6 * alone.f_max);
+      EXPECT_GT(path->size(), kept);
+    }
+  }
 }
 
 TEST(BendingStaticFracture, the_same_bonds_break_in_the_same_order_on_one_and_two_threads) {

@@ -20,6 +20,7 @@
 #include <unistd.h>
 
 #include "support/cli.hpp"
+#include "support/static_fracture_beam.hpp"
 #include "support/outputs.hpp"
 #include "support/temp_dir.hpp"
 
@@ -29,25 +30,8 @@ namespace fs = std::filesystem;
 using flexdem::testing::run_flexdem;
 using flexdem::testing::slurp;
 
-// A jittered lattice beam (no two bonds at the same ratio) with a normal spread of strengths.
-constexpr const char* kConfig = R"(
-[specimen]
-source = "lattice"
-[lattice]
-n = [41, 5, 5]
-jitter = 0.02
-[strength]
-distribution = "normal"
-sigma_c = "15 MPa"
-tau_c = "15 MPa"
-cv = 0.1
-[test]
-span = "1.1 mm"
-dz_max = "5 um"
-fit_window = [0.02, 0.1]
-increments = 4
-solver = "static"
-)";
+// A jittered lattice beam with a normal spread of strengths (support/static_fracture_beam.hpp).
+constexpr const char* kConfig = flexdem::testing::kStaticFractureBeam;
 
 double number(const std::string& json, const std::string& key) {
   const auto k = json.find("\"" + key + "\": ");

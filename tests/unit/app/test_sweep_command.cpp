@@ -2,6 +2,7 @@
 // are written (docs/sweep.md; the sweep file itself: test_sweep_file.cpp).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include "app/sweep_command.hpp"
 #include "core/errors.hpp"
 #include "support/cli.hpp"
+#include "support/static_fracture_beam.hpp"
 #include "support/sweep_csv.hpp"
 
 namespace {
@@ -256,6 +258,41 @@ record_every = 20
   EXPECT_NE(text.find("Weibull fit (maximum likelihood as in ASTM C1239"), std::string::npos) << text;
   EXPECT_TRUE(fs::exists(d / "out" / "weibull.json"));
   EXPECT_TRUE(fs::exists(d / "out" / "weibull.png"));
+}
+
+// Strength draws on one specimen (docs/static-fracture.md, "Strength draws on one specimen"): a
+// static sweep over strength.seed takes the equilibria before a case's first break from the
+// cases before it, and each case's peak is the one it has run alone.
+TEST(SweepCommand, static_strength_draws_on_one_specimen_reuse_the_elastic_path_of_the_cases_before) {
+  const fs::path d = make_dir("strength-draws");
+  std::ofstream(d / "bend.toml") << flexdem::testing::kStaticFractureBeam;
+  const std::string f = write_sweep(d, "base = \"bend.toml\"\nset = [\"output.plots=false\"]\n"
+                                       "[[param]]\nkey = \"strength.seed\"\nvalues = [1, 2, 3]\n");
+  const auto r = run_flexdem("sweep " + f + " -o " + (d / "out").string() + " --threads 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  auto key = [](const fs::path& json, const std::string& k) {
+    std::ifstream in(json);
+    const std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t at = t.find("\"" + k + "\": ");
+    EXPECT_NE(at, std::string::npos) << k << " in " << t;
+    return at == std::string::npos ? -1.0 : std::stod(t.substr(at + k.size() + 4));
+  };
+  const auto rows = flexdem::testing::read_sweep_csv((d / "out" / "sweep.csv").string());
+  ASSERT_EQ(rows.size(), 3u);
+  std::vector<fs::path> cases;
+  for (const auto& e : fs::directory_iterator(d / "out"))
+    if (e.is_directory() && e.path().filename().string().rfind("case", 0) == 0) cases.push_back(e.path());
+  std::sort(cases.begin(), cases.end());
+  ASSERT_EQ(cases.size(), 3u);
+  EXPECT_EQ(key(cases[0] / "result.json", "equilibria_reused"), 0);
+  EXPECT_GT(key(cases[1] / "result.json", "equilibria_reused") + key(cases[2] / "result.json", "equilibria_reused"), 0);
+  // The second draw alone.
+  const auto one = run_flexdem("bend " + (d / "bend.toml").string() + " -o " + (d / "alone").string() +
+                               " --threads 1 --set strength.seed=2 --set output.plots=false");
+  ASSERT_EQ(one.status, 0) << one.output;
+  const double f_alone = key(d / "alone" / "result.json", "F_max_N");
+  EXPECT_NEAR(key(cases[1] / "result.json", "F_max_N"), f_alone, 1e-6 * f_alone);
+  EXPECT_EQ(key(cases[1] / "result.json", "n_broken_bonds"), key(d / "alone" / "result.json", "n_broken_bonds"));
 }
 
 }  // namespace
