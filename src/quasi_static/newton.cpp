@@ -37,15 +37,11 @@ constexpr double kLooseGround = 1e-4;
 /// only the particles this rank owns are judged (owned empty: every particle): a ghost's bonds
 /// to particles beyond the slab are not held here, and the modes count owned particles only.
 std::vector<std::uint8_t> loose_particles(const State& s, const std::vector<std::uint8_t>& owned) {
-  std::vector<std::uint8_t> loose(s.particles.size(), 1);
-  std::size_t held = 0;
-  s.bonds.for_each([&](const auto& b) {
-    for (std::size_t k = 0; k < b.size(); ++k)
-      if (b.intact[k]) loose[b.i[k]] = loose[b.j[k]] = 0, ++held;
-  });
-  std::size_t n_loose = 0;
+  std::vector<std::uint8_t> loose = held_by_bonds(s);
+  std::size_t held = 0, n_loose = 0;
   for (std::size_t a = 0; a < loose.size(); ++a) {
-    if (!owned.empty() && owned[a] == 0) loose[a] = 0;
+    held += loose[a];
+    loose[a] = (owned.empty() || owned[a] != 0) && !loose[a] ? 1 : 0;
     n_loose += loose[a];
   }
   // (Whether any rank has debris or bonds is not asked: a rank without debris passes none.)

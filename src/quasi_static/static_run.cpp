@@ -383,15 +383,12 @@ std::vector<Vec3> StaticRun::body_forces_at(double level) {
 void StaticRun::mark_debris() {
   const State& w = working();
   const std::size_t n = w.particles.size();
-  std::vector<std::uint8_t> held(n, 0);
-  double bonds = 0;
-  w.bonds.for_each([&](const auto& b) {
-    for (std::size_t k = 0; k < b.size(); ++k)
-      if (b.intact[k]) held[b.i[k]] = held[b.j[k]] = 1, bonds += owned(b.i[k]) ? 1 : 0;
-  });
+  const std::vector<std::uint8_t> held = held_by_bonds(w);
+  double held_owned = 0;
+  for (std::size_t a = 0; a < n; ++a) held_owned += owned(a) && held[a] ? 1 : 0;
   // A beam without bonds (a packing of contacts) has no debris.
   std::vector<double> mine;  // the whole state's storage indices of this rank's debris
-  if (reduce_sum(bonds) > 0)
+  if (reduce_sum(held_owned) > 0)
     for (std::size_t a = 0; a < n; ++a)
       if (owned(a) && !held[a]) mine.push_back(static_cast<double>(slab_ ? slab_->whole[a] : a));
   std::vector<double> all = slab_ ? mpi_allgather(mine) : mine;

@@ -66,6 +66,15 @@ inline void add_pair_loads(std::vector<double>& load, std::uint32_t i, std::uint
 
 }  // namespace
 
+std::vector<std::uint8_t> held_by_bonds(const State& s) {
+  std::vector<std::uint8_t> held(s.particles.size(), 0);
+  s.bonds.for_each([&](const auto& b) {
+    for (std::size_t k = 0; k < b.size(); ++k)
+      if (b.intact[k]) held[b.i[k]] = held[b.j[k]] = 1;
+  });
+  return held;
+}
+
 System::System(const Model& m, const State& committed, const SystemOptions& opt)
     : m_(m), s0_(committed), opt_(opt), n_(committed.particles.size()) {
   if (committed.use_contact_radius)

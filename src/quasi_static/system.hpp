@@ -83,6 +83,10 @@ struct SystemOptions {
   std::vector<std::uint8_t> debris;
 };
 
+/// [n particles of s] 1 for each particle some intact bond holds (of any law), else 0: the
+/// complement of debris (newton.cpp's loose particles, SystemOptions::debris).
+std::vector<std::uint8_t> held_by_bonds(const State& s);
+
 /// What one evaluation at a trial increment gives.
 struct Evaluation {
   std::vector<double> load;          // [6 n] net force [N] and moment [N m] on each particle
